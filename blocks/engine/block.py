@@ -1,0 +1,286 @@
+"""The block model: declared ports, a discrete state, a sample time, direct feedthrough.
+
+A :class:`Block` describes; it holds no run values. Its life in a run is
+
+``initial_state()``
+    the state at t = 0, a tuple of components;
+``output(t, state, inputs)``
+    the values of its output ports at a hit, a tuple with one entry per output
+    port, each a tuple of ``width`` components;
+``update(t, state, inputs)``
+    the state at the block's next hit, from the state and inputs at this hit.
+
+``inputs`` is a sequence with one entry per input port, in declaration order,
+each a sequence of ``width`` components. A component is a Python float in a
+single run, or a 1-D numpy array with one entry per member in a members run
+(see :mod:`blocks.engine.backend`); blocks written with plain arithmetic and the
+backend's math functions work in both.
+
+The scheduler calls the functions returned by :meth:`Block.kernels` for a
+backend; by default these are :meth:`output` and :meth:`update` themselves.
+A block overrides :meth:`kernels` to hand the scheduler fast closures
+specialised for a backend (floats, member arrays, or a compiled path).
+
+The units of time are seconds throughout; ``t`` is the time of the hit.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any
+
+from blocks.errors import DiagramError, ParameterError, SampleTimeError
+
+if TYPE_CHECKING:
+    from blocks.engine.backend import Backend
+
+Component = Any  # a float, or a numpy array with one entry per member
+PortValue = Sequence[Component]
+State = tuple
+OutputFn = Callable[[float, State, Sequence[PortValue]], tuple]
+UpdateFn = Callable[[float, State, Sequence[PortValue]], State]
+
+
+@dataclass(frozen=True)
+class Port:
+    """A named port of fixed width; ``unit`` and ``description`` feed docs and FMU export."""
+
+    name: str
+    width: int
+    unit: str = ""
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise DiagramError(f"port name {self.name!r} is not an identifier", port=self.name)
+        if not isinstance(self.width, int) or isinstance(self.width, bool) or self.width < 1:
+            raise DiagramError(
+                f"port {self.name!r} has width {self.width!r}; a width is a positive integer",
+                port=self.name,
+            )
+
+
+@dataclass(frozen=True)
+class SampleTime:
+    """A periodic sample time: hits at ``offset + j * period`` (s), j = 0, 1, ...
+
+    Both must be whole multiples of the run's base step; this is checked when a
+    diagram is compiled, where the base step is known.
+    """
+
+    period: float
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.period > 0):
+            raise SampleTimeError(f"sample period must be positive, got {self.period!r}")
+        if not (0 <= self.offset < self.period):
+            raise SampleTimeError(
+                f"sample offset must lie in [0, period), got offset {self.offset!r} "
+                f"for period {self.period!r}"
+            )
+
+    def in_ticks(self, base_step: float) -> tuple[int, int]:
+        """Period and offset as whole numbers of base steps; raises if they are not whole."""
+        return (
+            whole_multiple(self.period, base_step, "sample period"),
+            whole_multiple(self.offset, base_step, "sample offset", allow_zero=True),
+        )
+
+
+def whole_multiple(value: float, base_step: float, what: str, *, allow_zero: bool = False) -> int:
+    """``value / base_step`` as an int, if it is whole to 1e-9 relative; else SampleTimeError."""
+    ratio = value / base_step
+    n = round(ratio)
+    if abs(ratio - n) > 1e-9 * max(1.0, abs(ratio)) or n < (0 if allow_zero else 1):
+        raise SampleTimeError(
+            f"{what} {value!r} s is not a whole multiple of the base step {base_step!r} s"
+        )
+    return int(n)
+
+
+def base_step_of(periods: Iterable[float]) -> float | None:
+    """The largest step that divides every period (s), or None for no periods.
+
+    Periods are read as decimal fractions (``0.001`` is 1/1000 exactly), so
+    that 0.001 and 0.0025 give 0.0005 and not a binary-rounding artefact.
+    """
+    fractions = [Fraction(str(p)).limit_denominator(10**12) for p in periods]
+    if not fractions:
+        return None
+    num = 0
+    den = 1
+    for f in fractions:
+        den = den * f.denominator // _gcd(den, f.denominator)
+    for f in fractions:
+        num = _gcd(num, f.numerator * (den // f.denominator))
+    return float(Fraction(num, den))
+
+
+def _gcd(a: int, b: int) -> int:
+    while b:
+        a, b = b, a % b
+    return abs(a)
+
+
+class Block:
+    """Base of every block: declared ports, state, sample time and feedthrough.
+
+    Parameters
+    ----------
+    inputs, outputs
+        Port declarations in order: a mapping ``name -> width`` or a sequence of
+        :class:`Port`.
+    feedthrough
+        Which inputs each output depends on directly: a mapping
+        ``output name -> iterable of input names``. ``True`` (the conservative
+        default) means every output depends on every input; ``False`` means
+        none does (outputs depend on the state alone).
+    sample_time
+        A :class:`SampleTime`, a period in seconds, or ``None`` for a block that
+        runs at every tick of the base step (stateless blocks, sources).
+
+    Subclasses store each constructor argument under an attribute of the same
+    name, so that :meth:`parameters` can rebuild the block (diagram files,
+    ``blocks list`` and the docs read the constructor signature).
+    """
+
+    #: Short type name under which the block library registers the class.
+    type_name: str = ""
+
+    def __init__(
+        self,
+        *,
+        inputs: Mapping[str, int] | Sequence[Port] = (),
+        outputs: Mapping[str, int] | Sequence[Port] = (),
+        feedthrough: bool | Mapping[str, Iterable[str]] = True,
+        sample_time: SampleTime | float | None = None,
+    ) -> None:
+        self.input_ports: tuple[Port, ...] = _ports(inputs)
+        self.output_ports: tuple[Port, ...] = _ports(outputs)
+        _check_unique(self.input_ports, "input")
+        _check_unique(self.output_ports, "output")
+        self.feedthrough_map: dict[str, frozenset[str]] = self._feedthrough(feedthrough)
+        if sample_time is not None and not isinstance(sample_time, SampleTime):
+            sample_time = SampleTime(float(sample_time))
+        self.sample_time: SampleTime | None = sample_time
+
+    # -- declared structure -------------------------------------------------------------------
+
+    def input_port(self, name: str) -> Port:
+        """The input port called ``name``; DiagramError listing the ports otherwise."""
+        for port in self.input_ports:
+            if port.name == name:
+                return port
+        raise DiagramError(
+            f"{self._kind()} has no input port {name!r}; its inputs are "
+            f"{_names(self.input_ports)}",
+            port=name,
+        )
+
+    def output_port(self, name: str) -> Port:
+        """The output port called ``name``; DiagramError listing the ports otherwise."""
+        for port in self.output_ports:
+            if port.name == name:
+                return port
+        raise DiagramError(
+            f"{self._kind()} has no output port {name!r}; its outputs are "
+            f"{_names(self.output_ports)}",
+            port=name,
+        )
+
+    @property
+    def has_direct_feedthrough(self) -> bool:
+        """True when some output depends directly on some input."""
+        return any(self.feedthrough_map.values())
+
+    @property
+    def has_state(self) -> bool:
+        """True when the block carries a state that ``update`` advances."""
+        return len(self.initial_state()) > 0
+
+    def parameters(self) -> dict[str, Any]:
+        """The constructor arguments that rebuild this block, by name."""
+        params = {}
+        for name, p in inspect.signature(type(self).__init__).parameters.items():
+            if name == "self" or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+                continue
+            if not hasattr(self, name):
+                raise ParameterError(
+                    f"{type(self).__name__} does not keep its parameter {name!r} as an attribute"
+                )
+            params[name] = getattr(self, name)
+        return params
+
+    @property
+    def members(self) -> int | None:
+        """The number of members this block's parameters carry, or None for shared values."""
+        return None
+
+    # -- life in a run ------------------------------------------------------------------------
+
+    def initial_state(self) -> State:
+        """The state at t = 0: a tuple of components (empty for a stateless block)."""
+        return ()
+
+    def initial_output(self) -> tuple:
+        """Output values before the block's first hit (blocks with an offset): zeros."""
+        return tuple((0.0,) * port.width for port in self.output_ports)
+
+    def output(self, t: float, state: State, inputs: Sequence[PortValue]) -> tuple:
+        """Output port values at a hit at time ``t`` (s)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define output()")
+
+    def update(self, t: float, state: State, inputs: Sequence[PortValue]) -> State:
+        """The state at the next hit. Stateless blocks keep the default."""
+        return state
+
+    def kernels(self, backend: Backend) -> tuple[OutputFn, UpdateFn]:
+        """The output and update functions the scheduler calls, specialised for ``backend``."""
+        return self.output, self.update
+
+    # -- helpers ------------------------------------------------------------------------------
+
+    def _feedthrough(self, spec: bool | Mapping[str, Iterable[str]]) -> dict[str, frozenset[str]]:
+        all_inputs = frozenset(p.name for p in self.input_ports)
+        if spec is True:
+            return {p.name: all_inputs for p in self.output_ports}
+        if spec is False:
+            return {p.name: frozenset() for p in self.output_ports}
+        result = {p.name: frozenset() for p in self.output_ports}
+        for out, ins in spec.items():
+            self.output_port(out)
+            deps = frozenset(ins)
+            for name in deps:
+                self.input_port(name)
+            result[out] = deps
+        return result
+
+    def _kind(self) -> str:
+        return f"block type {self.type_name or type(self).__name__!r}"
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} in={_names(self.input_ports)} out={_names(self.output_ports)}>"
+
+
+def _ports(spec: Mapping[str, int] | Sequence[Port]) -> tuple[Port, ...]:
+    if isinstance(spec, Mapping):
+        return tuple(Port(name, width) for name, width in spec.items())
+    return tuple(spec)
+
+
+def _check_unique(ports: tuple[Port, ...], kind: str) -> None:
+    seen: set[str] = set()
+    for port in ports:
+        if port.name in seen:
+            raise DiagramError(f"two {kind} ports are called {port.name!r}", port=port.name)
+        seen.add(port.name)
+
+
+def _names(ports: Sequence[Port]) -> str:
+    if not ports:
+        return "(none)"
+    return ", ".join(f"{p.name} ({p.width})" for p in ports)

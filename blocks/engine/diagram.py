@@ -1,0 +1,227 @@
+"""A diagram: named blocks and the connections between their ports.
+
+The diagram is structure only (Drake's split of structure and values): it
+checks each connection where it is made (ports exist, widths agree, no input
+is driven twice) and leaves time, states and signals to the simulator.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.block import Block, Port
+from blocks.engine.recorder import Recorder
+from blocks.errors import DiagramError, WiringError
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One side of a connection: ``block.port``."""
+
+    block: str
+    port: str
+
+    def __str__(self) -> str:
+        return f"{self.block}.{self.port}"
+
+
+@dataclass(frozen=True)
+class Connection:
+    """A wire from an output port to an input port."""
+
+    source: Endpoint
+    target: Endpoint
+
+    def __str__(self) -> str:
+        return f"{self.source} -> {self.target}"
+
+
+def parse_endpoint(text: str) -> Endpoint:
+    """``"block.port"`` as an :class:`Endpoint`; DiagramError when it has another shape."""
+    parts = text.strip().split(".")
+    if len(parts) != 2 or not all(p.isidentifier() for p in parts):
+        raise WiringError(f"{text!r} is not of the form block.port")
+    return Endpoint(parts[0], parts[1])
+
+
+class Diagram:
+    """Named blocks wired output-to-input.
+
+    >>> from blocks.library import Constant, Gain
+    >>> d = Diagram("double")
+    >>> d.add("c", Constant(2.0))
+    ... # doctest: +ELLIPSIS
+    <...>
+    >>> d.add("g", Gain(3.0))
+    ... # doctest: +ELLIPSIS
+    <...>
+    >>> d.connect("c.y", "g.u")
+    >>> d.record("g.y")
+    """
+
+    def __init__(self, name: str = "diagram", description: str = "") -> None:
+        self.name = name
+        self.description = description
+        self.blocks: dict[str, Block] = {}
+        self.connections: list[Connection] = []
+        self._drivers: dict[Endpoint, Endpoint] = {}
+
+    # -- building -----------------------------------------------------------------------------
+
+    def add(self, name: str, block: Block) -> Block:
+        """Add ``block`` under ``name`` (an identifier, unique in the diagram); returns it."""
+        if not isinstance(name, str) or not name.isidentifier():
+            raise DiagramError(f"block name {name!r} is not an identifier", block=str(name))
+        if name in self.blocks:
+            raise DiagramError(f"there is already a block called {name!r}", block=name)
+        if not isinstance(block, Block):
+            raise DiagramError(
+                f"block {name!r} is a {type(block).__name__}, not a Block", block=name
+            )
+        self.blocks[name] = block
+        return block
+
+    def connect(self, source: str | Endpoint, target: str | Endpoint) -> None:
+        """Wire output ``source`` ("block.port") to input ``target``; checks ports and widths."""
+        src = source if isinstance(source, Endpoint) else parse_endpoint(source)
+        dst = target if isinstance(target, Endpoint) else parse_endpoint(target)
+        src_port = self._port(src, output=True)
+        dst_port = self._port(dst, output=False)
+        if src_port.width != dst_port.width:
+            raise WiringError(
+                f"cannot connect {src} (width {src_port.width}) to {dst} "
+                f"(width {dst_port.width}): widths differ",
+                block=dst.block,
+                port=dst.port,
+            )
+        if dst in self._drivers:
+            raise WiringError(
+                f"input {dst} is driven twice: by {self._drivers[dst]} and by {src}",
+                block=dst.block,
+                port=dst.port,
+            )
+        self._drivers[dst] = src
+        self.connections.append(Connection(src, dst))
+
+    def record(self, *signals: str, recorder: str = "recorder", period: float | None = None) -> None:
+        """Log the output ports ``signals`` ("block.port") with the recorder block ``recorder``.
+
+        The recorder is created on first use, at the base rate unless ``period`` (s)
+        is given; later calls add signals to it.
+        """
+        existing = self.blocks.get(recorder)
+        if existing is not None and not isinstance(existing, Recorder):
+            raise DiagramError(f"block {recorder!r} is not a recorder", block=recorder)
+        old_signals = list(existing.signals) if existing else []
+        old_period = existing.dt if existing else period
+        new = [s for s in signals if s not in old_signals]
+        endpoints = [parse_endpoint(s) for s in new]
+        widths = [self._port(e, output=True).width for e in endpoints]
+        if existing is not None:
+            old_widths = [p.width for p in existing.input_ports]
+            self._remove(recorder)
+        else:
+            old_widths = []
+        rec = Recorder(
+            signals=old_signals + [str(e) for e in endpoints],
+            widths=old_widths + widths,
+            dt=period if period is not None else old_period,
+        )
+        self.add(recorder, rec)
+        for signal, port in zip(rec.signals, rec.input_ports, strict=True):
+            self.connect(signal, Endpoint(recorder, port.name))
+
+    def _remove(self, name: str) -> None:
+        del self.blocks[name]
+        self.connections = [
+            c for c in self.connections if c.source.block != name and c.target.block != name
+        ]
+        self._drivers = {d: s for d, s in self._drivers.items() if d.block != name and s.block != name}
+
+    # -- queries ------------------------------------------------------------------------------
+
+    def block(self, name: str) -> Block:
+        """The block called ``name``; DiagramError naming the blocks there are otherwise."""
+        try:
+            return self.blocks[name]
+        except KeyError:
+            known = ", ".join(self.blocks) or "(none)"
+            raise DiagramError(f"no block called {name!r}; blocks are {known}", block=name) from None
+
+    def driver(self, target: Endpoint) -> Endpoint | None:
+        """The output port that drives input ``target``, or None if it is unconnected."""
+        return self._drivers.get(target)
+
+    def unconnected_inputs(self) -> Iterator[Endpoint]:
+        """Every input port that no connection drives."""
+        for name, block in self.blocks.items():
+            for port in block.input_ports:
+                end = Endpoint(name, port.name)
+                if end not in self._drivers:
+                    yield end
+
+    def check(self) -> None:
+        """Raise WiringError for the first unconnected input."""
+        for end in self.unconnected_inputs():
+            width = self.blocks[end.block].input_port(end.port).width
+            raise WiringError(
+                f"input {end} (width {width}) is not connected",
+                block=end.block,
+                port=end.port,
+            )
+
+    def recorders(self) -> dict[str, Recorder]:
+        """The recorder blocks of the diagram, by name."""
+        return {n: b for n, b in self.blocks.items() if isinstance(b, Recorder)}
+
+    def members(self) -> int | None:
+        """The member count of the blocks' parameters (None when all are shared)."""
+        counts = {b.members for b in self.blocks.values() if b.members is not None}
+        if len(counts) > 1:
+            raise DiagramError(f"blocks disagree on the number of members: {sorted(counts)}")
+        return counts.pop() if counts else None
+
+    def fingerprint(self) -> str:
+        """A SHA-256 of the diagram's structure and parameters, for results metadata."""
+        description = {
+            "name": self.name,
+            "blocks": {
+                name: {"type": b.type_name or type(b).__name__, "parameters": _jsonable(b.parameters())}
+                for name, b in self.blocks.items()
+            },
+            "connections": [str(c) for c in self.connections],
+        }
+        text = json.dumps(description, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def _port(self, end: Endpoint, *, output: bool) -> Port:
+        block = self.block(end.block)
+        try:
+            return block.output_port(end.port) if output else block.input_port(end.port)
+        except DiagramError as exc:
+            raise WiringError(
+                f"block {end.block!r}: {exc.message}", block=end.block, port=end.port
+            ) from exc
+
+    def __repr__(self) -> str:
+        return f"<Diagram {self.name!r}: {len(self.blocks)} blocks, {len(self.connections)} connections>"
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return repr(value)

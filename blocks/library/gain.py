@@ -1,0 +1,63 @@
+"""Gain: y = K u, for a scalar or a matrix K."""
+
+from __future__ import annotations
+
+import operator
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.backend import Backend
+from blocks.engine.block import Block
+from blocks.engine.members import Members, count_members, matrix_coefficients
+from blocks.errors import ParameterError
+from blocks.library.registry import register
+
+
+@register("gain")
+class Gain(Block):
+    """A static gain, y = K u.
+
+    Parameters
+    ----------
+    K
+        The gain: a scalar (K·I, of size ``width``) or a matrix of shape
+        (outputs, inputs); may be ``Members`` for one gain per member.
+    width
+        Input and output width when K is a scalar; ignored for a matrix.
+
+    Example: ``Gain([[1, 0], [0, 2]])`` maps u = (u0, u1) to (u0, 2 u1).
+    """
+
+    def __init__(self, K: Any = 1.0, width: int = 1) -> None:
+        self.K = K
+        self.width = width
+        sample = np.asarray(K.values[0] if isinstance(K, Members) else K, dtype=float)
+        if sample.ndim == 0:
+            rows = cols = width
+            self._scalar = True
+        elif sample.ndim == 2:
+            rows, cols = sample.shape
+            self._scalar = False
+        else:
+            raise ParameterError(f"gain: K must be a scalar or a matrix, got shape {sample.shape}")
+        self._rows = matrix_coefficients(K, rows, cols)
+        super().__init__(inputs={"u": cols}, outputs={"y": rows})
+
+    @property
+    def members(self) -> int | None:
+        return count_members(self.K)
+
+    def output(self, t, state, inputs):
+        (u,) = inputs
+        return (tuple(sum(map(operator.mul, row, u)) for row in self._rows),)
+
+    def kernels(self, backend: Backend):
+        if self._scalar:
+            k = self._rows[0][0]
+
+            def scaled(t, state, inputs):
+                return (tuple([k * x for x in inputs[0]]),)
+
+            return scaled, self.update
+        return self.output, self.update

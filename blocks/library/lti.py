@@ -1,0 +1,203 @@
+"""LTI blocks: any python-control system, discretized at the block's period.
+
+The block keeps the python-control objects: ``system`` as written and
+``discrete_system`` as simulated (a ``StateSpace`` with ``dt`` equal to the
+block's period). Analysis (``control.bode_plot``, ``control.poles``, ...) works
+on exactly what the simulator runs.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import control
+import numpy as np
+
+from blocks.engine.backend import Backend
+from blocks.engine.block import Block, Port
+from blocks.errors import ParameterError
+from blocks.library.registry import register
+
+METHODS = ("zoh", "foh", "tustin")
+
+
+@register("lti")
+class LTI(Block):
+    """A linear time-invariant system, x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k].
+
+    Parameters
+    ----------
+    system
+        A ``control.StateSpace`` or ``control.TransferFunction``, SISO or MIMO.
+        A continuous system (dt = 0) is discretized at ``dt``; a discrete one
+        must have dt equal to ``dt`` (or dt = True, meaning "the block's period").
+    dt
+        Sample period, s; defaults to the period of a discrete ``system``.
+    method
+        Discretization of a continuous system: ``zoh`` (default), ``foh`` or ``tustin``.
+    inputs
+        Input port names and widths, splitting the system's inputs in order;
+        default one port ``u`` with all of them.
+    outputs
+        Output port names and widths, splitting the system's outputs in order;
+        default one port ``y``.
+    x0
+        Initial state of the discrete realization; default zeros.
+
+    A transfer function is realized as a state space before it is sampled,
+    so the states of the simulation are those of ``control.ss(system)``.
+    Feedthrough follows from D: an output port depends directly on an input
+    port when D has a non-zero entry between them.
+    """
+
+    def __init__(
+        self,
+        system: Any,
+        dt: float | None = None,
+        method: str = "zoh",
+        inputs: Mapping[str, int] | None = None,
+        outputs: Mapping[str, int] | None = None,
+        x0: Sequence[float] | None = None,
+    ) -> None:
+        if not isinstance(system, (control.StateSpace, control.TransferFunction)):
+            raise ParameterError(
+                f"lti: system must be a control.StateSpace or TransferFunction, got {type(system).__name__}"
+            )
+        if method not in METHODS:
+            raise ParameterError(f"lti: method must be one of {', '.join(METHODS)}, got {method!r}")
+        self.system = system
+        self.method = method
+        self.inputs = dict(inputs) if inputs is not None else None
+        self.outputs = dict(outputs) if outputs is not None else None
+        self.x0 = x0
+        self.dt = dt = _period(system, dt)
+        ss = control.ss(system)
+        if control.isctime(ss, strict=True):
+            self.discrete_system = control.sample_system(ss, dt, method=method)
+        else:
+            self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (
+            self.discrete_system.A, self.discrete_system.B, self.discrete_system.C, self.discrete_system.D
+        ))
+        in_ports = _split(self.inputs, B.shape[1], "u", "inputs")
+        out_ports = _split(self.outputs, C.shape[0], "y", "outputs")
+        self._n = A.shape[0]
+        self._state0 = _initial(x0, self._n)
+        self._state_rows = _rows(np.hstack([A, B]))
+        self._output_rows = _rows(np.hstack([C, D]))
+        self._out_bounds = _bounds(out_ports)
+        super().__init__(
+            inputs=in_ports,
+            outputs=out_ports,
+            feedthrough=_feedthrough(D, in_ports, out_ports),
+            sample_time=dt,
+        )
+
+    @property
+    def continuous_system(self) -> Any:
+        """The system as written, when it is continuous (else None)."""
+        return self.system if control.isctime(self.system, strict=True) else None
+
+    def initial_state(self) -> tuple:
+        return self._state0
+
+    def output(self, t, state, inputs):
+        z = state + tuple(x for u in inputs for x in u)
+        y = [_dot(row, z) for row in self._output_rows]
+        return tuple(tuple(y[a:b]) for a, b in self._out_bounds)
+
+    def update(self, t, state, inputs):
+        z = state + tuple(x for u in inputs for x in u)
+        return tuple([_dot(row, z) for row in self._state_rows])
+
+    def kernels(self, backend: Backend):
+        out_rows, state_rows, bounds = self._output_rows, self._state_rows, self._out_bounds
+        single_input = len(self.input_ports) == 1
+        mul = operator.mul
+
+        def gather(state, inputs):
+            if single_input:
+                return state + tuple(inputs[0])
+            return state + tuple(x for u in inputs for x in u)
+
+        def output(t, state, inputs):
+            z = gather(state, inputs)
+            get = z.__getitem__
+            y = [sum(map(mul, coefs, map(get, idx))) for idx, coefs in out_rows]
+            return tuple([tuple(y[a:b]) for a, b in bounds])
+
+        def update(t, state, inputs):
+            z = gather(state, inputs)
+            get = z.__getitem__
+            return tuple([sum(map(mul, coefs, map(get, idx))) for idx, coefs in state_rows])
+
+        return output, update
+
+
+def _period(system: Any, dt: float | None) -> float:
+    sys_dt = system.dt
+    if sys_dt in (0, None) or (sys_dt is not True and float(sys_dt) == 0.0):
+        if dt is None:
+            raise ParameterError("lti: a continuous system needs dt, the block's sample period")
+        return float(dt)
+    if sys_dt is True:
+        if dt is None:
+            raise ParameterError("lti: the system's dt is True (unspecified): give dt")
+        return float(dt)
+    if dt is not None and abs(float(dt) - float(sys_dt)) > 1e-12 * float(sys_dt):
+        raise ParameterError(f"lti: the discrete system has dt = {sys_dt}, but the block's dt is {dt}")
+    return float(sys_dt)
+
+
+def _split(spec: Mapping[str, int] | None, total: int, default: str, kind: str) -> list[Port]:
+    if spec is None:
+        return [Port(default, total)] if total else []
+    ports = [Port(name, int(w)) for name, w in spec.items()]
+    if sum(p.width for p in ports) != total:
+        raise ParameterError(
+            f"lti: the {kind} widths {[p.width for p in ports]} add up to "
+            f"{sum(p.width for p in ports)}, but the system has {total} {kind}"
+        )
+    return ports
+
+
+def _bounds(ports: list[Port]) -> list[tuple[int, int]]:
+    bounds, lo = [], 0
+    for p in ports:
+        bounds.append((lo, lo + p.width))
+        lo += p.width
+    return bounds
+
+
+def _feedthrough(D: np.ndarray, ins: list[Port], outs: list[Port]) -> dict[str, list[str]]:
+    result: dict[str, list[str]] = {}
+    for out, (r0, r1) in zip(outs, _bounds(outs), strict=True):
+        result[out.name] = [
+            inp.name for inp, (c0, c1) in zip(ins, _bounds(ins), strict=True) if np.any(D[r0:r1, c0:c1] != 0)
+        ]
+    return result
+
+
+def _rows(matrix: np.ndarray) -> tuple[tuple[tuple[int, ...], tuple[float, ...]], ...]:
+    """Each row as (indices of its non-zero entries, their values)."""
+    rows = []
+    for row in matrix:
+        idx = tuple(int(j) for j in np.flatnonzero(row))
+        rows.append((idx, tuple(float(row[j]) for j in idx)))
+    return tuple(rows)
+
+
+def _dot(row: tuple[tuple[int, ...], tuple[float, ...]], z: tuple) -> Any:
+    idx, coefs = row
+    return sum(c * z[j] for j, c in zip(idx, coefs, strict=True))
+
+
+def _initial(x0: Sequence[float] | None, n: int) -> tuple:
+    if x0 is None:
+        return (0.0,) * n
+    values = np.asarray(x0, dtype=float).reshape(-1)
+    if values.size != n:
+        raise ParameterError(f"lti: x0 has {values.size} entries, the realization has {n} states")
+    return tuple(float(v) for v in values)
