@@ -176,8 +176,7 @@ class Block:
             if port.name == name:
                 return port
         raise DiagramError(
-            f"{self._kind()} has no input port {name!r}; its inputs are "
-            f"{_names(self.input_ports)}",
+            f"{self._kind()} has no input port {name!r}; its inputs are {_names(self.input_ports)}",
             port=name,
         )
 
@@ -263,7 +262,9 @@ class Block:
         return f"block type {self.type_name or type(self).__name__!r}"
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} in={_names(self.input_ports)} out={_names(self.output_ports)}>"
+        return (
+            f"<{type(self).__name__} in={_names(self.input_ports)} out={_names(self.output_ports)}>"
+        )
 
 
 def _ports(spec: Mapping[str, int] | Sequence[Port]) -> tuple[Port, ...]:

@@ -109,7 +109,9 @@ class Diagram:
         self._drivers[dst] = src
         self.connections.append(Connection(src, dst))
 
-    def record(self, *signals: str, recorder: str = "recorder", period: float | None = None) -> None:
+    def record(
+        self, *signals: str, recorder: str = "recorder", period: float | None = None
+    ) -> None:
         """Log the output ports ``signals`` ("block.port") with the recorder block ``recorder``.
 
         The recorder is created on first use, at the base rate unless ``period`` (s)
@@ -142,7 +144,9 @@ class Diagram:
         self.connections = [
             c for c in self.connections if c.source.block != name and c.target.block != name
         ]
-        self._drivers = {d: s for d, s in self._drivers.items() if d.block != name and s.block != name}
+        self._drivers = {
+            d: s for d, s in self._drivers.items() if d.block != name and s.block != name
+        }
 
     # -- queries ------------------------------------------------------------------------------
 
@@ -152,7 +156,9 @@ class Diagram:
             return self.blocks[name]
         except KeyError:
             known = ", ".join(self.blocks) or "(none)"
-            raise DiagramError(f"no block called {name!r}; blocks are {known}", block=name) from None
+            raise DiagramError(
+                f"no block called {name!r}; blocks are {known}", block=name
+            ) from None
 
     def driver(self, target: Endpoint) -> Endpoint | None:
         """The output port that drives input ``target``, or None if it is unconnected."""
@@ -192,7 +198,10 @@ class Diagram:
         description = {
             "name": self.name,
             "blocks": {
-                name: {"type": b.type_name or type(b).__name__, "parameters": _jsonable(b.parameters())}
+                name: {
+                    "type": b.type_name or type(b).__name__,
+                    "parameters": _jsonable(b.parameters()),
+                }
                 for name, b in self.blocks.items()
             },
             "connections": [str(c) for c in self.connections],
@@ -210,7 +219,8 @@ class Diagram:
             ) from exc
 
     def __repr__(self) -> str:
-        return f"<Diagram {self.name!r}: {len(self.blocks)} blocks, {len(self.connections)} connections>"
+        n_blocks, n_wires = len(self.blocks), len(self.connections)
+        return f"<Diagram {self.name!r}: {n_blocks} blocks, {n_wires} connections>"
 
 
 def _jsonable(value: Any) -> Any:

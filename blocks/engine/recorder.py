@@ -34,15 +34,16 @@ class Recorder(Block):
         self, signals: Sequence[str], widths: Sequence[int], dt: float | None = None
     ) -> None:
         if len(signals) != len(widths):
-            raise ParameterError(
-                f"recorder: {len(signals)} signals but {len(widths)} widths"
-            )
+            raise ParameterError(f"recorder: {len(signals)} signals but {len(widths)} widths")
         if len(set(signals)) != len(signals):
             raise ParameterError("recorder: a signal is listed twice")
         self.signals = list(signals)
         self.widths = [int(w) for w in widths]
         self.dt = dt
-        ports = [Port(f"in{i}", w, description=s) for i, (s, w) in enumerate(zip(signals, widths, strict=True))]
+        ports = [
+            Port(f"in{i}", w, description=s)
+            for i, (s, w) in enumerate(zip(signals, widths, strict=True))
+        ]
         super().__init__(inputs=ports, outputs=(), feedthrough=False, sample_time=dt)
 
     def output(self, t, state, inputs):

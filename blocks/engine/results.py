@@ -88,7 +88,9 @@ class Results:
             "csv": write_atomic(out / "results.csv", self.to_csv().encode()),
             "metadata": write_atomic(
                 out / "metadata.json",
-                json.dumps(self.metadata | {"status": self.status}, indent=2, default=repr).encode(),
+                json.dumps(
+                    self.metadata | {"status": self.status}, indent=2, default=repr
+                ).encode(),
             ),
         }
         return paths
@@ -106,7 +108,9 @@ class Results:
                 columns += [(f"{name}[{i}]", values[:, i]) for i in range(values.shape[1])]
             else:
                 for m in range(values.shape[0]):
-                    columns += [(f"{name}[{m}][{i}]", values[m, :, i]) for i in range(values.shape[2])]
+                    columns += [
+                        (f"{name}[{m}][{i}]", values[m, :, i]) for i in range(values.shape[2])
+                    ]
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow([c[0] for c in columns])

@@ -98,14 +98,20 @@ def resolve_base_step(diagram: Diagram, base_step: float | None) -> float:
             raise SampleTimeError(f"the base step must be positive and finite, got {base_step!r}")
         return float(base_step)
     periods = [b.sample_time.period for b in diagram.blocks.values() if b.sample_time]
-    offsets = [b.sample_time.offset for b in diagram.blocks.values() if b.sample_time and b.sample_time.offset]
+    offsets = [
+        b.sample_time.offset
+        for b in diagram.blocks.values()
+        if b.sample_time and b.sample_time.offset
+    ]
     step = base_step_of(periods + offsets)
     if step is None:
         raise SampleTimeError("no block has a sample time: give the base step")
     return step
 
 
-def compile_plan(diagram: Diagram, backend: Backend, base_step: float | None = None) -> ExecutionPlan:
+def compile_plan(
+    diagram: Diagram, backend: Backend, base_step: float | None = None
+) -> ExecutionPlan:
     """Compile ``diagram`` for ``backend``; raises DiagramError for any structural fault."""
     diagram.check()
     step = resolve_base_step(diagram, base_step)
@@ -239,7 +245,7 @@ def _loop_error(diagram: Diagram, stuck: list[str]) -> AlgebraicLoopError:
             "its outputs in one call, so split a block whose outputs differ in feedthrough",
             cycle=list(stuck),
         )
-    spelled = " -> ".join(cycle + [cycle[0]])
+    spelled = " -> ".join([*cycle, cycle[0]])
     blocks_in = []
     for end in cycle:
         b = end.split(".")[0]
@@ -277,7 +283,7 @@ def find_port_cycle(diagram: Diagram, among: set[str]) -> list[str] | None:
         stack.append(node)
         for nxt in succ.get(node, ()):
             if state.get(nxt) == 1:
-                return stack[stack.index(nxt):]
+                return stack[stack.index(nxt) :]
             if nxt not in state:
                 found = visit(nxt)
                 if found:

@@ -62,7 +62,11 @@ class FunctionBlock(Block):
     def output(self, t, state, inputs):
         value = self.function(t, *inputs)
         if self._single:
-            if self._scalar and not isinstance(value, (tuple, list)) and not hasattr(value, "__len__"):
+            if (
+                self._scalar
+                and not isinstance(value, (tuple, list))
+                and not hasattr(value, "__len__")
+            ):
                 return ((value,),)
             return (tuple(value),)
         return tuple(tuple(v) for v in value)
@@ -111,7 +115,9 @@ class DiscreteCallable(Block):
         self.feedthrough = feedthrough
         self.dt = dt
         self._x0 = tuple(float(x) for x in initial_state)
-        super().__init__(inputs=self.inputs, outputs=self.outputs, feedthrough=feedthrough, sample_time=dt)
+        super().__init__(
+            inputs=self.inputs, outputs=self.outputs, feedthrough=feedthrough, sample_time=dt
+        )
 
     def parameters(self) -> dict[str, Any]:
         return {

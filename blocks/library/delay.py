@@ -30,7 +30,9 @@ class UnitDelay(Block):
         self.initial = initial
         self.dt = dt
         self._x0 = components(initial, width)
-        super().__init__(inputs={"u": width}, outputs={"y": width}, feedthrough=False, sample_time=dt)
+        super().__init__(
+            inputs={"u": width}, outputs={"y": width}, feedthrough=False, sample_time=dt
+        )
 
     @property
     def members(self) -> int | None:

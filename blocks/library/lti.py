@@ -63,7 +63,8 @@ class LTI(Block):
     ) -> None:
         if not isinstance(system, (control.StateSpace, control.TransferFunction)):
             raise ParameterError(
-                f"lti: system must be a control.StateSpace or TransferFunction, got {type(system).__name__}"
+                "lti: system must be a control.StateSpace or TransferFunction, "
+                f"got {type(system).__name__}"
             )
         if method not in METHODS:
             raise ParameterError(f"lti: method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -78,9 +79,15 @@ class LTI(Block):
             self.discrete_system = control.sample_system(ss, dt, method=method)
         else:
             self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
-        A, B, C, D = (np.asarray(m, dtype=float) for m in (
-            self.discrete_system.A, self.discrete_system.B, self.discrete_system.C, self.discrete_system.D
-        ))
+        A, B, C, D = (
+            np.asarray(m, dtype=float)
+            for m in (
+                self.discrete_system.A,
+                self.discrete_system.B,
+                self.discrete_system.C,
+                self.discrete_system.D,
+            )
+        )
         in_ports = _split(self.inputs, B.shape[1], "u", "inputs")
         out_ports = _split(self.outputs, C.shape[0], "y", "outputs")
         self._n = A.shape[0]
@@ -147,7 +154,9 @@ def _period(system: Any, dt: float | None) -> float:
             raise ParameterError("lti: the system's dt is True (unspecified): give dt")
         return float(dt)
     if dt is not None and abs(float(dt) - float(sys_dt)) > 1e-12 * float(sys_dt):
-        raise ParameterError(f"lti: the discrete system has dt = {sys_dt}, but the block's dt is {dt}")
+        raise ParameterError(
+            f"lti: the discrete system has dt = {sys_dt}, but the block's dt is {dt}"
+        )
     return float(sys_dt)
 
 
@@ -175,7 +184,9 @@ def _feedthrough(D: np.ndarray, ins: list[Port], outs: list[Port]) -> dict[str, 
     result: dict[str, list[str]] = {}
     for out, (r0, r1) in zip(outs, _bounds(outs), strict=True):
         result[out.name] = [
-            inp.name for inp, (c0, c1) in zip(ins, _bounds(ins), strict=True) if np.any(D[r0:r1, c0:c1] != 0)
+            inp.name
+            for inp, (c0, c1) in zip(ins, _bounds(ins), strict=True)
+            if np.any(D[r0:r1, c0:c1] != 0)
         ]
     return result
 

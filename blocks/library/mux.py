@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import chain
+from itertools import chain, pairwise
 
 from blocks.engine.block import Block
 from blocks.errors import ParameterError
@@ -53,7 +53,7 @@ class Demux(Block):
         bounds = [0]
         for w in self.widths:
             bounds.append(bounds[-1] + w)
-        self._slices = [slice(a, b) for a, b in zip(bounds, bounds[1:])]  # noqa: B905
+        self._slices = [slice(a, b) for a, b in pairwise(bounds)]
         super().__init__(
             inputs={"u": bounds[-1]},
             outputs={f"y{i + 1}": w for i, w in enumerate(self.widths)},

@@ -10,8 +10,10 @@ from __future__ import annotations
 import difflib
 import inspect
 import re
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib.metadata import entry_points
 from typing import Any, TypeVar
 
 from blocks.engine.block import Block
@@ -84,7 +86,9 @@ def describe(type_name: str) -> BlockTypeInfo:
         if name == "self" or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
             continue
         required = p.default is inspect.Parameter.empty
-        annotation = p.annotation if isinstance(p.annotation, str) else getattr(p.annotation, "__name__", "")
+        annotation = (
+            p.annotation if isinstance(p.annotation, str) else getattr(p.annotation, "__name__", "")
+        )
         params.append(
             ParameterInfo(
                 name=name,
@@ -118,5 +122,25 @@ def _parameter_docs(doc: str) -> dict[str, str]:
     return docs
 
 
+#: Entry-point group through which other packages (``fmu``) add block types.
+ENTRY_POINT_GROUP = "blocks.block_types"
+
+_plugins_loaded = False
+
+
 def _load_library() -> None:
+    """Register the built-in block types and those of installed plugins (once)."""
+    global _plugins_loaded
     import blocks.library  # noqa: F401 - importing registers the block types
+
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            entry.load()
+        except ImportError as exc:
+            warnings.warn(
+                f"block types of plugin {entry.name!r} ({entry.value}) could not be loaded: {exc}",
+                stacklevel=2,
+            )

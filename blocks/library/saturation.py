@@ -37,7 +37,9 @@ class Saturation(Block):
 
     def output(self, t, state, inputs):
         return (
-            tuple(min(max(u, lo), hi) for u, lo, hi in zip(inputs[0], self._lo, self._hi, strict=True)),
+            tuple(
+                min(max(u, lo), hi) for u, lo, hi in zip(inputs[0], self._lo, self._hi, strict=True)
+            ),
         )
 
     def kernels(self, backend: Backend):

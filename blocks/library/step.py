@@ -39,4 +39,3 @@ class Step(Block):
     def output(self, t, state, inputs):
         # A tolerance of a nanosecond makes a step at a tick time land on that tick.
         return (self._after if t >= self.step_time - 1e-9 else self._before,)
-

@@ -35,18 +35,24 @@ class Sum(Block):
     def output(self, t, state, inputs):
         coefs = [1.0 if c == "+" else -1.0 for c in self.signs]
         return (
-            tuple(sum(c * u[i] for c, u in zip(coefs, inputs, strict=True)) for i in range(self.width)),
+            tuple(
+                sum(c * u[i] for c, u in zip(coefs, inputs, strict=True)) for i in range(self.width)
+            ),
         )
 
     def kernels(self, backend: Backend):
         if self.signs == "++":
+
             def add(t, state, inputs):
                 a, b = inputs
                 return (tuple([x + y for x, y in zip(a, b)]),)  # noqa: B905 - widths are checked
+
             return add, self.update
         if self.signs == "+-":
+
             def subtract(t, state, inputs):
                 a, b = inputs
                 return (tuple([x - y for x, y in zip(a, b)]),)  # noqa: B905 - widths are checked
+
             return subtract, self.update
         return self.output, self.update

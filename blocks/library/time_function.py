@@ -25,7 +25,9 @@ class TimeFunction(Block):
         Unit of the signal.
     """
 
-    def __init__(self, function: Callable[[float], Sequence[float] | float], width: int = 1, unit: str = "") -> None:
+    def __init__(
+        self, function: Callable[[float], Sequence[float] | float], width: int = 1, unit: str = ""
+    ) -> None:
         if not callable(function):
             raise ParameterError(f"time_function: {function!r} is not callable")
         self.function = function
