@@ -152,13 +152,10 @@ class Diagram:
 
     def block(self, name: str) -> Block:
         """The block called ``name``; DiagramError naming the blocks there are otherwise."""
-        try:
-            return self.blocks[name]
-        except KeyError:
+        if name not in self.blocks:
             known = ", ".join(self.blocks) or "(none)"
-            raise DiagramError(
-                f"no block called {name!r}; blocks are {known}", block=name
-            ) from None
+            raise DiagramError(f"no block called {name!r}; blocks are {known}", block=name)
+        return self.blocks[name]
 
     def driver(self, target: Endpoint) -> Endpoint | None:
         """The output port that drives input ``target``, or None if it is unconnected."""
@@ -210,7 +207,12 @@ class Diagram:
         return hashlib.sha256(text.encode()).hexdigest()
 
     def _port(self, end: Endpoint, *, output: bool) -> Port:
-        block = self.block(end.block)
+        if end.block not in self.blocks:
+            known = ", ".join(self.blocks) or "(none)"
+            raise WiringError(
+                f"no block called {end.block!r}; blocks are {known}", block=end.block, port=end.port
+            )
+        block = self.blocks[end.block]
         try:
             return block.output_port(end.port) if output else block.input_port(end.port)
         except DiagramError as exc:

@@ -44,11 +44,10 @@ class Results:
     members: int | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
-        try:
-            return self.signals[name]
-        except KeyError:
+        if name not in self.signals:
             known = ", ".join(self.signals) or "(none)"
-            raise KeyError(f"no recorded signal {name!r}; recorded are {known}") from None
+            raise KeyError(f"no recorded signal {name!r}; recorded are {known}")
+        return self.signals[name]
 
     def __contains__(self, name: object) -> bool:
         return name in self.signals

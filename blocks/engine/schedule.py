@@ -85,10 +85,9 @@ class ExecutionPlan:
     def slot_of(self, signal: str | Endpoint) -> int:
         """The slot index of an output port ``block.port``."""
         name = str(signal)
-        try:
-            return self.slot_names.index(name)
-        except ValueError:
-            raise DiagramError(f"no output port {name!r} in the diagram") from None
+        if name not in self.slot_names:
+            raise DiagramError(f"no output port {name!r} in the diagram")
+        return self.slot_names.index(name)
 
 
 def resolve_base_step(diagram: Diagram, base_step: float | None) -> float:
@@ -296,10 +295,11 @@ def find_port_cycle(diagram: Diagram, among: set[str]) -> list[str] | None:
         if node not in state:
             found = visit(node)
             if found:
-                # Start the cycle at an input port, so it reads "in -> out -> in ...".
-                while not _is_input(diagram, found[0]):
-                    found = found[1:] + found[:1]
-                return found
+                # Start at an input port of the block added first: "in -> out -> in ...".
+                rank = {name: i for i, name in enumerate(diagram.blocks)}
+                starts = [i for i, end in enumerate(found) if _is_input(diagram, end)]
+                first = min(starts, key=lambda i: rank[found[i].split(".")[0]])
+                return found[first:] + found[:first]
     return None
 
 

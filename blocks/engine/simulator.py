@@ -118,7 +118,8 @@ class Simulator:
         status = "completed"
         try:
             while state.k < n_ticks:
-                self.advance(state, min(n_ticks, state.k + CHUNK_TICKS), logs)
+                with np.errstate(all="ignore"):  # non-finite values are caught per tick
+                    self.advance(state, min(n_ticks, state.k + CHUNK_TICKS), logs)
                 if progress is not None:
                     progress(state.k, n_ticks)
         except SimulationError as exc:

@@ -46,12 +46,11 @@ def block_types() -> dict[str, type[Block]]:
 def block_class(type_name: str) -> type[Block]:
     """The class registered as ``type_name``; DiagramError with the closest names otherwise."""
     _load_library()
-    try:
-        return _TYPES[type_name]
-    except KeyError:
+    if type_name not in _TYPES:
         close = difflib.get_close_matches(type_name, list(_TYPES), n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        raise DiagramError(f"unknown block type {type_name!r}{hint}") from None
+        raise DiagramError(f"unknown block type {type_name!r}{hint}")
+    return _TYPES[type_name]
 
 
 @dataclass(frozen=True)
