@@ -1,0 +1,177 @@
+"""Evaluating a tree for given values of its names: floats, or numpy arrays elementwise.
+
+This is the slow, careful path used once per parameter when a diagram is
+loaded; the per-tick path is :mod:`blocks.expressions.compile`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import operator
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from blocks.expressions.nodes import (
+    FUNCTIONS,
+    Bin,
+    Call,
+    Compare,
+    IfElse,
+    Logic,
+    Neg,
+    Node,
+    Not,
+    Num,
+    Var,
+)
+from blocks.expressions.parse import ExpressionError
+
+BINARY = {
+    "+": operator.add,
+    "-": operator.sub,
+    "*": operator.mul,
+    "/": operator.truediv,
+    "**": operator.pow,
+    "%": operator.mod,
+    "//": operator.floordiv,
+}
+COMPARE = {
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+    "==": operator.eq,
+    "!=": operator.ne,
+}
+#: Elementwise versions of the functions, used when an argument is an array.
+ARRAY_FUNCTIONS = {
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "asin": np.arcsin,
+    "acos": np.arccos,
+    "atan": np.arctan,
+    "atan2": np.arctan2,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "tanh": np.tanh,
+    "exp": np.exp,
+    "log": np.log,
+    "log10": np.log10,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "sign": np.sign,
+    "floor": np.floor,
+    "ceil": np.ceil,
+    "hypot": np.hypot,
+    "min": lambda *a: _reduce(np.minimum, a),
+    "max": lambda *a: _reduce(np.maximum, a),
+}
+
+
+def _reduce(fn: Any, args: tuple) -> Any:
+    result = args[0]
+    for a in args[1:]:
+        result = fn(result, a)
+    return result
+
+
+def evaluate(node: Node, env: Mapping[str, Any], text: str) -> Any:
+    """The value of ``node`` with names from ``env``; ExpressionError for any failure."""
+    try:
+        with np.errstate(all="raise"):
+            return _Evaluator(env, text).value(node)
+    except ExpressionError:
+        raise
+    except (ArithmeticError, ValueError, TypeError, FloatingPointError) as exc:
+        reason = str(exc) or type(exc).__name__
+        raise ExpressionError(f"cannot evaluate {text!r}: {reason}", text=text) from exc
+
+
+class _Evaluator:
+    def __init__(self, env: Mapping[str, Any], text: str) -> None:
+        self.env = env
+        self.text = text
+
+    def value(self, node: Node) -> Any:
+        if isinstance(node, Num):
+            return node.value
+        if isinstance(node, Var):
+            return self.lookup(node.name)
+        if isinstance(node, Neg):
+            return -self.value(node.operand)
+        if isinstance(node, Bin):
+            return BINARY[node.op](self.value(node.left), self.value(node.right))
+        if isinstance(node, Call):
+            args = [self.value(a) for a in node.args]
+            if any(isinstance(a, np.ndarray) for a in args):
+                return ARRAY_FUNCTIONS[node.function](*args)
+            result = FUNCTIONS[node.function][1](*args)  # type: ignore[operator]
+            return float(result) if isinstance(result, (int, bool)) else result
+        if isinstance(node, Compare):
+            return self.compare(node)
+        if isinstance(node, Logic):
+            return self.logic(node)
+        if isinstance(node, Not):
+            operand = self.value(node.operand)
+            if isinstance(operand, np.ndarray):
+                return np.logical_not(operand)
+            return not operand
+        if isinstance(node, IfElse):
+            condition = self.value(node.condition)
+            if isinstance(condition, np.ndarray):
+                return np.where(condition, self.value(node.then), self.value(node.otherwise))
+            return self.value(node.then) if condition else self.value(node.otherwise)
+        raise TypeError(f"not an expression node: {node!r}")
+
+    def lookup(self, name: str) -> Any:
+        try:
+            value = self.env[name]
+        except KeyError:
+            close = difflib.get_close_matches(name, [str(k) for k in self.env], n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise ExpressionError(
+                f"undefined name {name!r} in {self.text!r}{hint}", text=self.text
+            ) from None
+        if isinstance(value, bool):
+            return float(value)
+        if isinstance(value, int):
+            return float(value)
+        if isinstance(value, (list, tuple)):
+            return np.asarray(value, dtype=float)
+        if isinstance(value, (float, np.ndarray, np.floating, np.integer)):
+            return value
+        raise ExpressionError(
+            f"name {name!r} in {self.text!r} is a {type(value).__name__}, not a number",
+            text=self.text,
+        )
+
+    def compare(self, node: Compare) -> Any:
+        left = self.value(node.operands[0])
+        result: Any = True
+        for op, operand in zip(node.ops, node.operands[1:], strict=True):
+            right = self.value(operand)
+            holds = COMPARE[op](left, right)
+            if isinstance(holds, np.ndarray) or isinstance(result, np.ndarray):
+                result = np.logical_and(result, holds)
+            else:
+                result = result and holds
+                if not result:
+                    return False
+            left = right
+        return result
+
+    def logic(self, node: Logic) -> Any:
+        is_and = node.op == "and"
+        result: Any = is_and
+        for operand in node.operands:
+            value = self.value(operand)
+            if isinstance(value, np.ndarray) or isinstance(result, np.ndarray):
+                result = (np.logical_and if is_and else np.logical_or)(result, value)
+            elif is_and and not value:
+                return False
+            elif not is_and and value:
+                return True
+        return result
