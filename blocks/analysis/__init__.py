@@ -1,0 +1,28 @@
+"""Linear analysis of the diagram that is simulated.
+
+* :func:`analyze_lti`: poles, zeros, DC gain, ωn and ζ of an LTI block, as written
+  (continuous) and as simulated (discrete), with ``s = ln(z)/T``;
+* :func:`linearize_loop`: the closed-loop poles of the sampled loop, from the
+  Jacobian of the diagram's tick map around a point of a run;
+* :mod:`blocks.analysis.plots`: Bode, pole-zero, step and closed-loop pole figures.
+
+The package works on Diagram, Block and LTI objects; it knows nothing of YAML.
+"""
+
+from blocks.analysis.linearize import LoopLinearization, linearize_loop
+from blocks.analysis.lti_report import LTIReport, analyze_lti
+from blocks.analysis.modes import Mode, continuous_mode, discrete_mode, modes
+from blocks.analysis.state_vector import StateLayout, layout_for
+
+__all__ = [
+    "LTIReport",
+    "LoopLinearization",
+    "Mode",
+    "StateLayout",
+    "analyze_lti",
+    "continuous_mode",
+    "discrete_mode",
+    "layout_for",
+    "linearize_loop",
+    "modes",
+]

@@ -1,0 +1,183 @@
+"""The linear analysis of one LTI block: as written (continuous) and as simulated (discrete).
+
+:func:`analyze_lti` reads an :class:`~blocks.library.lti.LTI` block (or any
+subclass, such as the impedance and λ filters) and returns an
+:class:`LTIReport`: the modes (pole, ωn, ζ) of the system as written and of the
+discretized system the simulator runs, the equivalent s = ln(z)/T of each
+discrete pole, and for every non-zero channel its zeros and DC gain. The
+report prints as a text table and serializes to JSON.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from blocks.analysis.channels import (
+    Channel,
+    channel_system,
+    channel_zeros,
+    component_names,
+    dc_gain,
+    nonzero_channels,
+)
+from blocks.analysis.modes import Mode, clean, format_complex, modes
+from blocks.errors import DiagramError
+from blocks.library.lti import LTI
+
+
+@dataclass
+class ChannelReport:
+    """Zeros (s, then z) and DC gain (written, simulated) of one input-output channel."""
+
+    channel: Channel
+    zeros_written: list[complex]
+    zeros_simulated: list[complex]
+    dc_gain_written: float
+    dc_gain_simulated: float
+
+
+@dataclass
+class LTIReport:
+    """What an LTI block is, as written and as simulated.
+
+    ``written`` is None when the block was given a discrete system (then it is
+    simulated as written). ``dt`` is the block's period in seconds and
+    ``method`` its discretization method.
+    """
+
+    name: str
+    dt: float
+    method: str
+    written: control.StateSpace | None
+    simulated: control.StateSpace
+    written_modes: list[Mode]
+    simulated_modes: list[Mode]
+    channels: list[ChannelReport] = field(default_factory=list)
+
+    @property
+    def nyquist_frequency(self) -> float:
+        """π/T, rad/s: the highest frequency the sampled block can represent."""
+        return np.pi / self.dt
+
+    def table(self) -> str:
+        """A plain-text report: both pole tables and the channel table."""
+        lines = [
+            f"LTI block {self.name!r}: sampled every {self.dt:g} s ({self.method}), "
+            f"Nyquist frequency {self.nyquist_frequency:.6g} rad/s",
+            "",
+        ]
+        if self.written_modes or self.written is not None:
+            lines.append("As written (continuous):")
+            lines.append(f"  {'pole s (1/s)':>28}  {'wn (rad/s)':>12}  {'zeta':>9}")
+            for m in self.written_modes:
+                lines.append(
+                    f"  {format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
+                )
+            lines.append("")
+        lines.append(f"As simulated (discrete, T = {self.dt:g} s):")
+        lines.append(
+            f"  {'pole z':>28}  {'|z|':>10}  {'equivalent s = ln(z)/T':>28}  "
+            f"{'wn (rad/s)':>12}  {'zeta':>9}"
+        )
+        for m in self.simulated_modes:
+            lines.append(
+                f"  {format_complex(m.pole, 10):>28}  {abs(m.pole):10.8f}  "
+                f"{format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
+            )
+        lines.append("")
+        lines.append("Channels (identically zero ones omitted):")
+        lines.append(
+            f"  {'channel':<22}  {'DC gain written':>15}  {'DC gain simulated':>17}  "
+            "zeros written (s) | zeros simulated (z)"
+        )
+        for c in self.channels:
+            zw = ", ".join(format_complex(z, 6) for z in c.zeros_written) or "none"
+            zs = ", ".join(format_complex(z, 10) for z in c.zeros_simulated) or "none"
+            lines.append(
+                f"  {c.channel.label:<22}  {c.dc_gain_written:15.6g}  "
+                f"{c.dc_gain_simulated:17.6g}  {zw} | {zs}"
+            )
+        return "\n".join(lines)
+
+    def to_json(self) -> dict:
+        """The report as plain JSON-ready data."""
+        return {
+            "block": self.name,
+            "dt": self.dt,
+            "method": self.method,
+            "nyquist_frequency": self.nyquist_frequency,
+            "written": None
+            if self.written is None
+            else {"poles": [m.to_json(discrete=False) for m in self.written_modes]},
+            "simulated": {"poles": [m.to_json(discrete=True) for m in self.simulated_modes]},
+            "channels": [
+                {
+                    "input": c.channel.input_name,
+                    "output": c.channel.output_name,
+                    "zeros_written": [[z.real, z.imag] for z in c.zeros_written],
+                    "zeros_simulated": [[z.real, z.imag] for z in c.zeros_simulated],
+                    "dc_gain_written": _finite(c.dc_gain_written),
+                    "dc_gain_simulated": _finite(c.dc_gain_simulated),
+                }
+                for c in self.channels
+            ],
+        }
+
+
+def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
+    """The :class:`LTIReport` of ``block`` (an LTI block or subclass), called ``name``."""
+    if not isinstance(block, LTI):
+        raise DiagramError(
+            f"block {name!r} is a {type(block).__name__}, not an LTI block; "
+            "linear analysis of a single block needs an LTI block",
+            block=name,
+        )
+    simulated = block.discrete_system
+    continuous = block.continuous_system
+    written = control.ss(continuous) if continuous is not None else None
+    inputs = component_names(block.input_ports)
+    outputs = component_names(block.output_ports)
+    reference = written if written is not None else simulated
+    channels = nonzero_channels(reference, inputs, outputs)
+    gains_w = dc_gain(written) if written is not None else None
+    gains_s = dc_gain(simulated)
+    floor_w = _noise_floor(written) if written is not None else 0.0
+    floor_s = _noise_floor(simulated)
+    reports = []
+    for ch in channels:
+        i, j = ch.output_index, ch.input_index
+        reports.append(
+            ChannelReport(
+                channel=ch,
+                zeros_written=clean(channel_zeros(channel_system(written, ch)), floor=floor_w)
+                if written is not None
+                else [],
+                zeros_simulated=clean(channel_zeros(channel_system(simulated, ch)), floor=floor_s),
+                dc_gain_written=float(gains_w[i, j]) if gains_w is not None else float("nan"),
+                dc_gain_simulated=float(gains_s[i, j]),
+            )
+        )
+    return LTIReport(
+        name=name,
+        dt=block.dt,
+        method=block.method,
+        written=written,
+        simulated=simulated,
+        written_modes=modes(clean(written.poles(), floor=floor_w)) if written is not None else [],
+        simulated_modes=modes(clean(simulated.poles()), dt=block.dt),
+        channels=reports,
+    )
+
+
+def _noise_floor(system: control.StateSpace) -> float:
+    """Below this, a computed pole or zero coordinate is round-off (a multiple root
+    splits by about sqrt(eps) times the scale of A)."""
+    A = np.asarray(system.A, dtype=float)
+    return 1e-7 * max(1.0, float(np.linalg.norm(A))) if A.size else 0.0
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
