@@ -274,25 +274,27 @@ def find_port_cycle(diagram: Diagram, among: set[str]) -> list[str] | None:
         if c.source.block in among and c.target.block in among:
             succ.setdefault(str(c.source), []).append(str(c.target))
 
-    state: dict[str, int] = {}
-    stack: list[str] = []
-
-    def visit(node: str) -> list[str] | None:
-        state[node] = 1
-        stack.append(node)
-        for nxt in succ.get(node, ()):
-            if state.get(nxt) == 1:
-                return stack[stack.index(nxt) :]
-            if nxt not in state:
-                found = visit(nxt)
-                if found:
-                    return found
-        stack.pop()
-        state[node] = 2
+    def visit(root: str) -> list[str] | None:
+        # Iterative depth-first search: diagrams may be deeper than Python's recursion limit.
+        path, on_path = [root], {root}
+        iterators = [iter(succ.get(root, ()))]
+        while iterators:
+            nxt = next(iterators[-1], None)
+            if nxt is None:
+                iterators.pop()
+                done.add(path[-1])
+                on_path.discard(path.pop())
+            elif nxt in on_path:
+                return path[path.index(nxt) :]
+            elif nxt not in done:
+                path.append(nxt)
+                on_path.add(nxt)
+                iterators.append(iter(succ.get(nxt, ())))
         return None
 
+    done: set[str] = set()
     for node in sorted(succ):
-        if node not in state:
+        if node not in done:
             found = visit(node)
             if found:
                 # Start at an input port of the block added first: "in -> out -> in ...".

@@ -98,3 +98,33 @@ def test_a_unit_delay_breaks_the_loop():
     r = Simulator(d, base_step=1.0).run(3.0)
     # z[k+1] = 0.5 (1 - z[k]), z[0] = 0
     assert r["z.y"][:, 0].tolist() == [0.0, 0.5, 0.25, 0.375]
+
+
+def test_a_loop_through_thousands_of_blocks_is_still_spelled_out():
+    d = Diagram()
+    n = 3000
+    for i in range(n):
+        d.add(f"g{i}", Gain(1.0))
+    for i in range(n):
+        d.connect(f"g{i}.y", f"g{(i + 1) % n}.u")
+    with pytest.raises(AlgebraicLoopError) as info:
+        Simulator(d, base_step=1.0)
+    assert len(info.value.cycle) == 2 * n
+    assert info.value.cycle[:2] == ["g0.u", "g0.y"]
+
+
+def test_a_cycle_through_a_port_without_feedthrough_needs_the_block_split():
+    import control
+
+    from blocks.library import LTI
+
+    # y1 = state, y2 = u (feedthrough): y1 -> gain -> u is no algebraic loop port by port,
+    # but one call computes both outputs, so the blocks cannot be ordered.
+    sys = control.ss([[-1.0]], [[1.0]], [[1.0], [0.0]], [[0.0], [1.0]])
+    d = Diagram()
+    d.add("f", LTI(sys, dt=0.1, outputs={"y1": 1, "y2": 1}))
+    d.add("g", Gain(0.5))
+    d.connect("f.y1", "g.u")
+    d.connect("g.y", "f.u")
+    with pytest.raises(AlgebraicLoopError, match="split a block whose outputs differ"):
+        Simulator(d)
