@@ -61,33 +61,16 @@ class Backend:
         return np.full(self.members, float(value))
 
 
-SCALAR = Backend(
-    name="scalar",
-    members=None,
-    sin=math.sin,
-    cos=math.cos,
-    tan=math.tan,
-    exp=math.exp,
-    log=math.log,
-    sqrt=math.sqrt,
-    atan2=math.atan2,
-    fabs=math.fabs,
-)
+#: The math functions every backend offers, under the names of Python's ``math`` module.
+FUNCTIONS = ("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "fabs")
+_NUMPY_NAMES = {"atan2": "arctan2", "fabs": "abs"}
+
+SCALAR = Backend("scalar", None, **{f: getattr(math, f) for f in FUNCTIONS})
 
 
 def member_backend(members: int) -> Backend:
     """The backend of a run with ``members`` parameter sets."""
     if members < 1:
         raise ValueError(f"a members run needs at least one member, got {members}")
-    return Backend(
-        name="members",
-        members=members,
-        sin=np.sin,
-        cos=np.cos,
-        tan=np.tan,
-        exp=np.exp,
-        log=np.log,
-        sqrt=np.sqrt,
-        atan2=np.arctan2,
-        fabs=np.abs,
-    )
+    functions = {f: getattr(np, _NUMPY_NAMES.get(f, f)) for f in FUNCTIONS}
+    return Backend("members", members, **functions)
