@@ -1,0 +1,305 @@
+"""Figures of the linear analysis, written as PNG files (matplotlib, no display needed).
+
+Each function builds a ``matplotlib.figure.Figure`` directly (no pyplot state,
+so it works without a display and inside other programs) and writes it
+atomically. For an LTI block: the Bode plot of the system as written and as
+simulated on one figure up to the Nyquist frequency π/T, a pole-zero map in
+the s and z planes, and the step responses. For a linearized loop: its poles
+in the z plane with the unit circle, and their equivalent s.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import control
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from blocks.analysis.channels import channel_system
+from blocks.analysis.linearize import LoopLinearization
+from blocks.analysis.lti_report import ChannelReport, LTIReport
+
+#: At most this many channels are drawn in one figure (legends stay readable).
+MAX_CHANNELS = 6
+
+
+def bode_figure(report: LTIReport) -> Figure:
+    """Magnitude and phase of each channel: as written (solid) and as simulated (dashed)."""
+    nyquist = report.nyquist_frequency
+    reference = report.written if report.written is not None else report.simulated
+    low = _lowest_frequency(reference, report.simulated, report.dt)
+    omega = np.logspace(np.log10(low), np.log10(nyquist), 600)
+    fig = Figure(figsize=(8, 6.5), layout="constrained")
+    mag_ax, phase_ax = fig.subplots(2, 1, sharex=True)
+    for n, (channel, label) in enumerate(distinct_channels(report)[:MAX_CHANNELS]):
+        color = f"C{n}"
+        if report.written is not None:
+            h = _response(channel_system(report.written, channel.channel), omega)
+            mag_ax.semilogx(omega, _db(h), color=color, label=f"{label} written")
+            phase_ax.semilogx(omega, _phase(h), color=color)
+        hd = _response(channel_system(report.simulated, channel.channel), omega)
+        mag_ax.semilogx(omega, _db(hd), "--", color=color, label=f"{label} simulated")
+        phase_ax.semilogx(omega, _phase(hd), "--", color=color)
+    for ax in (mag_ax, phase_ax):
+        ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
+        ax.grid(True, which="both", alpha=0.3)
+    mag_ax.set_ylabel("magnitude (dB)")
+    phase_ax.set_ylabel("phase (deg)")
+    phase_ax.set_xlabel("frequency (rad/s); dotted line: Nyquist π/T")
+    mag_ax.legend(fontsize=7, ncol=2)
+    mag_ax.set_title(
+        f"Bode plot of {report.name!r}: as written (solid), sampled at T = {report.dt:g} s "
+        f"({report.method}, dashed)",
+        fontsize=10,
+    )
+    _note_omitted(fig, report)
+    return fig
+
+
+def pole_zero_figure(report: LTIReport) -> Figure:
+    """Poles (x) and zeros (o) in the s plane (written, and simulated as ln(z)/T) and z plane."""
+    fig = Figure(figsize=(14, 4.8), layout="constrained")
+    s_ax, z_ax, zoom_ax = fig.subplots(1, 3)
+    if report.written is not None:
+        s_ax.plot(*_xy([m.s for m in report.written_modes]), "x", ms=10, mew=2, label="poles")
+        zeros = [z for c in report.channels for z in c.zeros_written]
+        s_ax.plot(*_xy(zeros), "o", mfc="none", ms=9, label="zeros (all channels)")
+    finite = [m.s for m in report.simulated_modes if np.isfinite(m.s.real)]
+    s_ax.plot(*_xy(finite), "+", ms=12, mew=1.5, label="simulated poles, ln(z)/T")
+    s_ax.axhline(0, color="0.5", lw=0.6)
+    s_ax.axvline(0, color="0.5", lw=0.6)
+    s_ax.set_xlabel("Re s (1/s)")
+    s_ax.set_ylabel("Im s (rad/s)")
+    s_ax.set_title("s plane (as written)", fontsize=10)
+    s_ax.legend(fontsize=8)
+    s_ax.grid(True, alpha=0.3)
+    zeros = [z for c in report.channels for z in c.zeros_simulated]
+    poles = [m.pole for m in report.simulated_modes]
+    for ax in (z_ax, zoom_ax):
+        _unit_circle(ax)
+        ax.plot(*_xy(poles), "x", ms=10, mew=2, label="poles")
+        ax.plot(*_xy(zeros), "o", mfc="none", ms=9, label="zeros (all channels)")
+        ax.set_xlabel("Re z")
+        ax.set_ylabel("Im z")
+    z_ax.set_title(f"z plane (as simulated, T = {report.dt:g} s)", fontsize=10)
+    z_ax.legend(fontsize=8)
+    near = [z for z in zeros if poles and min(abs(z - p) for p in poles) < 0.05]
+    _zoom_on(zoom_ax, poles + near)
+    zoom_ax.set_title("z plane, close to the poles", fontsize=10)
+    fig.suptitle(f"Pole-zero map of {report.name!r}", fontsize=11)
+    return fig
+
+
+def step_figure(report: LTIReport) -> Figure:
+    """Unit step response of each channel: written (line) and simulated (samples held)."""
+    slowest = min(
+        (abs(m.s.real) for m in report.simulated_modes if np.isfinite(m.s.real) and m.s.real),
+        default=1.0,
+    )
+    horizon = min(max(8.0 / slowest, 20 * report.dt), 20000 * report.dt)  # s
+    n = max(round(horizon / report.dt), 2)
+    t_d = np.arange(n + 1) * report.dt
+    t_c = np.linspace(0.0, t_d[-1], 800)
+    fig = Figure(figsize=(8, 4.8), layout="constrained")
+    ax = fig.subplots()
+    for k, (channel, label) in enumerate(distinct_channels(report)[:MAX_CHANNELS]):
+        color = f"C{k}"
+        if report.written is not None:
+            resp = control.step_response(channel_system(report.written, channel.channel), t_c)
+            ax.plot(resp.time, np.squeeze(resp.outputs), color=color, label=f"{label} written")
+        resp = control.step_response(channel_system(report.simulated, channel.channel), t_d)
+        ax.step(
+            resp.time,
+            np.squeeze(resp.outputs),
+            "--",
+            where="post",
+            color=color,
+            label=f"{label} simulated",
+        )
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("output per unit step of the input")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title(f"Step responses of {report.name!r}", fontsize=10)
+    _note_omitted(fig, report)
+    return fig
+
+
+def loop_poles_figure(lin: LoopLinearization, title: str | None = None) -> Figure:
+    """The closed-loop poles: z plane with the unit circle, and equivalent s (unstable in red)."""
+    fig = Figure(figsize=(10, 4.8), layout="constrained")
+    z_ax, s_ax = fig.subplots(1, 2)
+    modes = lin.modes()
+    inside = [m for m in modes if abs(m.pole) < 1.0]
+    outside = [m for m in modes if abs(m.pole) >= 1.0]
+    _unit_circle(z_ax)
+    z_ax.plot(*_xy([m.pole for m in inside]), "x", color="C0", ms=9, mew=2, label="|z| < 1")
+    if outside:
+        z_ax.plot(
+            *_xy([m.pole for m in outside]),
+            "x",
+            color="C3",
+            ms=11,
+            mew=2.5,
+            label="|z| ≥ 1 (unstable)",
+        )
+    z_ax.set_title("z plane", fontsize=10)
+    z_ax.set_xlabel("Re z")
+    z_ax.set_ylabel("Im z")
+    z_ax.legend(fontsize=8, loc="lower left")
+    finite_in = [m.s for m in inside if np.isfinite(m.s.real)]
+    s_ax.plot(*_xy(finite_in), "x", color="C0", ms=9, mew=2)
+    if outside:
+        s_ax.plot(*_xy([m.s for m in outside]), "x", color="C3", ms=11, mew=2.5)
+        for m in outside:
+            s_ax.annotate(
+                f"s = {m.s.real:.4g}",
+                (m.s.real, m.s.imag),
+                textcoords="offset points",
+                xytext=(6, 8),
+                color="C3",
+                fontsize=9,
+            )
+    s_ax.axvline(0, color="0.5", lw=0.6)
+    s_ax.axhline(0, color="0.5", lw=0.6)
+    s_ax.set_xscale("symlog", linthresh=1.0)
+    s_ax.set_xlabel("Re s = Re ln(z)/T (1/s, symmetric log scale)")
+    s_ax.set_ylabel("Im s (rad/s)")
+    s_ax.set_title(f"equivalent s, T = {lin.dt:g} s", fontsize=10)
+    s_ax.grid(True, alpha=0.3)
+    fig.suptitle(
+        title or f"Closed-loop poles at t = {lin.time:g} s ({len(modes)} states)", fontsize=11
+    )
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
+    """Write ``fig`` as a PNG at ``path`` atomically (a temporary file, then a rename)."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".png", dir=target.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_lti_figures(
+    report: LTIReport, directory: str | os.PathLike, prefix: str = ""
+) -> list[Path]:
+    """The Bode, pole-zero and step PNGs of ``report`` in ``directory``; returns their paths."""
+    base = Path(directory)
+    stem = f"{prefix}{report.name}"
+    return [
+        save_figure(bode_figure(report), base / f"{stem}-bode.png"),
+        save_figure(pole_zero_figure(report), base / f"{stem}-pzmap.png"),
+        save_figure(step_figure(report), base / f"{stem}-step.png"),
+    ]
+
+
+def distinct_channels(report: LTIReport) -> list[tuple[ChannelReport, str]]:
+    """The channels with distinct transfers, each with a label naming its twins.
+
+    The two axes of a diagonal filter have the same transfer; drawing both
+    would only hide one curve under the other.
+    """
+    probe = np.array([0.3, 3.0, 30.0, 300.0]) * min(1.0, report.nyquist_frequency / 3000)
+    groups: list[tuple[ChannelReport, np.ndarray, list[str]]] = []
+    for ch in report.channels:
+        sig = np.concatenate(
+            [
+                _response(channel_system(sys, ch.channel), probe)
+                for sys in (report.written, report.simulated)
+                if sys is not None
+            ]
+        )
+        for _first, ref, labels in groups:
+            if np.allclose(sig, ref, rtol=1e-9, atol=1e-14 * (np.max(np.abs(ref)) + 1e-300)):
+                labels.append(ch.channel.label)
+                break
+        else:
+            groups.append((ch, sig, [ch.channel.label]))
+    out = []
+    for first, _, labels in groups:
+        label = labels[0] if len(labels) == 1 else f"{labels[0]} (= {', '.join(labels[1:])})"
+        out.append((first, label))
+    return out
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+
+def _response(system: control.StateSpace, omega: np.ndarray) -> np.ndarray:
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    discrete = control.isdtime(system, strict=True)
+    points = np.exp(1j * omega * system.dt) if discrete else 1j * omega
+    n = A.shape[0]
+    out = np.empty(points.size, dtype=complex)
+    for k, p in enumerate(points):
+        out[k] = (C @ np.linalg.solve(p * np.eye(n) - A, B) + D)[0, 0] if n else D[0, 0]
+    return out
+
+
+def _db(h: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(np.abs(h))
+
+
+def _phase(h: np.ndarray) -> np.ndarray:
+    return np.degrees(np.unwrap(np.angle(h)))
+
+
+def _lowest_frequency(reference, simulated, dt: float) -> float:
+    rates = [abs(p) for p in np.atleast_1d(reference.poles()) if abs(p) > 0]
+    if control.isdtime(reference, strict=True):
+        rates = [abs(np.log(p)) / dt for p in np.atleast_1d(reference.poles()) if p != 0]
+    low = min(rates, default=1.0) / 100
+    return max(min(low, np.pi / dt / 1e3), 1e-6)
+
+
+def _xy(values) -> tuple[np.ndarray, np.ndarray]:
+    arr = np.asarray(list(values), dtype=complex)
+    return arr.real, arr.imag
+
+
+def _zoom_on(ax, points) -> None:
+    """Frame ``points`` with a margin (the unit circle and the rest stay drawn around)."""
+    arr = np.asarray(list(points), dtype=complex)
+    if arr.size == 0:
+        return
+    lo_x, hi_x, lo_y, hi_y = arr.real.min(), arr.real.max(), arr.imag.min(), arr.imag.max()
+    half = max(hi_x - lo_x, hi_y - lo_y, 1e-3 * max(1.0, np.abs(arr).max())) * 0.75
+    cx, cy = (lo_x + hi_x) / 2, (lo_y + hi_y) / 2
+    ax.set_aspect("auto")
+    ax.set_xlim(cx - half, cx + half)
+    ax.set_ylim(cy - half, cy + half)
+    ax.ticklabel_format(useOffset=False)
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.yaxis.set_major_locator(MaxNLocator(5))
+
+
+def _unit_circle(ax) -> None:
+    theta = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(theta), np.sin(theta), color="0.5", lw=0.8)
+    ax.axhline(0, color="0.7", lw=0.5)
+    ax.axvline(0, color="0.7", lw=0.5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+
+
+def _note_omitted(fig: Figure, report: LTIReport) -> None:
+    if len(report.channels) > MAX_CHANNELS:
+        fig.text(
+            0.01,
+            0.005,
+            f"{len(report.channels) - MAX_CHANNELS} further channels not drawn",
+            fontsize=7,
+        )
