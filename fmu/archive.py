@@ -1,0 +1,102 @@
+"""Unpacking an FMU archive safely, into a temporary folder that is always removed.
+
+An FMU is a zip file from wherever the user got it. Before anything is written,
+every member is checked: no absolute path, no ``..`` component, no drive letter
+or backslash trickery, no symbolic link or other special file, at most
+:data:`MAX_FILES` members and :data:`MAX_BYTES` uncompressed bytes in all (the
+sizes the zip declares, and the sizes actually written, so that a lying header
+cannot fill the disk).
+"""
+
+from __future__ import annotations
+
+import shutil
+import stat
+import tempfile
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from fmu.errors import FMUFileError
+
+#: Most members an FMU archive may hold.
+MAX_FILES = 10_000
+#: Most uncompressed bytes an FMU archive may hold (1 GiB).
+MAX_BYTES = 1 << 30
+_CHUNK = 1 << 20
+
+
+def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: int = MAX_BYTES):
+    """The members of the FMU zip at ``path``, after checking that it unpacks safely.
+
+    Raises :class:`FMUFileError` naming the FMU and the offending member.
+    """
+    label = str(path)
+    try:
+        archive = zipfile.ZipFile(path)
+    except FileNotFoundError:
+        raise FMUFileError(label, "no such file") from None
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FMUFileError(label, f"is not a zip archive ({exc})") from exc
+    with archive:
+        members = archive.infolist()
+        if len(members) > max_files:
+            raise FMUFileError(label, f"holds {len(members)} files, more than {max_files}")
+        total = 0
+        for info in members:
+            _check_member(label, info)
+            total += info.file_size
+            if total > max_bytes:
+                raise FMUFileError(
+                    label, f"unpacks to more than {max_bytes} bytes; refusing to extract it"
+                )
+        return members
+
+
+def _check_member(label: str, info: zipfile.ZipInfo) -> None:
+    name = info.filename
+    if "\\" in name or "\x00" in name:
+        raise FMUFileError(label, f"archive member {name!r} has a backslash or NUL in its path")
+    pure = PurePosixPath(name)
+    if pure.is_absolute() or (pure.parts and ":" in pure.parts[0]):
+        raise FMUFileError(label, f"archive member {name!r} has an absolute path")
+    if ".." in pure.parts:
+        raise FMUFileError(label, f"archive member {name!r} points outside the FMU's folder")
+    kind = stat.S_IFMT(info.external_attr >> 16) if info.create_system == 3 else 0
+    if kind and kind not in (stat.S_IFREG, stat.S_IFDIR):
+        kind = "a symbolic link" if kind == stat.S_IFLNK else "a special file"
+        raise FMUFileError(label, f"archive member {name!r} is {kind}")
+
+
+def extract_safely(path: str | Path, *, max_bytes: int = MAX_BYTES) -> Path:
+    """Unpack the FMU at ``path`` into a new temporary folder and return it.
+
+    The caller owns the folder (remove it with :func:`remove_folder`); on any
+    error here it is removed before the error propagates.
+    """
+    members = check_archive(path, max_bytes=max_bytes)
+    folder = Path(tempfile.mkdtemp(prefix="blocks-fmu-"))
+    try:
+        written = 0
+        with zipfile.ZipFile(path) as archive:
+            for info in members:
+                target = folder.joinpath(*PurePosixPath(info.filename).parts)
+                if info.is_dir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with archive.open(info) as src, open(target, "wb") as dst:
+                    while chunk := src.read(_CHUNK):
+                        written += len(chunk)
+                        if written > max_bytes:
+                            raise FMUFileError(str(path), f"unpacks to more than {max_bytes} bytes")
+                        dst.write(chunk)
+    except BaseException:
+        remove_folder(folder)
+        raise
+    return folder
+
+
+def remove_folder(folder: str | Path | None) -> None:
+    """Remove an unpacked FMU's folder; quietly does nothing if it is gone already."""
+    if folder is not None:
+        shutil.rmtree(folder, ignore_errors=True)

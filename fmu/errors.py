@@ -1,0 +1,60 @@
+"""Errors of the FMU package; each names the FMU file, and the FMI call where there is one.
+
+:class:`FMUFileError` is a diagram error (the FMU cannot be used: unsafe archive,
+invalid model description, missing binary, unknown variable); :class:`FMUError`
+is a simulation error (an FMI call failed during a run). Both reach the command
+line as a one-line message, without a traceback.
+"""
+
+from __future__ import annotations
+
+from blocks.errors import DiagramError, SimulationError
+
+#: Labels of the FMI status codes 0..5 (identical in FMI 2.0 and 3.0).
+STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+def status_label(status: int) -> str:
+    """``'Error (3)'`` for status 3; illegal codes are named as such."""
+    if 0 <= status < len(STATUS_LABELS):
+        return f"{STATUS_LABELS[status]} ({status})"
+    return f"illegal status code {status}"
+
+
+class FMUFileError(DiagramError):
+    """An FMU that cannot be used as given: archive, model description, binary or variables.
+
+    ``fmu`` is the path of the FMU file.
+    """
+
+    def __init__(self, fmu: str, message: str, *, block: str | None = None) -> None:
+        super().__init__(f"FMU {fmu}: {message}", block=block)
+        self.fmu = fmu
+
+
+class FMUError(SimulationError):
+    """An FMI call failed (bad status, NULL instance) while the FMU ran.
+
+    ``fmu`` is the FMU file, ``call`` the FMI function (``fmi2DoStep``),
+    ``status`` the status code returned (None for a NULL instance), and
+    ``log`` the FMU's last log messages.
+    """
+
+    def __init__(
+        self,
+        fmu: str,
+        call: str,
+        detail: str,
+        *,
+        status: int | None = None,
+        log: tuple[str, ...] = (),
+        time: float | None = None,
+    ) -> None:
+        text = f"FMU {fmu}: {call} {detail}"
+        if log:
+            text += "; the FMU logged: " + " | ".join(log)
+        super().__init__(text, time=time)
+        self.fmu = fmu
+        self.call = call
+        self.status = status
+        self.log = log

@@ -1,0 +1,53 @@
+"""Fixtures of the FMU tests: FMUs built from C sources with the system's gcc, from scratch."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import fmpy
+import pytest
+
+HERE = Path(__file__).parent
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+
+
+def build_lag_fmu(target: Path, model_description: str | None = None, binary: bool = True) -> Path:
+    """The hand-written first-order-lag FMU (``lag/``), compiled with gcc and zipped to ``target``.
+
+    ``model_description`` replaces the XML text (to break it); ``binary=False``
+    leaves the shared library out.
+    """
+    work = target.parent / (target.stem + "_build")
+    lib = work / "binaries" / "linux64" / "lag.so"
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-shared",
+            "-fPIC",
+            "-O2",
+            f"-I{FMI_HEADERS}",
+            "-o",
+            str(lib),
+            str(HERE / "lag" / "lag.c"),
+            "-lm",
+        ],
+        check=True,
+    )
+    text = model_description or (HERE / "lag" / "modelDescription.xml").read_text()
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", text)
+        if binary:
+            z.write(lib, "binaries/linux64/lag.so")
+        z.write(HERE / "lag" / "lag.c", "sources/lag.c")
+    shutil.rmtree(work)
+    return target
+
+
+@pytest.fixture(scope="session")
+def lag_fmu(tmp_path_factory) -> Path:
+    """Path of the hand-written lag FMU, built once per session."""
+    return build_lag_fmu(tmp_path_factory.mktemp("lag") / "lag.fmu")
