@@ -5,11 +5,15 @@ The library knows nothing of YAML.
 """
 
 from blocks.engine.recorder import Recorder
+from blocks.library.adaptive_controller import AdaptiveImpedanceController
+from blocks.library.arm.two_link_arm import TwoLinkArm
 from blocks.library.callable_block import DiscreteCallable, FunctionBlock
 from blocks.library.constant import Constant
 from blocks.library.delay import UnitDelay
 from blocks.library.gain import Gain
 from blocks.library.hold import ZeroOrderHold
+from blocks.library.impedance_filter import ImpedanceFilter
+from blocks.library.lambda_filter import LambdaFilter
 from blocks.library.lti import LTI
 from blocks.library.mux import Demux, Mux
 from blocks.library.registry import block_class, block_types, describe, register
@@ -18,16 +22,20 @@ from blocks.library.sine import Sine
 from blocks.library.step import Step
 from blocks.library.sum import Sum
 from blocks.library.time_function import TimeFunction
+from blocks.library.trajectory import Trajectory
 
 register("recorder")(Recorder)
 
 __all__ = [
     "LTI",
+    "AdaptiveImpedanceController",
     "Constant",
     "Demux",
     "DiscreteCallable",
     "FunctionBlock",
     "Gain",
+    "ImpedanceFilter",
+    "LambdaFilter",
     "Mux",
     "Recorder",
     "Saturation",
@@ -35,6 +43,8 @@ __all__ = [
     "Step",
     "Sum",
     "TimeFunction",
+    "Trajectory",
+    "TwoLinkArm",
     "UnitDelay",
     "ZeroOrderHold",
     "block_class",

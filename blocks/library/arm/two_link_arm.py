@@ -1,0 +1,218 @@
+"""The two-link arm of Figure 1 with its wall, as one physical block."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.backend import SCALAR, Backend
+from blocks.engine.block import Block, Port
+from blocks.engine.members import Members, coefficient, components, count_members
+from blocks.errors import ParameterError, SingularConfigurationError
+from blocks.library.arm.generated import plant_functions
+from blocks.library.registry import register
+
+#: Default X(0) of the paper, m, used when neither X0 nor q0 is given.
+PAPER_X0 = (0.5, 0.0)
+
+
+@register("two_link_arm")
+class TwoLinkArm(Block):
+    """A two-link arm in a vertical plane touching a wall at x1 = x1e.
+
+    M(q) q̈ + C(q, q̇) q̇ + G(q) = Jᵀ(q) (Fa + F), with point masses m1, m2 at
+    the distal ends of links l1, l2, gravity g along −x2, and the wall's force on
+    the end effector F1 = −(be ẋ1 + ke (x1 − x1e)) while x1 ≥ x1e (else 0),
+    F2 = 0. The equations are generated from :mod:`blocks.library.arm.symbolic`.
+
+    Input ``Fa`` (N): the actuator force referred to the end effector, τ = Jᵀ Fa,
+    held between hits. Outputs at each hit, from the state at that instant:
+    ``q`` (rad), ``qd`` (rad/s), ``x`` end-effector position (m), ``x_dot`` its
+    velocity (m/s), ``F`` the contact force on the end effector (N). No output
+    depends directly on ``Fa``. Between hits the state [q, q̇] is advanced over
+    ``dt`` by ``substeps`` classical RK4 steps with Fa held, the wall acting
+    continuously (the same integration as ``arm_advance`` of the C model).
+
+    Parameters
+    ----------
+    l1, l2
+        Link lengths, m.
+    m1, m2
+        Point masses at the elbow and at the end effector, kg.
+    g
+        Gravity, m/s², along −x2.
+    x1e
+        Wall position along x1, m.
+    ke
+        Wall stiffness, N/m.
+    be
+        Wall damping, N·s/m.
+    wall
+        Whether the wall is there (False: free motion only).
+    X0
+        Initial end-effector position, m; the joint angles follow by inverse
+        kinematics with the elbow angle q2 in (0, π). Default [0.5, 0] (the
+        paper's) when q0 is not given either.
+    q0
+        Initial joint angles, rad (instead of X0).
+    qd0
+        Initial joint velocities, rad/s.
+    dt
+        Sample period, s: outputs are taken and Fa is read every dt.
+    substeps
+        RK4 steps per sample period (the default keeps the end-effector
+        position within 1e-6 m of a tight continuous solve over Figure 1).
+    min_det
+        Smallest admissible |det J| = l1 l2 |sin q2|, m²; below it the run stops
+        with a SingularConfigurationError (the controller needs J⁻¹).
+    """
+
+    def __init__(
+        self,
+        l1: Any = 1.0,
+        l2: Any = 1.0,
+        m1: Any = 1.0,
+        m2: Any = 1.0,
+        g: Any = 9.81,
+        x1e: Any = 0.65,
+        ke: Any = 1000.0,
+        be: Any = 10.0,
+        wall: Any = True,
+        X0: Any = None,
+        q0: Any = None,
+        qd0: Any = (0.0, 0.0),
+        dt: float = 0.001,
+        substeps: int = 2,
+        min_det: float = 1e-3,
+    ) -> None:
+        self.l1, self.l2, self.m1, self.m2, self.g = l1, l2, m1, m2, g
+        self.x1e, self.ke, self.be, self.wall = x1e, ke, be, wall
+        self.X0, self.q0, self.qd0 = X0, q0, qd0
+        self.dt, self.substeps, self.min_det = dt, substeps, min_det
+        if not isinstance(substeps, int) or isinstance(substeps, bool) or substeps < 1:
+            raise ParameterError(
+                f"two_link_arm: substeps must be a positive integer, got {substeps!r}"
+            )
+        if not (float(min_det) >= 0.0):
+            raise ParameterError(f"two_link_arm: min_det must be >= 0, got {min_det!r}")
+        for name in ("l1", "l2", "m1", "m2"):
+            if np.any(_values(getattr(self, name)) <= 0):
+                raise ParameterError(f"two_link_arm: {name} must be positive")
+        if X0 is not None and q0 is not None:
+            raise ParameterError(
+                "two_link_arm: give the initial position X0 or the angles q0, not both"
+            )
+        self._params = {
+            name: coefficient(getattr(self, name))
+            for name in ("l1", "l2", "m1", "m2", "g", "x1e", "ke", "be")
+        }
+        self._params["wall"] = coefficient(
+            Members([float(bool(w)) for w in wall.values])
+            if isinstance(wall, Members)
+            else float(bool(wall))
+        )
+        angles = components(q0, 2) if q0 is not None else self._inverse_kinematics(X0 or PAPER_X0)
+        self._state0 = (*angles, *components(qd0, 2))
+        det = _values(self._params["l1"] * self._params["l2"] * np.sin(np.asarray(angles[1])))
+        if np.any(np.abs(det) < float(min_det)):
+            raise ParameterError(
+                f"two_link_arm: the initial configuration q = {angles} is singular "
+                f"(|det J| = {np.min(np.abs(det)):.3g} m² < min_det = {min_det})"
+            )
+        super().__init__(
+            inputs=[Port("Fa", 2, "N", "actuator force referred to the end effector")],
+            outputs=[
+                Port("q", 2, "rad", "joint angles"),
+                Port("qd", 2, "rad/s", "joint velocities"),
+                Port("x", 2, "m", "end-effector position"),
+                Port("x_dot", 2, "m/s", "end-effector velocity"),
+                Port("F", 2, "N", "contact force of the wall on the end effector"),
+            ],
+            feedthrough=False,
+            sample_time=dt,
+        )
+
+    @property
+    def members(self) -> int | None:
+        return count_members(
+            *(
+                getattr(self, n)
+                for n in ("l1", "l2", "m1", "m2", "g", "x1e", "ke", "be", "wall", "X0", "q0", "qd0")
+            )
+        )
+
+    def _inverse_kinematics(self, X0: Any) -> tuple[Any, Any]:
+        """q with x(q) = X0 and q2 in (0, π) (elbow up for X0 in front of the base)."""
+        x1, x2 = (np.asarray(c, dtype=float) for c in components(X0, 2))
+        l1, l2 = (np.asarray(self._params[n]) for n in ("l1", "l2"))
+        cos_q2 = (x1 * x1 + x2 * x2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        if np.any(np.abs(cos_q2) >= 1.0):
+            raise ParameterError(
+                f"two_link_arm: X0 = {X0} is out of reach of the arm, or on its boundary "
+                "(a singular configuration)"
+            )
+        q2 = np.arccos(cos_q2)
+        q1 = np.arctan2(x2, x1) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        return _component(q1), _component(q2)
+
+    def functions(self, backend: Backend = SCALAR):
+        """The generated kinematics and dynamics with this block's parameters."""
+        if backend.members is None:
+            return plant_functions(math.cos, math.sin, math.fabs, bool, **self._params)
+        return plant_functions(
+            backend.cos, backend.sin, backend.fabs, backend.any_true, **self._params
+        )
+
+    def initial_state(self) -> tuple:
+        return self._state0
+
+    def output(self, t, state, inputs):
+        return self.kernels(SCALAR)[0](t, state, inputs)
+
+    def update(self, t, state, inputs):
+        return self.kernels(SCALAR)[1](t, state, inputs)
+
+    def kernels(self, backend: Backend):
+        model = self.functions(backend)
+        outputs, advance = model.outputs, model.advance
+        h, substeps, min_det = float(self.dt), self.substeps, float(self.min_det)
+
+        def output(t, state, inputs):
+            q1, q2, qd1, qd2 = state
+            x1, x2, v1, v2, F1, F2 = outputs(q1, q2, qd1, qd2)
+            return ((q1, q2), (qd1, qd2), (x1, x2), (v1, v2), (F1, F2))
+
+        def update(t, state, inputs):
+            Fa1, Fa2 = inputs[0]
+            new = advance(*state, Fa1, Fa2, h, substeps, min_det)
+            if new is None:
+                raise SingularConfigurationError(
+                    f"the arm reached a singular configuration (|det J| < {min_det} m²) "
+                    f"between t = {t:.6g} s and t = {t + h:.6g} s, starting from "
+                    f"q = ({_show(state[0])}, {_show(state[1])}) rad with Fa = "
+                    f"({_show(Fa1)}, {_show(Fa2)}) N; the arm is stretched out or folded"
+                )
+            return new
+
+        return output, update
+
+
+def _values(value: Any) -> np.ndarray:
+    return np.asarray(value.values if isinstance(value, Members) else value, dtype=float)
+
+
+def _component(value: np.ndarray) -> Any:
+    return float(value) if np.ndim(value) == 0 else np.ascontiguousarray(value)
+
+
+def _show(value: Any) -> str:
+    return (
+        f"{value:.4g}"
+        if isinstance(value, float)
+        else np.array2string(np.asarray(value), precision=4)
+    )
+
+
+__all__ = ["PAPER_X0", "TwoLinkArm"]
