@@ -161,6 +161,38 @@ class LoopLinearization:
         }
 
 
+def run_state_at(
+    diagram: Diagram | Simulator,
+    *,
+    at: float | None = None,
+    state: RunState | None = None,
+    base_step: float | None = None,
+) -> tuple[Simulator, RunState]:
+    """The simulator of ``diagram`` and a copy of the run state to linearize around.
+
+    Exactly one of ``at`` (s: the run is advanced from its initial state to the
+    nearest tick) and ``state`` (an operating point of this diagram) is given.
+    """
+    sim = diagram if isinstance(diagram, Simulator) else Simulator(diagram, base_step=base_step)
+    if sim.members is not None:
+        raise SimulationError("linearization needs a single run; the diagram carries members")
+    if (at is None) == (state is None):
+        raise SimulationError("give exactly one of at= (a time of the run) or state=")
+    if state is None:
+        if not (at >= 0) or not math.isfinite(at):
+            raise SimulationError(f"the time to linearize at must be >= 0 s, got {at!r}")
+        state = sim.initial_state()
+        sim.advance(state, round(at / sim.base_step))
+    start = copy_state(state)
+    startup = len(sim.plan.startup)
+    if start.k < startup:
+        raise SimulationError(
+            f"t = {start.k * sim.base_step:g} s is before every block has started "
+            f"(offsets end at t = {startup * sim.base_step:g} s); linearize later"
+        )
+    return sim, start
+
+
 def linearize_loop(
     diagram: Diagram | Simulator,
     *,
@@ -176,24 +208,7 @@ def linearize_loop(
     :meth:`StateLayout.unflatten`) is given. A run that fails on the way raises
     its :class:`SimulationError`.
     """
-    sim = diagram if isinstance(diagram, Simulator) else Simulator(diagram, base_step=base_step)
-    if sim.members is not None:
-        raise SimulationError("linearization needs a single run; the diagram carries members")
-    if (at is None) == (state is None):
-        raise SimulationError("give exactly one of at= (a time of the run) or state=")
-    if state is None:
-        if not (at >= 0) or not math.isfinite(at):
-            raise SimulationError(f"the time to linearize at must be >= 0 s, got {at!r}")
-        k = round(at / sim.base_step)
-        state = sim.initial_state()
-        sim.advance(state, k)
-    start = copy_state(state)
-    startup = len(sim.plan.startup)
-    if start.k < startup:
-        raise SimulationError(
-            f"t = {start.k * sim.base_step:g} s is before every block has started "
-            f"(offsets end at t = {startup * sim.base_step:g} s); linearize later"
-        )
+    sim, start = run_state_at(diagram, at=at, state=state, base_step=base_step)
     window = sim.plan.hyperperiod
     layout = layout_for(sim, start.k)
     x0 = layout.flatten(start)

@@ -1,0 +1,236 @@
+"""Transfers between named signals of the linearized sampled loop, and loop transfers.
+
+Two questions about a diagram around a point of its run, answered by the
+Jacobian of the window map (see :mod:`blocks.analysis.linearize`) extended by
+an input and an output:
+
+:func:`signal_transfer`
+    from an additive disturbance on one signal to another signal: the signal
+    ``from_signal`` is computed by its block, then u is added to it before
+    anything reads it; ``to_signal`` is read at the first tick of the window.
+:func:`loop_transfer`
+    the loop broken at a signal (an *analysis point*): what the block computes
+    is measured (y), and what the rest of the diagram reads is replaced by u.
+    The open loop G maps u to y; the loop transfer is L = −G, the
+    negative-feedback convention of ``control.stability_margins`` and
+    ``control.nyquist_plot``: closing u = y gives back the closed loop, whose
+    poles are the zeros of det(I + L).
+
+Both return a discrete python-control StateSpace with dt = window length. The
+input enters at every hit of its block within the window (held in between, as
+the block's own output would be), so the window must start at a hit of that
+block. A signal is ``block.port`` (the whole port) or ``block.port[i]`` (one
+component).
+
+The window is run by a copy of the simulator's tick loop that can touch a
+value slot after its block computed it; the tests check that without a touch
+it reproduces :meth:`Simulator.advance` exactly.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from blocks.analysis.linearize import RELATIVE_STEP, run_state_at
+from blocks.analysis.state_vector import StateLayout, layout_for
+from blocks.engine.diagram import Diagram
+from blocks.engine.simulator import RunState, Simulator
+from blocks.errors import DiagramError
+
+_SIGNAL = re.compile(r"^\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*(?:\[\s*(\d+)\s*\])?\s*$")
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named signal: the output port ``block.port``, or one component of it."""
+
+    block: str
+    port: str
+    slot: int
+    components: tuple[int, ...]
+
+    @property
+    def names(self) -> list[str]:
+        """One name per component, ``block_port[i]`` (python-control refuses dots)."""
+        return [f"{self.block}_{self.port}[{i}]" for i in self.components]
+
+
+def resolve_signal(sim: Simulator, text: str) -> Signal:
+    """The :class:`Signal` that ``text`` (``block.port`` or ``block.port[i]``) names."""
+    match = _SIGNAL.match(text)
+    if not match:
+        raise DiagramError(f"{text!r} is not a signal: write block.port or block.port[i]")
+    block_name, port_name, index = match.groups()
+    block = sim.diagram.block(block_name)
+    port = block.output_port(port_name)
+    slot = sim.plan.slot_of(f"{block_name}.{port_name}")
+    if index is None:
+        comps = tuple(range(port.width))
+    else:
+        if int(index) >= port.width:
+            raise DiagramError(
+                f"{text!r}: port {block_name}.{port_name} has width {port.width}",
+                block=block_name,
+                port=port_name,
+            )
+        comps = (int(index),)
+    return Signal(block_name, port_name, slot, comps)
+
+
+def run_window(
+    sim: Simulator,
+    state: RunState,
+    k_end: int,
+    touch: Callable[[int, int, list], None] | None = None,
+) -> None:
+    """Advance ``state`` in place to ``k_end`` like :meth:`Simulator.advance`.
+
+    ``touch(k, block_index, values)`` is called right after a block computed
+    its outputs at tick ``k``; it may read and change the value list.
+    """
+    plan = sim.plan
+    values, states = state.values, state.states
+    dt = plan.base_step
+    for k in range(state.k, k_end):
+        tick = plan.plan_at(k)
+        t = k * dt
+        for index, output, get, lo, hi in tick.outputs:
+            values[lo:hi] = output(t, states[index], get(values))
+            if touch is not None:
+                touch(k, index, values)
+        for index, update, get in tick.updates:
+            states[index] = update(t, states[index], get(values))
+    state.k = k_end
+
+
+def signal_transfer(
+    diagram: Diagram | Simulator,
+    from_signal: str,
+    to_signal: str,
+    *,
+    at: float | None = None,
+    state: RunState | None = None,
+) -> control.StateSpace:
+    """The linearized transfer from an additive disturbance on ``from_signal`` to ``to_signal``."""
+    sim, start = run_state_at(diagram, at=at, state=state)
+    source = resolve_signal(sim, from_signal)
+    target = resolve_signal(sim, to_signal)
+    return _io_system(sim, start, source, target, replace=False)
+
+
+def loop_transfer(
+    diagram: Diagram | Simulator,
+    signal: str,
+    *,
+    at: float | None = None,
+    state: RunState | None = None,
+) -> control.StateSpace:
+    """The loop transfer L = −G of the loop broken at ``signal`` (see the module docstring)."""
+    sim, start = run_state_at(diagram, at=at, state=state)
+    point = resolve_signal(sim, signal)
+    open_loop = _io_system(sim, start, point, point, replace=True)
+    loop = control.ss(
+        open_loop.A,
+        open_loop.B,
+        -np.asarray(open_loop.C),
+        -np.asarray(open_loop.D),
+        open_loop.dt,
+        states=open_loop.state_labels,
+        inputs=open_loop.input_labels,
+        outputs=[f"{n}_return" for n in point.names],
+        name=f"L_{point.block}_{point.port}",
+    )
+    return loop
+
+
+def _io_system(
+    sim: Simulator, start: RunState, source: Signal, target: Signal, *, replace: bool
+) -> control.StateSpace:
+    window = sim.plan.hyperperiod
+    k0 = start.k
+    block_index = sim.plan.slots[source.block].index
+    if block_index not in {row[0] for row in sim.plan.plan_at(k0).outputs}:
+        raise DiagramError(
+            f"block {source.block!r} does not hit at t = {k0 * sim.base_step:g} s; "
+            "choose a time at one of its samples",
+            block=source.block,
+        )
+    layout: StateLayout = layout_for(sim, k0)
+    x0 = layout.flatten(start)
+    n, m = x0.size, len(source.components)
+
+    def window_map(
+        x: np.ndarray, u: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        run = layout.unflatten(x, start)
+        seen: dict[str, np.ndarray] = {}
+
+        def touch(k: int, index: int, values: list) -> None:
+            if index == block_index:
+                comps = list(values[source.slot])
+                if k == k0:
+                    seen["computed"] = np.array([comps[i] for i in source.components])
+                if u is not None:
+                    for j, i in enumerate(source.components):
+                        comps[i] = u[j] if replace else comps[i] + u[j]
+                    values[source.slot] = tuple(comps)
+
+        def measure(k: int, index: int, values: list) -> None:
+            touch(k, index, values)
+            if k == k0:
+                seen["target"] = np.array([values[target.slot][i] for i in target.components])
+
+        run_window(sim, run, k0 + window, measure)
+        y = seen["computed"] if replace and target == source else seen["target"]
+        return layout.flatten(run), y, seen["computed"]
+
+    _, y_nominal, computed = window_map(x0, None)
+    u0 = computed.copy() if replace else np.zeros(m)
+    # Zero-state columns first, then the input columns: central differences in both.
+    A = np.zeros((n, n))
+    C = np.zeros((y_nominal.size, n))
+    B = np.zeros((n, m))
+    D = np.zeros((y_nominal.size, m))
+    for i in range(n + m):
+        h = RELATIVE_STEP * max(1.0, abs(x0[i] if i < n else u0[i - n]))
+        xp, xm, up, um = x0.copy(), x0.copy(), u0.copy(), u0.copy()
+        if i < n:
+            xp[i] += h
+            xm[i] -= h
+            width = xp[i] - xm[i]
+        else:
+            up[i - n] += h
+            um[i - n] -= h
+            width = up[i - n] - um[i - n]
+        fp, yp, _ = window_map(xp, up)
+        fm, ym, _ = window_map(xm, um)
+        if i < n:
+            A[:, i] = (fp - fm) / width
+            C[:, i] = (yp - ym) / width
+        else:
+            B[:, i - n] = (fp - fm) / width
+            D[:, i - n] = (yp - ym) / width
+    return control.ss(
+        A,
+        B,
+        C,
+        D,
+        window * sim.base_step,
+        states=layout.names,
+        inputs=[f"{name}_in" for name in source.names],
+        outputs=target.names if not (replace and target == source) else source.names,
+        name=f"{source.block}_{source.port}_to_{target.block}_{target.port}",
+    )
+
+
+def closed_loop_matrix(open_loop: control.StateSpace) -> np.ndarray:
+    """A of the loop closed by u = y around an open loop G (from :func:`loop_transfer`: −L)."""
+    A, B, C, D = (
+        np.asarray(x, dtype=float) for x in (open_loop.A, open_loop.B, open_loop.C, open_loop.D)
+    )
+    return A + B @ np.linalg.solve(np.eye(D.shape[0]) - D, C)
