@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import operator
+import types
 from collections.abc import Mapping
 from typing import Any
 
@@ -28,12 +29,21 @@ from blocks.expressions.nodes import (
 )
 from blocks.expressions.parse import ExpressionError
 
+
+def _power(a: Any, b: Any) -> Any:
+    # Objects with their own arithmetic (a python-control transfer function) take whole
+    # exponents as ints; literals are floats here.
+    if isinstance(b, float) and b.is_integer() and not isinstance(a, (float, int, np.ndarray)):
+        return a ** int(b)
+    return a**b
+
+
 BINARY = {
     "+": operator.add,
     "-": operator.sub,
     "*": operator.mul,
     "/": operator.truediv,
-    "**": operator.pow,
+    "**": _power,
     "%": operator.mod,
     "//": operator.floordiv,
 }
@@ -90,6 +100,20 @@ def evaluate(node: Node, env: Mapping[str, Any], text: str) -> Any:
         raise ExpressionError(f"cannot evaluate {text!r}: {reason}", text=text) from exc
 
 
+#: Things a name may not stand for in an expression (strings, code, containers of names).
+_NOT_VALUES = (
+    str,
+    bytes,
+    dict,
+    type(None),
+    type,
+    types.FunctionType,
+    types.BuiltinFunctionType,
+    types.MethodType,
+    types.ModuleType,
+)
+
+
 class _Evaluator:
     def __init__(self, env: Mapping[str, Any], text: str) -> None:
         self.env = env
@@ -143,6 +167,8 @@ class _Evaluator:
             return np.asarray(value, dtype=float)
         if isinstance(value, (float, np.ndarray, np.floating, np.integer)):
             return value
+        if not isinstance(value, _NOT_VALUES):
+            return value  # an object with its own arithmetic, e.g. control.tf("s")
         raise ExpressionError(
             f"name {name!r} in {self.text!r} is a {type(value).__name__}, not a number",
             text=self.text,

@@ -1,0 +1,117 @@
+"""The ``blocks`` section: each entry becomes an instance of its registered block type.
+
+The registry (:func:`blocks.library.registry.describe`) gives each type's
+constructor parameters with their annotations; unknown keys, missing required
+parameters and values the constructor refuses are reported at their lines.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from typing import Any
+
+from blocks.diagram_file.annotations import parse_annotation
+from blocks.diagram_file.problems import Problems
+from blocks.diagram_file.values import Reader, ValueProblem
+from blocks.engine.block import Block
+from blocks.engine.diagram import Diagram
+from blocks.errors import BlocksError, DiagramError, SampleTimeError
+from blocks.library.registry import block_types, describe
+
+
+def build_blocks(
+    blocks: dict[str, Any], reader: Reader, diagram: Diagram, problems: Problems
+) -> None:
+    """Add every block that can be built to ``diagram``; record the others' mistakes."""
+    known_types = list(block_types())
+    for name, spec in blocks.items():
+        block = _build_one(name, spec, reader, problems, known_types)
+        if block is not None:
+            try:
+                diagram.add(name, block)
+            except DiagramError as exc:
+                problems.add(exc.message, ("blocks", name), key=True, block=name)
+
+
+def _build_one(
+    name: str, spec: dict[str, Any], reader: Reader, problems: Problems, known_types: list[str]
+) -> Block | None:
+    type_name = spec["type"]
+    if type_name not in known_types:
+        close = difflib.get_close_matches(type_name, known_types, n=3)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        problems.add(
+            f"block {name!r}: unknown block type {type_name!r}{hint} (see `blocks list`)",
+            ("blocks", name, "type"),
+            block=name,
+        )
+        return None
+    info = describe(type_name)
+    params = {p.name: p for p in info.parameters}
+    ok = True
+    kwargs: dict[str, Any] = {}
+    for key, raw in spec.items():
+        if key == "type":
+            continue
+        if key not in params:
+            close = difflib.get_close_matches(key, list(params), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            listing = ", ".join(params) or "(none)"
+            problems.add(
+                f"block {name!r}: {type_name} has no parameter {key!r}{hint} "
+                f"(its parameters: {listing})",
+                ("blocks", name, key),
+                key=True,
+                block=name,
+            )
+            ok = False
+            continue
+        try:
+            kwargs[key] = reader.read(
+                raw, parse_annotation(params[key].annotation), ("blocks", name, key)
+            )
+        except ValueProblem as exc:
+            problems.add(
+                exc.message and f"block {name!r} parameter {key!r}: {exc.message}",
+                exc.path,
+                block=name,
+            )
+            ok = False
+    missing = [p for p in params.values() if p.required and p.name not in spec]
+    for p in missing:
+        doc = f" ({p.doc})" if p.doc else ""
+        problems.add(
+            f"block {name!r}: {type_name} needs the parameter {p.name!r}{doc}",
+            ("blocks", name),
+            key=True,
+            block=name,
+        )
+        ok = False
+    if not ok:
+        return None
+    try:
+        return info.cls(**kwargs)
+    except BlocksError as exc:
+        message = getattr(exc, "message", str(exc))
+        where = _parameter_named(message, kwargs)
+        if where is None and isinstance(exc, SampleTimeError) and "dt" in kwargs:
+            where = "dt"
+        path = ("blocks", name, where) if where else ("blocks", name)
+        problems.add(f"block {name!r}: {message}", path, key=where is None, block=name)
+    except Exception as exc:  # the constructor refused a value in its own way
+        where = _parameter_named(str(exc), kwargs)
+        path = ("blocks", name, where) if where else ("blocks", name)
+        problems.add(
+            f"block {name!r} ({type_name}) cannot be built: {type(exc).__name__}: {exc}",
+            path,
+            key=where is None,
+            block=name,
+        )
+    return None
+
+
+def _parameter_named(message: str, kwargs: dict[str, Any]) -> str | None:
+    """The one given parameter that an error message names, if exactly one is named."""
+    named = [k for k in kwargs if re.search(rf"(?<![\w.]){re.escape(k)}(?![\w(])", message)]
+    return named[0] if len(named) == 1 else None

@@ -1,0 +1,192 @@
+"""Loading a diagram file: text -> checked :class:`~blocks.engine.diagram.Diagram` and run settings.
+
+The stages, each reporting all the mistakes it finds before the next starts:
+YAML syntax; the schema (unknown keys, wrong shapes); parameters, base step,
+duration; blocks (types, parameters, constructors); connections and records;
+unconnected inputs, algebraic loops and sample times; plots.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from blocks.diagram_file.build_blocks import build_blocks
+from blocks.diagram_file.locate import Mark, read_source
+from blocks.diagram_file.parameters import apply_overrides, evaluate_parameters
+from blocks.diagram_file.plots import plotted_signals, resolve_plots
+from blocks.diagram_file.problems import DiagramFileError, Problems
+from blocks.diagram_file.schema import schema_errors
+from blocks.diagram_file.values import Reader, ValueProblem
+from blocks.diagram_file.wiring import (
+    check_schedule,
+    check_unconnected,
+    connect_all,
+    record_all,
+)
+from blocks.engine.diagram import Diagram
+from blocks.errors import DiagramError
+
+
+@dataclass
+class DiagramFile:
+    """A loaded diagram file: the diagram and how the file says to run and show it.
+
+    ``base_step`` and ``duration`` are in seconds (``base_step`` None: the
+    engine's default); ``plots`` is the resolved plot spec saved with results;
+    ``locations`` gives each block's ``FILE:LINE:COLUMN``.
+    """
+
+    diagram: Diagram
+    path: str
+    base_step: float | None
+    duration: float | None
+    parameters: dict[str, Any]
+    plots: list[dict[str, Any]]
+    recorded: list[str]
+    locations: dict[str, str] = field(default_factory=dict)
+    imported: list[str] = field(default_factory=list)
+    overrides: dict[str, str] = field(default_factory=dict)
+
+    def metadata(self) -> dict[str, Any]:
+        """What a run's metadata.json should say about the file (JSON-ready)."""
+        return {
+            "diagram_file": self.path,
+            "parameters": _jsonable(self.parameters),
+            "overrides": dict(self.overrides),
+            "plots": self.plots,
+        }
+
+
+def load_diagram(
+    path: str | os.PathLike[str],
+    *,
+    overrides: Mapping[str, str] | None = None,
+    duration: float | None = None,
+) -> DiagramFile:
+    """Load and check the diagram file at ``path``; DiagramFileError lists every mistake.
+
+    ``overrides`` maps ``NAME`` (a parameter) or ``block.param`` to a value
+    text, as ``--set NAME=VALUE`` does; ``duration`` (s) replaces the file's.
+    """
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DiagramError(f"cannot read the diagram file: {exc}", location=str(file)) from exc
+    return load_text(text, str(file), overrides=overrides, duration=duration, folder=file.parent)
+
+
+def load_text(
+    text: str,
+    filename: str = "<diagram>",
+    *,
+    overrides: Mapping[str, str] | None = None,
+    duration: float | None = None,
+    folder: Path | None = None,
+) -> DiagramFile:
+    """Load a diagram from YAML ``text``; ``filename`` names it in messages."""
+    source, errors = read_source(text, filename)
+    problems = Problems(source)
+    problems.extend(errors)
+    problems.extend(schema_errors(source))
+    problems.raise_if_any()
+    data: dict[str, Any] = source.data
+    overrides = dict(overrides or {})
+    apply_overrides(source, overrides, problems)
+    problems.raise_if_any()
+
+    reader = Reader(env={}, folder=folder)
+    parameters = evaluate_parameters(source, reader, problems)
+    base_step = _seconds(data, "base_step", reader, problems)
+    file_duration = _seconds(data, "duration", reader, problems)
+    if duration is not None and not (duration > 0 and math.isfinite(duration)):
+        problems.add(f"the duration must be positive, got {duration!r}", Mark("--duration", 0, 0))
+
+    diagram = Diagram(data.get("name", Path(filename).stem), data.get("description", ""))
+    blocks = data["blocks"]
+    build_blocks(blocks, reader, diagram, problems)
+    declared = set(blocks)
+    connect_all(data.get("connections", []), diagram, declared, problems)
+
+    record = data.get("record", [])
+    record_signals = record["signals"] if isinstance(record, dict) else record
+    record_path = ("record", "signals") if isinstance(record, dict) else ("record",)
+    period = (
+        _seconds(record, "dt", reader, problems, ("record",)) if isinstance(record, dict) else None
+    )
+    plots = data.get("plots", [])
+    wanted = [(s, (*record_path, i)) for i, s in enumerate(record_signals)]
+    recorded = record_all(wanted + plotted_signals(plots), period, diagram, declared, problems)
+
+    built_all = len(diagram.blocks) - ("recorder" in diagram.blocks and bool(recorded)) == len(
+        blocks
+    )
+    if not problems and built_all:
+        check_unconnected(diagram, problems)
+    if not problems:
+        base_step = check_schedule(diagram, base_step, problems, blocks) or base_step
+
+    widths = {
+        s: diagram.blocks[s.split(".")[0]].output_port(s.split(".")[1]).width
+        for s in recorded
+        if s.split(".")[0] in diagram.blocks
+    }
+    resolved = resolve_plots(plots, widths, reader, problems)
+    problems.raise_if_any()
+    return DiagramFile(
+        diagram=diagram,
+        path=filename,
+        base_step=base_step if "base_step" in data else None,
+        duration=duration if duration is not None else file_duration,
+        parameters=parameters,
+        plots=resolved,
+        recorded=recorded,
+        locations={name: str(source.key_at(("blocks", name))) for name in blocks},
+        imported=list(reader.imported),
+        overrides=overrides,
+    )
+
+
+def _seconds(
+    data: dict[str, Any], key: str, reader: Reader, problems: Problems, base: tuple = ()
+) -> float | None:
+    """A positive, finite time in seconds at ``key`` (None when absent or wrong)."""
+    if key not in data:
+        return None
+    path = (*base, key)
+    try:
+        value = reader.read(data[key], path=path)
+    except ValueProblem as exc:
+        problems.add(exc.message and f"{key}: {exc.message}", exc.path)
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.add(f"{key} must be a number of seconds, got {value!r}", path)
+        return None
+    if not (value > 0 and math.isfinite(value)):
+        problems.add(f"{key} must be positive and finite, got {value!r} s", path)
+        return None
+    return float(value)
+
+
+def _jsonable(value: Any) -> Any:
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return repr(value)
+
+
+__all__ = ["DiagramFile", "DiagramFileError", "load_diagram", "load_text"]

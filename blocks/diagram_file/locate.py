@@ -1,0 +1,155 @@
+"""Reading YAML text into plain values that remember where each key and value was written.
+
+The text is composed with PyYAML's safe loader (no Python tags, no code) and
+walked node by node, so that every mapping key and every value has a
+``FILE:LINE:COLUMN`` position for error messages. Duplicate keys, which the
+plain safe loader silently resolves to the last one, are errors here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from blocks.errors import DiagramError
+
+Path = tuple[Any, ...]
+
+#: Most YAML nodes a diagram file may expand to (aliases can multiply them).
+MAX_NODES = 200_000
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A position in a file: 1-based line and column."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        if self.line == 0:  # not in a file: a command-line option
+            return self.file
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+@dataclass
+class Source:
+    """A diagram file's values, with the position of every value and key by its path.
+
+    A path is the tuple of keys and list indices from the top, e.g.
+    ``("blocks", "arm", "ke")``.
+    """
+
+    file: str
+    data: Any
+    values: dict[Path, Mark] = field(default_factory=dict)
+    keys: dict[Path, Mark] = field(default_factory=dict)
+
+    def at(self, path: Path) -> Mark:
+        """The position of the value at ``path``, or of its closest written ancestor."""
+        path = tuple(path)
+        while path:
+            if path in self.values:
+                return self.values[path]
+            path = path[:-1]
+        return self.values.get((), Mark(self.file, 1, 1))
+
+    def key_at(self, path: Path) -> Mark:
+        """The position of the key that names ``path`` (its value's position if unknown)."""
+        path = tuple(path)
+        return self.keys.get(path) or self.at(path)
+
+
+def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
+    """The located values of ``text``, and the errors found (duplicate keys)."""
+    try:
+        loader = yaml.SafeLoader(text)
+        try:
+            root = loader.get_single_node()
+        finally:
+            loader.dispose()
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = Mark(file, mark.line + 1, mark.column + 1) if mark else Mark(file, 1, 1)
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise DiagramError(f"YAML syntax: {problem}", location=str(where)) from exc
+    except yaml.YAMLError as exc:
+        raise DiagramError(f"YAML: {exc}", location=f"{file}:1:1") from exc
+    source = Source(file, None)
+    errors: list[DiagramError] = []
+    if root is None:
+        return source, errors
+    walker = _Walker(source, loader, errors)
+    source.data = walker.value(root, ())
+    return source, errors
+
+
+class _Walker:
+    def __init__(self, source: Source, loader: yaml.SafeLoader, errors: list[DiagramError]):
+        self.source = source
+        self.loader = loader
+        self.errors = errors
+        self.count = 0
+
+    def mark(self, node: yaml.Node) -> Mark:
+        m = node.start_mark
+        return Mark(self.source.file, m.line + 1, m.column + 1)
+
+    def value(self, node: yaml.Node, path: Path) -> Any:
+        self.count += 1
+        if self.count > MAX_NODES:
+            raise DiagramError(
+                f"the file expands to more than {MAX_NODES} YAML nodes (aliases?)",
+                location=str(self.mark(node)),
+            )
+        self.source.values[path] = self.mark(node)
+        if isinstance(node, yaml.MappingNode):
+            return self.mapping(node, path)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.value(item, (*path, i)) for i, item in enumerate(node.value)]
+        try:
+            return self.loader.construct_object(node, deep=True)
+        except yaml.YAMLError as exc:
+            raise DiagramError(
+                f"YAML: {getattr(exc, 'problem', None) or exc}", location=str(self.mark(node))
+            ) from exc
+        except (ValueError, OverflowError) as exc:  # e.g. an impossible timestamp
+            raise DiagramError(
+                f"YAML: cannot read {node.value!r}: {exc}", location=str(self.mark(node))
+            ) from exc
+
+    def mapping(self, node: yaml.MappingNode, path: Path) -> dict:
+        result: dict = {}
+        if node.tag == "tag:yaml.org,2002:merge" or any(
+            k.tag == "tag:yaml.org,2002:merge" for k, _ in node.value
+        ):
+            raise DiagramError(
+                "YAML merge keys (<<) are not supported in diagram files",
+                location=str(self.mark(node)),
+            )
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                self.errors.append(
+                    DiagramError("a key must be a plain name", location=str(self.mark(key_node)))
+                )
+                continue
+            key = self.value(key_node, (*path, "\0key"))
+            if not isinstance(key, (str, int, float, bool)) or isinstance(key, bool):
+                key = str(key_node.value)
+            key = str(key) if not isinstance(key, str) else key
+            if key in result:
+                first = self.source.keys[(*path, key)]
+                self.errors.append(
+                    DiagramError(
+                        f"duplicate key {key!r} (first at line {first.line})",
+                        location=str(self.mark(key_node)),
+                    )
+                )
+                continue
+            self.source.keys[(*path, key)] = self.mark(key_node)
+            result[key] = self.value(value_node, (*path, key))
+        self.source.values.pop((*path, "\0key"), None)
+        return result

@@ -1,0 +1,98 @@
+"""The ``parameters`` section, and ``--set`` overrides of parameters and block parameters."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping
+from typing import Any
+
+import yaml
+
+from blocks.diagram_file.locate import Mark, Source
+from blocks.diagram_file.problems import Problems
+from blocks.diagram_file.values import Reader, ValueProblem
+from blocks.expressions import CONSTANTS
+
+
+def override_value(text: str) -> Any:
+    """A ``--set`` value: read as YAML (``5``, ``[1, 2]``, ``k * 2``), text if it is not."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def apply_overrides(source: Source, overrides: Mapping[str, str], problems: Problems) -> None:
+    """Put ``NAME=VALUE`` and ``block.param=VALUE`` overrides into the file's values."""
+    data = source.data
+    parameters = data.get("parameters") or {}
+    blocks = data.get("blocks") or {}
+    for name, text in overrides.items():
+        mark = Mark(f"--set {name}={text}", 0, 0)
+        value = override_value(text)
+        if "." in name:
+            block, _, param = name.partition(".")
+            if block not in blocks:
+                problems.add(f"no block called {block!r}{_close(block, blocks)}", mark)
+                continue
+            if param == "type" or not param.isidentifier():
+                problems.add(f"{param!r} cannot be set; give a parameter of block {block!r}", mark)
+                continue
+            path = ("blocks", block, param)
+            blocks[block][param] = value
+        else:
+            if name not in parameters:
+                problems.add(
+                    f"no parameter called {name!r}{_close(name, parameters)}; "
+                    "use block.param=VALUE for a block's parameter",
+                    mark,
+                )
+                continue
+            path = ("parameters", name)
+            parameters[name] = value
+        _relocate(source, path, value, mark)
+
+
+def _relocate(source: Source, path: tuple, value: Any, mark: Mark) -> None:
+    """Errors in an overridden value point at the command line option."""
+    for p in [p for p in source.values if p[: len(path)] == path]:
+        del source.values[p]
+    stack = [(path, value)]
+    while stack:
+        p, v = stack.pop()
+        source.values[p] = mark
+        if isinstance(v, list):
+            stack.extend(((*p, i), x) for i, x in enumerate(v))
+        elif isinstance(v, dict):
+            stack.extend(((*p, k), x) for k, x in v.items())
+
+
+def _close(name: str, known: Mapping[str, Any]) -> str:
+    close = difflib.get_close_matches(name, [str(k) for k in known], n=3)
+    return f"; did you mean {', '.join(close)}?" if close else ""
+
+
+def evaluate_parameters(source: Source, reader: Reader, problems: Problems) -> dict[str, Any]:
+    """The parameters in file order, each read with the earlier ones in scope."""
+    raw = source.data.get("parameters") or {}
+    values: dict[str, Any] = {}
+    for name, value in raw.items():
+        if name in CONSTANTS:
+            problems.add(
+                f"parameter {name!r} would hide the constant {name} (= {CONSTANTS[name]})",
+                ("parameters", name),
+                key=True,
+            )
+            reader.failed.add(name)
+            continue
+        try:
+            values[name] = reader.read(value, path=("parameters", name))
+        except ValueProblem as exc:
+            problems.add(
+                exc.message and f"parameter {name!r}: {exc.message}",
+                exc.path or ("parameters", name),
+            )
+            reader.failed.add(name)
+            continue
+        reader.env[name] = values[name]
+    return values

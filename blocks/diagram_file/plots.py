@@ -1,0 +1,121 @@
+"""The ``plots`` section, resolved to a plain spec that is saved with the results.
+
+The resolved spec has only numbers and strings (reference lines evaluated,
+signals split into name and component), so that ``blocks plot RESULTS`` can
+redraw the figures from ``metadata.json`` without the diagram file::
+
+    {"title": ..., "file": ..., "axes": [{"title", "signals": [{"name", "component",
+     "label"}], "x": {...} | None, "xlabel", "ylabel", "hlines": [{"value", "label"}]}]}
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from blocks.diagram_file.problems import Problems
+from blocks.diagram_file.values import Reader, ValueProblem
+
+_SIGNAL = re.compile(r"^\s*([A-Za-z]\w*\.\w+)(?:\[(\d+)\])?\s*$")
+_AXES_KEYS = ("title", "signals", "x", "labels", "xlabel", "ylabel", "hlines")
+
+
+def plotted_signals(plots: list[dict[str, Any]]) -> list[tuple[str, tuple]]:
+    """Every ``block.port`` a plot draws, with its path in the file (they are recorded)."""
+    found = []
+    for i, plot in enumerate(plots):
+        for _j, axes, base in _axes_of(plot, ("plots", i)):
+            for k, text in enumerate(axes.get("signals", [])):
+                found.append((_split(text)[0], (*base, "signals", k)))
+            if "x" in axes:
+                found.append((_split(axes["x"])[0], (*base, "x")))
+    return found
+
+
+def _axes_of(plot: dict[str, Any], path: tuple) -> list[tuple[int, dict[str, Any], tuple]]:
+    if "axes" in plot:
+        return [(j, a, (*path, "axes", j)) for j, a in enumerate(plot["axes"])]
+    return [(0, {k: v for k, v in plot.items() if k in _AXES_KEYS and k != "title"}, path)]
+
+
+def _split(text: str) -> tuple[str, int | None]:
+    match = _SIGNAL.match(text)
+    if match is None:  # the schema has refused it already
+        return text.strip(), None
+    index = match.group(2)
+    return match.group(1), int(index) if index is not None else None
+
+
+def resolve_plots(
+    plots: list[dict[str, Any]],
+    widths: dict[str, int],
+    reader: Reader,
+    problems: Problems,
+) -> list[dict[str, Any]]:
+    """The plain spec of each plot; ``widths`` gives the recorded signals' widths."""
+    resolved = []
+    used_files: set[str] = set()
+    for i, plot in enumerate(plots):
+        title = plot.get("title", f"Plot {i + 1}")
+        file = plot.get("file") or _file_name(title, i)
+        if file in used_files:
+            problems.add(f"two plots write {file}.png; give one a `file`", ("plots", i))
+        used_files.add(file)
+        axes = []
+        for _j, spec, base in _axes_of(plot, ("plots", i)):
+            axes.append(_resolve_axes(spec, base, widths, reader, problems))
+        resolved.append({"title": title, "file": file, "axes": axes})
+    return resolved
+
+
+def _resolve_axes(
+    spec: dict[str, Any], base: tuple, widths: dict[str, int], reader: Reader, problems: Problems
+) -> dict[str, Any]:
+    signals = []
+    labels = spec.get("labels")
+    for k, text in enumerate(spec.get("signals", [])):
+        signals.append(_signal(text, (*base, "signals", k), widths, problems))
+    if labels is not None:
+        if len(labels) != len(signals):
+            problems.add(f"{len(labels)} labels for {len(signals)} signals", (*base, "labels"))
+        else:
+            for s, label in zip(signals, labels, strict=True):
+                s["label"] = label
+    x = _signal(spec["x"], (*base, "x"), widths, problems) if "x" in spec else None
+    hlines = []
+    for k, line in enumerate(spec.get("hlines", [])):
+        value, label = (
+            (line.get("value"), line.get("label", "")) if isinstance(line, dict) else (line, "")
+        )
+        try:
+            number = reader.read(value, path=(*base, "hlines", k))
+            hlines.append({"value": float(number), "label": label})
+        except ValueProblem as exc:
+            problems.add(exc.message and f"reference line: {exc.message}", exc.path)
+        except (TypeError, ValueError):
+            problems.add("a reference line is one number", (*base, "hlines", k))
+    return {
+        "title": spec.get("title", ""),
+        "signals": signals,
+        "x": x,
+        "xlabel": spec.get("xlabel", ""),
+        "ylabel": spec.get("ylabel", ""),
+        "hlines": hlines,
+    }
+
+
+def _signal(text: str, path: tuple, widths: dict[str, int], problems: Problems) -> dict[str, Any]:
+    name, component = _split(text)
+    width = widths.get(name)
+    if width is not None and component is not None and component >= width:
+        problems.add(
+            f"{name} has width {width}: component [{component}] does not exist "
+            f"(components are 0 to {width - 1})",
+            path,
+        )
+    return {"name": name, "component": component, "label": ""}
+
+
+def _file_name(title: str, index: int) -> str:
+    slug = re.sub(r"[^A-Za-z0-9]+", "_", title).strip("_").lower()
+    return slug or f"plot_{index + 1}"

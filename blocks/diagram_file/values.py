@@ -1,0 +1,168 @@
+"""Turning a YAML value into the Python value a block constructor receives.
+
+Rules (docs/yaml-reference.md, "Values"):
+
+* numbers and booleans are taken as they are; a list is a vector, a list of
+  lists a matrix (scalars are passed as they are: the library blocks broadcast
+  a scalar where they expect a matrix, ``K: 25`` is 25·I);
+* a string is an expression over the diagram's parameters, unless the
+  parameter is annotated ``str`` (then it is text, e.g. ``signs: "+-"``);
+* for a parameter annotated ``Callable``, a string ``package.module:function``
+  imports that function (the one way a diagram runs user code), and any other
+  string is an expression of ``t``;
+* ``{tf: ...}``, ``{ss: ...}``, ``{zpk: ...}`` are LTI systems
+  (:mod:`blocks.diagram_file.lti_literals`); ``{members: [...]}`` gives one
+  value per member of a members run.
+"""
+
+from __future__ import annotations
+
+import importlib
+import re
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+from typing import Any
+
+from blocks.diagram_file.annotations import (
+    ANY,
+    Annotations,
+    element_annotation,
+    value_annotation,
+    wants_callable,
+    wants_integer_only,
+    wants_literal_string,
+)
+from blocks.diagram_file.lti_literals import build_system, is_lti_literal
+from blocks.engine.members import Members
+from blocks.errors import BlocksError, DiagramError
+from blocks.expressions import ExpressionError, parse_expression
+
+Path = tuple[Any, ...]
+
+CODE_REFERENCE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+
+
+class ValueProblem(Exception):
+    """A value that cannot be read, at ``path`` (relative to where reading started)."""
+
+    def __init__(self, message: str, path: Path = ()) -> None:
+        super().__init__(message)
+        self.message = message
+        self.path = path
+
+
+@dataclass
+class Reader:
+    """Reads values with the parameters ``env`` in scope; imports relative to ``folder``."""
+
+    env: dict[str, Any]
+    folder: FilePath | None = None
+    imported: list[str] = field(default_factory=list)
+    #: Parameters that failed to evaluate: expressions using them fail quietly (no cascade).
+    failed: set[str] = field(default_factory=set)
+
+    def read(self, raw: Any, annotation: Annotations = ANY, path: Path = ()) -> Any:
+        """The constructor value of YAML value ``raw``; ValueProblem with the failing path."""
+        if raw is None or isinstance(raw, bool):
+            return raw
+        if isinstance(raw, (int, float)):
+            return self.number(raw, annotation, path)
+        if isinstance(raw, str):
+            return self.string(raw, annotation, path)
+        if isinstance(raw, list):
+            inner = element_annotation(annotation)
+            return [self.read(v, inner, (*path, i)) for i, v in enumerate(raw)]
+        if isinstance(raw, Mapping):
+            return self.mapping(raw, annotation, path)
+        raise ValueProblem(f"cannot use a {type(raw).__name__} here (dates are not values)", path)
+
+    def number(self, value: float, annotation: Annotations, path: Path) -> Any:
+        if wants_integer_only(annotation) and isinstance(value, float):
+            if not value.is_integer():
+                raise ValueProblem(f"must be a whole number, got {value!r}", path)
+            return int(value)
+        return value
+
+    def string(self, text: str, annotation: Annotations, path: Path) -> Any:
+        if wants_callable(annotation):
+            if CODE_REFERENCE.match(text.strip()):
+                return self.import_code(text.strip(), path)
+            return self.function_of_time(text, path)
+        if wants_literal_string(annotation):
+            return text
+        value = self.expression(text, {}, path)
+        return self.number(value, annotation, path) if isinstance(value, float) else value
+
+    def expression(self, text: str, extra: dict[str, Any], path: Path) -> Any:
+        try:
+            expression = parse_expression(text)
+            if expression.names & self.failed:
+                raise ValueProblem("", path)  # already reported where the parameter is defined
+            return expression.evaluate(self.env | extra)
+        except ExpressionError as exc:
+            raise ValueProblem(exc.message, path) from exc
+
+    def mapping(self, raw: Mapping, annotation: Annotations, path: Path) -> Any:
+        if is_lti_literal(raw):
+            try:
+                return build_system(
+                    raw,
+                    lambda v, p: self.read(v, ANY, (*path, *p)),
+                    lambda text, extra, p: self.expression(text, extra, (*path, *p)),
+                )
+            except DiagramError as exc:
+                raise ValueProblem(exc.message, path) from exc
+        if set(raw) == {"members"}:
+            values = raw["members"]
+            if not isinstance(values, list) or not values:
+                raise ValueProblem("members: give a non-empty list of values", (*path, "members"))
+            return Members(
+                [self.read(v, annotation, (*path, "members", i)) for i, v in enumerate(values)]
+            )
+        inner = value_annotation(annotation)
+        return {str(k): self.read(v, inner, (*path, k)) for k, v in raw.items()}
+
+    def function_of_time(self, text: str, path: Path) -> Any:
+        try:
+            expression = parse_expression(text)
+            constants = {k: v for k, v in self.env.items() if isinstance(v, (int, float))}
+            return expression.compile(["t"], constants)
+        except ExpressionError as exc:
+            raise ValueProblem(
+                f"{exc.message} (a function here is an expression of t, or a "
+                "reference package.module:function to Python code)",
+                path,
+            ) from exc
+
+    def import_code(self, reference: str, path: Path) -> Any:
+        """The object ``module:qualified.name``, importing the module (user code runs here)."""
+        module_name, _, qualname = reference.partition(":")
+        added = False
+        if self.folder is not None and str(self.folder) not in sys.path:
+            sys.path.insert(0, str(self.folder))
+            added = True
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ValueProblem(f"cannot import module {module_name!r}: {exc}", path) from exc
+        except BlocksError:
+            raise
+        except Exception as exc:  # the user's module raised while it was imported
+            raise ValueProblem(
+                f"importing module {module_name!r} failed: {type(exc).__name__}: {exc}", path
+            ) from exc
+        finally:
+            if added:
+                sys.path.remove(str(self.folder))
+        obj: Any = module
+        for part in qualname.split("."):
+            try:
+                obj = getattr(obj, part)
+            except AttributeError:
+                raise ValueProblem(f"module {module_name!r} has no {qualname!r}", path) from None
+        if not callable(obj):
+            raise ValueProblem(f"{reference} is not callable", path)
+        self.imported.append(reference)
+        return obj
