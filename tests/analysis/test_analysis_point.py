@@ -75,3 +75,19 @@ def test_unknown_signal_is_refused():
         loop_transfer(loop(), "nothere.y", at=0.1)
     with pytest.raises(DiagramError, match="width 1"):
         loop_transfer(loop(), "kp.y[3]", at=0.1)
+
+
+def test_crossings_agree_with_python_control_on_a_plain_loop():
+    import control
+
+    from blocks.analysis.loop_report import crossings
+
+    L = loop_transfer(loop(kp=2.0), "kp.y", at=0.2)
+    found = crossings(L)
+    gm, pm, _, w_pc, w_gc, _ = control.stability_margins(L)
+    assert found.unstable_open_loop == 0
+    assert len(found.gain_crossovers) == 1 and len(found.phase_crossovers) == 1
+    assert found.gain_crossovers[0][0] == pytest.approx(w_gc, rel=1e-3)
+    assert found.gain_crossovers[0][1] == pytest.approx(pm, abs=0.05)
+    assert found.phase_crossovers[0][0] == pytest.approx(w_pc, rel=1e-3)
+    assert found.phase_crossovers[0][1] == pytest.approx(20 * np.log10(gm), abs=0.01)

@@ -1,0 +1,146 @@
+"""``blocks analyze``: linear analysis of a diagram file from the command line.
+
+    blocks analyze DIAGRAM [BLOCK ...]            LTI blocks: poles, zeros, DC gain, ωn, ζ
+    blocks analyze DIAGRAM --closed-loop --at T   the sampled loop's poles at t = T s
+    blocks analyze DIAGRAM --closed-loop --at T --loop-at SIGNAL
+                                                  ... and the loop transfer broken at SIGNAL
+
+Without BLOCK every LTI block of the diagram is analysed. Tables go to
+standard output (``--json``: one JSON document instead); figures are written
+as PNG into ``--out`` (default ``DIAGRAM-analysis/`` next to the working
+directory; ``--no-plots`` writes none). Exit codes: 0 done, 1 the run failed
+before the time asked for, 2 a mistake in the command or the diagram.
+
+The main command line (``blocks/cli/main.py``) imports this module lazily and
+calls :func:`add_parser` and the handler it registers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``analyze`` on an ``argparse`` subparsers object; returns its parser."""
+    parser = subparsers.add_parser(
+        "analyze",
+        help="linear analysis: LTI block poles and Bode plots, poles of the sampled loop",
+        description=__doc__.split("\n\n")[0],
+    )
+    parser.add_argument("diagram", help="the diagram file (YAML)")
+    parser.add_argument("blocks", nargs="*", metavar="BLOCK", help="LTI blocks to analyse")
+    parser.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="linearize the whole sampled loop around its run at --at T",
+    )
+    parser.add_argument("--at", type=float, metavar="T", help="time of the run, s")
+    parser.add_argument(
+        "--loop-at",
+        metavar="SIGNAL",
+        help="with --closed-loop: break the loop at block.port[i] and give its loop transfer",
+    )
+    parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    parser.add_argument("--out", metavar="DIR", help="directory for the PNG figures")
+    parser.add_argument("--no-plots", action="store_true", help="write no figures")
+    parser.set_defaults(handler=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handle ``blocks analyze``; returns the exit code."""
+    from blocks.errors import BlocksError, DiagramError, SimulationError
+
+    try:
+        if args.loop_at and not args.closed_loop:
+            raise _Usage("--loop-at needs --closed-loop")
+        if args.closed_loop and args.at is None:
+            raise _Usage("--closed-loop needs --at T, the time of the run to linearize at (s)")
+        if args.closed_loop and args.blocks:
+            raise _Usage("give either BLOCK names or --closed-loop, not both")
+        diagram, base_step = load_diagram(args.diagram)
+        out = None if args.no_plots else Path(args.out or f"{Path(args.diagram).stem}-analysis")
+        if args.closed_loop:
+            document, text, figures = _closed_loop(diagram, base_step, args, out)
+        else:
+            document, text, figures = _blocks(diagram, args.blocks, out)
+    except _Usage as exc:
+        print(f"blocks analyze: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except SimulationError as exc:
+        print(f"blocks analyze: the run failed: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except (DiagramError, BlocksError, OSError) as exc:
+        print(f"blocks analyze: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        print(json.dumps({**document, "figures": [str(f) for f in figures]}, indent=2))
+    else:
+        print(text)
+        for f in figures:
+            print(f"wrote {f}")
+    return EXIT_OK
+
+
+def load_diagram(path: str):
+    """The diagram of the file ``path`` and its base step (s) through the YAML front end."""
+    if not Path(path).is_file():
+        raise _Usage(f"{path}: no such diagram file")
+    from blocks.diagram_file import load_file
+
+    loaded = load_file(path)
+    return loaded.diagram, getattr(loaded, "base_step", None)
+
+
+class _Usage(Exception):
+    """A mistake in the command line itself."""
+
+
+def _blocks(diagram, names: list[str], out: Path | None):
+    from blocks.analysis import analyze_lti
+    from blocks.errors import DiagramError
+    from blocks.library.lti import LTI
+
+    if not names:
+        names = [n for n, b in diagram.blocks.items() if isinstance(b, LTI)]
+        if not names:
+            raise DiagramError(f"diagram {diagram.name!r} has no LTI block to analyse")
+    reports = [analyze_lti(diagram.block(name), name) for name in names]
+    figures: list[Path] = []
+    if out is not None:
+        from blocks.analysis.plots import write_lti_figures
+
+        for report in reports:
+            figures += write_lti_figures(report, out, prefix="analysis-")
+    document = {"diagram": diagram.name, "blocks": [r.to_json() for r in reports]}
+    return document, "\n\n".join(r.table() for r in reports), figures
+
+
+def _closed_loop(diagram, base_step, args, out: Path | None):
+    from blocks.analysis import linearize_loop
+    from blocks.analysis.linearize import run_state_at
+
+    sim, start = run_state_at(diagram, at=args.at, base_step=base_step)
+    lin = linearize_loop(sim, state=start)
+    document: dict[str, Any] = {"diagram": diagram.name, "closed_loop": lin.to_json()}
+    text = lin.table()
+    figures: list[Path] = []
+    if out is not None:
+        from blocks.analysis.plots import loop_poles_figure, save_figure
+
+        name = f"analysis-{diagram.name}-loop-t{lin.time:g}.png"
+        figures.append(save_figure(loop_poles_figure(lin), out / name))
+    if args.loop_at:
+        from blocks.analysis.loop_report import loop_report
+
+        summary, loop_text, loop_figures = loop_report(sim, start, args.loop_at, out)
+        document["loop_transfer"] = summary
+        text += "\n\n" + loop_text
+        figures += loop_figures
+    return document, text, figures
