@@ -15,7 +15,8 @@ from types import SimpleNamespace
 def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wall):
     """The arm with its wall: kinematics, dynamics, outputs and the RK4 advance."""
     k0 = l1*l1
-    k1 = l2*l2
+    k1 = l2*l2*m2
+    k2 = l2*m2
     det_scale = l1*l2
 
     def position(q1, q2):
@@ -57,8 +58,8 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
         """M(q) row-major, kg·m²."""
         c2 = cos(q2)
         t2 = c2*l1
-        t3 = l2*m2*(l2 + t2)
-        return (k0*m1 + m2*(k0 + k1 + 2.0*l2*t2), t3, t3, k1*m2)
+        t4 = k2*(l2 + t2)
+        return (k0*m1 + k0*m2 + k1 + 2.0*k2*t2, t4, t4, k1)
 
     def coriolis_matrix(q1, q2, qd1, qd2):
         """C(q, q̇) row-major (Christoffel form), kg·m²/s."""
@@ -103,7 +104,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
         s12 = sin(q1 + q2)
         t0 = c2*l1
         t1 = l2 + t0
-        t3 = k0*m1 + m2*(k0 + l2*l2 + 2.0*l2*t0)
+        t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
         t4 = 1.0/(m2*t1*t1 - t3)
         t5 = l1*m2*s2
         t6 = c1*l1
@@ -136,7 +137,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
             s12 = sin(q1 + q2)
             t0 = c2*l1
             t1 = l2 + t0
-            t3 = k0*m1 + m2*(k0 + l2*l2 + 2.0*l2*t0)
+            t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
             t4 = 1.0/(m2*t1*t1 - t3)
             t5 = l1*m2*s2
             t6 = c1*l1
@@ -166,7 +167,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
             s12 = sin(y1 + y2)
             t0 = c2*l1
             t1 = l2 + t0
-            t3 = k0*m1 + m2*(k0 + l2*l2 + 2.0*l2*t0)
+            t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
             t4 = 1.0/(m2*t1*t1 - t3)
             t5 = l1*m2*s2
             t6 = c1*l1
@@ -196,7 +197,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
             s12 = sin(y1 + y2)
             t0 = c2*l1
             t1 = l2 + t0
-            t3 = k0*m1 + m2*(k0 + l2*l2 + 2.0*l2*t0)
+            t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
             t4 = 1.0/(m2*t1*t1 - t3)
             t5 = l1*m2*s2
             t6 = c1*l1
@@ -226,7 +227,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
             s12 = sin(y1 + y2)
             t0 = c2*l1
             t1 = l2 + t0
-            t3 = k0*m1 + m2*(k0 + l2*l2 + 2.0*l2*t0)
+            t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
             t4 = 1.0/(m2*t1*t1 - t3)
             t5 = l1*m2*s2
             t6 = c1*l1
@@ -257,6 +258,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
 
 def regressor_functions(cos, sin, l1, l2, g):
     """The regressor of the dynamics in θ = (m1, m2), joint and Cartesian."""
+    k0 = l2*l2
 
     def regressor(q1, q2, qd1, qd2, a1, a2, b1, b2):
         """Y(q, q̇, α, β) row-major, Y θ = M α + C β + G, θ = (m1, m2)."""
@@ -264,12 +266,16 @@ def regressor_functions(cos, sin, l1, l2, g):
         c2 = cos(q2)
         s2 = sin(q2)
         c12 = cos(q1 + q2)
-        t0 = l1*s2
-        t1 = b1*t0
-        t2 = c2*l1
-        t3 = l2 + t2
+        t0 = a1*l1
+        t1 = c1*g
+        t2 = c12*g
         t4 = a2*l2
-        return (l1*(a1*l1 + c1*g), a1*(l1*l1 + l2*l2 + 2.0*l2*t2) - b2*l2*t0*(qd1 + qd2) + g*(c1*l1 + c12*l2) - l2*qd2*t1 + t3*t4, 0.0, l2*(a1*t3 + c12*g + qd1*t1 + t4))
+        t5 = c2*t0
+        t6 = l1*s2
+        t7 = b1*t6
+        t8 = l2*qd2
+        t9 = b2*t6
+        return (l1*(t0 + t1), a1*k0 + a1*l1*l1 + a2*k0 + c2*l1*t4 + l1*t1 - l2*qd1*t9 + l2*t2 + 2.0*l2*t5 - t7*t8 - t8*t9, 0.0, l2*(a1*l2 + qd1*t7 + t2 + t4 + t5))
 
     def cartesian_regressor(q1, q2, qd1, qd2, ax1, ax2, r1, r2):
         """Φ row-major for a Cartesian a and r = ẋ − v: Φ θ = J⁻ᵀ(M α + C β + G), β = J⁻¹ r, α = J⁻¹(a − J̇ β); that is Φ θ = H a + Cx r + gx."""
@@ -295,15 +301,16 @@ def regressor_functions(cos, sin, l1, l2, g):
         t13 = -ax1 + c12*t11*t12*t8 - t10*(qd1*t3 + qd1*t4 + qd2*t4)
         t14 = -ax2 + s12*t11*t12*t8 - t10*(qd1*t0 + qd1*t1 + qd2*t1)
         t15 = t7*(c12*t13 + s12*t14)
-        t16 = l1*t7
-        t17 = t16*(c1*g + l1*t15)
-        t18 = s2*t16
-        t19 = t18*t9
-        t20 = c2*l1
-        t21 = l2 + t20
+        t16 = l1*t15
+        t17 = l1*t7
+        t18 = t17*(c1*g + t16)
+        t19 = s2*t17
+        t20 = t19*t9
+        t21 = c2*t16
         t22 = t7*(t13*t5 + t14*t2)
-        t23 = c12*g - qd1*t19 + t15*t21 - t22
-        t24 = g*t5 + l2*qd2*t19 - t11*t12*t18 + t15*(l1*l1 + l2*l2 + 2.0*l2*t20) - t21*t22
-        return (-c12*t17, -t7*(c12*t24 - t23*t5), -s12*t17, -t7*(s12*t24 - t2*t23))
+        t23 = c12*g + l2*t15 - qd1*t20 + t21 - t22
+        t24 = t12*t19
+        t25 = -c2*l1*t22 + g*t3 + g*t4 + l1*l1*t15 + l2*l2*t15 + l2*qd2*t20 + 2.0*l2*t21 - l2*t22 - qd1*t24 - qd2*t24
+        return (-c12*t18, -t7*(c12*t25 - t23*t5), -s12*t18, -t7*(s12*t25 - t2*t23))
 
     return SimpleNamespace(regressor=regressor, cartesian_regressor=cartesian_regressor)

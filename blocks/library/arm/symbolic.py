@@ -15,6 +15,7 @@ the tests, never at run time.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import sympy as sp
 
@@ -29,27 +30,32 @@ qd = sp.Matrix([qd1, qd2])
 theta = sp.Matrix([m1, m2])  # the parameters the controller adapts (the paper's Property 2)
 
 
+@cache
 def elbow_position() -> sp.Matrix:
     """Position of mass 1, the elbow (m)."""
     return sp.Matrix([l1 * sp.cos(q1), l1 * sp.sin(q1)])
 
 
+@cache
 def position() -> sp.Matrix:
     """End-effector position x(q) (m)."""
     return elbow_position() + sp.Matrix([l2 * sp.cos(q1 + q2), l2 * sp.sin(q1 + q2)])
 
 
+@cache
 def jacobian() -> sp.Matrix:
     """J(q) = ∂x/∂q (m/rad)."""
     return position().jacobian(q)
 
 
+@cache
 def jacobian_dot() -> sp.Matrix:
     """J̇(q, q̇) = Σ_k ∂J/∂q_k q̇_k (m/(rad·s))."""
     J = jacobian()
     return sp.simplify(sum((J.diff(qk) * qdk for qk, qdk in zip(q, qd, strict=True)), sp.zeros(2)))
 
 
+@cache
 def kinetic_energy() -> sp.Expr:
     """T = ½ m1 |ṗ1|² + ½ m2 |ṗ2|² (J)."""
     v1 = elbow_position().jacobian(q) * qd
@@ -57,17 +63,20 @@ def kinetic_energy() -> sp.Expr:
     return sp.Rational(1, 2) * (m1 * (v1.T * v1)[0] + m2 * (v2.T * v2)[0])
 
 
+@cache
 def potential_energy() -> sp.Expr:
     """U = g (m1 p1_2 + m2 p2_2) (J)."""
     return g * (m1 * elbow_position()[1] + m2 * position()[1])
 
 
+@cache
 def mass_matrix() -> sp.Matrix:
     """M(q, θ) = ∂²T/∂q̇² (kg·m²)."""
     T = kinetic_energy()
-    return sp.simplify(sp.hessian(T, qd))
+    return sp.hessian(T, qd).applyfunc(lambda e: sp.factor_terms(sp.trigsimp(sp.expand(e))))
 
 
+@cache
 def coriolis_matrix() -> sp.Matrix:
     """C(q, q̇, θ) from the Christoffel symbols of M (kg·m²/s); Ṁ − 2C is skew."""
     M = mass_matrix()
@@ -80,9 +89,10 @@ def coriolis_matrix() -> sp.Matrix:
                 * qd[k]
                 for k in range(2)
             )
-    return sp.simplify(C)
+    return C.applyfunc(lambda e: sp.factor_terms(sp.expand(e)))
 
 
+@cache
 def gravity_vector() -> sp.Matrix:
     """G(q, θ) = ∂U/∂q (N·m)."""
     return sp.simplify(sp.Matrix([potential_energy()]).jacobian(q).T)
@@ -95,15 +105,16 @@ def wall_force(x1: sp.Expr, x1_dot: sp.Expr) -> sp.Matrix:
     return sp.Matrix([-wall * inside * (be * x1_dot + ke * penetration), 0])
 
 
+@cache
 def regressor() -> sp.Matrix:
     """Y(q, q̇, α, β) with Y θ = M α + C β + G, linear in θ = [m1, m2] (units of torque/kg)."""
     alpha = sp.Matrix([a1, a2])
     beta = sp.Matrix([b1, b2])
     tau = mass_matrix() * alpha + coriolis_matrix() * beta + gravity_vector()
     Y = tau.jacobian(theta)
-    if sp.simplify(Y * theta - tau) != sp.zeros(2, 1):
+    if (Y * theta - tau).applyfunc(sp.expand) != sp.zeros(2, 1):
         raise AssertionError("the dynamics are not linear in theta")
-    return sp.simplify(Y)
+    return Y.applyfunc(lambda e: sp.factor_terms(sp.expand(e)))
 
 
 @dataclass(frozen=True)

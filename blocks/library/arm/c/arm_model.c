@@ -27,10 +27,11 @@ void arm_derivatives(const arm_params *p, const double x[4], const double Fa[2],
     const double c12 = cos(q1 + q2);
     const double s12 = sin(q1 + q2);
     const double k0 = l1*l1;
-    const double k1 = l2*l2;
+    const double k1 = l2*l2*m2;
+    const double k2 = l2*m2;
     const double t0 = c2*l1;
     const double t1 = l2 + t0;
-    const double t3 = k0*m1 + m2*(k0 + l2*l2 + 2*l2*t0);
+    const double t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2*l2*m2*t0;
     const double t4 = 1.0/(m2*t1*t1 - t3);
     const double t5 = l1*m2*s2;
     const double t6 = c1*l1;
@@ -44,7 +45,7 @@ void arm_derivatives(const arm_params *p, const double x[4], const double Fa[2],
     const double t14 = -Fa2*c12 + c12*g*m2 + qd1*qd1*t5 + s12*t13;
     const double t15 = l2*qd2*t5;
     const double t16 = Fa2*t7 - g*(m1*t6 + m2*t7) + qd1*t15 + t15*(qd1 + qd2);
-    (void)q1; (void)q2; (void)qd1; (void)qd2; (void)Fa1; (void)Fa2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1;
+    (void)q1; (void)q2; (void)qd1; (void)qd2; (void)Fa1; (void)Fa2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1; (void)k2;
     dx[0] = qd1;
     dx[1] = qd2;
     dx[2] = -t4*(t1*t14 - t10*(Fa1 + t11*t12) + t16);
@@ -72,14 +73,15 @@ void arm_outputs(const arm_params *p, const double x[4], double q[2], double qd[
     const double c12 = cos(q1 + q2);
     const double s12 = sin(q1 + q2);
     const double k0 = l1*l1;
-    const double k1 = l2*l2;
+    const double k1 = l2*l2*m2;
+    const double k2 = l2*m2;
     const double t0 = c12*l2;
     const double t1 = c1*l1 + t0;
     const double t2 = l2*s12;
     const double t3 = l1*s1 + t2;
     const double t4 = qd1*t3 + qd2*t2;
     const double t5 = t1 - x1e;
-    (void)q1; (void)q2; (void)qd1; (void)qd2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1;
+    (void)q1; (void)q2; (void)qd1; (void)qd2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1; (void)k2;
     q[0] = x[0]; q[1] = x[1]; qd[0] = x[2]; qd[1] = x[3];
     pos[0] = t1;
     pos[1] = t3;
@@ -104,8 +106,9 @@ double arm_det_jacobian(const arm_params *p, const double x[4])
     const double wall = p->wall ? 1.0 : 0.0;
     const double s2 = sin(q2);
     const double k0 = l1*l1;
-    const double k1 = l2*l2;
-    (void)q1; (void)q2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1;
+    const double k1 = l2*l2*m2;
+    const double k2 = l2*m2;
+    (void)q1; (void)q2; (void)l1; (void)l2; (void)m1; (void)m2; (void)g; (void)x1e; (void)ke; (void)be; (void)wall; (void)k0; (void)k1; (void)k2;
     return l1*l2*s2;
 }
 
