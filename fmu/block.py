@@ -12,7 +12,7 @@ single-tick linearization from a saved state) is refused with a clear error.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +22,6 @@ from blocks.errors import DiagramError, ParameterError
 from blocks.library.registry import register
 from fmu.archive import extract_safely
 from fmu.description import (
-    PortSpec,
     feedthrough,
     load_description,
     map_ports,
@@ -68,8 +67,8 @@ class FMUBlock(Block):
         self,
         path: str,
         dt: float,
-        inputs: PortSpec = None,
-        outputs: PortSpec = None,
+        inputs: Sequence[str] | Mapping[str, Sequence[str]] | None = None,
+        outputs: Sequence[str] | Mapping[str, Sequence[str]] | None = None,
         start_values: Mapping[str, Any] | None = None,
         interface: str = "auto",
         substeps: int = 1,

@@ -58,3 +58,7 @@ class FMUError(SimulationError):
         self.call = call
         self.status = status
         self.log = log
+
+
+class FMUExportError(DiagramError):
+    """A block cannot be exported as an FMU (unknown block, no native model, compiler failure)."""
