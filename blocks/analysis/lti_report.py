@@ -142,8 +142,8 @@ def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
     outputs = component_names(block.output_ports)
     reference = written if written is not None else simulated
     channels = nonzero_channels(reference, inputs, outputs)
-    gains_w = dc_gain(written) if written is not None else None
-    gains_s = dc_gain(simulated)
+    gains_w = _snap(dc_gain(written)) if written is not None else None
+    gains_s = _snap(dc_gain(simulated))
     floor_w = _noise_floor(written) if written is not None else 0.0
     floor_s = _noise_floor(simulated)
     reports = []
@@ -170,6 +170,15 @@ def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
         simulated_modes=modes(clean(simulated.poles()), dt=block.dt),
         channels=reports,
     )
+
+
+def _snap(gains: np.ndarray) -> np.ndarray:
+    """Gains below 1e-12 of the largest finite one are round-off: exactly zero."""
+    finite = np.abs(gains[np.isfinite(gains)])
+    scale = float(finite.max()) if finite.size else 0.0
+    out = gains.copy()
+    out[np.isfinite(out) & (np.abs(out) <= 1e-12 * scale)] = 0.0
+    return out
 
 
 def _noise_floor(system: control.StateSpace) -> float:

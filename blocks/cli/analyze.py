@@ -46,6 +46,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="SIGNAL",
         help="with --closed-loop: break the loop at block.port[i] and give its loop transfer",
     )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a parameter (NAME) or a block parameter (block.param) of the file",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
     parser.add_argument("--out", metavar="DIR", help="directory for the PNG figures")
     parser.add_argument("--no-plots", action="store_true", help="write no figures")
@@ -64,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             raise _Usage("--closed-loop needs --at T, the time of the run to linearize at (s)")
         if args.closed_loop and args.blocks:
             raise _Usage("give either BLOCK names or --closed-loop, not both")
-        diagram, base_step = load_diagram(args.diagram)
+        diagram, base_step = load_diagram(args.diagram, _overrides(args.set))
         out = None if args.no_plots else Path(args.out or f"{Path(args.diagram).stem}-analysis")
         if args.closed_loop:
             document, text, figures = _closed_loop(diagram, base_step, args, out)
@@ -75,6 +82,11 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     except SimulationError as exc:
         print(f"blocks analyze: the run failed: {exc}", file=sys.stderr)
+        if args.closed_loop:
+            print(
+                "blocks analyze: linearize at an earlier time, before the run fails",
+                file=sys.stderr,
+            )
         return EXIT_RUN_FAILED
     except (DiagramError, BlocksError, OSError) as exc:
         print(f"blocks analyze: error: {exc}", file=sys.stderr)
@@ -88,14 +100,32 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def load_diagram(path: str):
-    """The diagram of the file ``path`` and its base step (s) through the YAML front end."""
+def load_diagram(path: str, overrides: dict[str, str] | None = None):
+    """The diagram of the file ``path`` and its base step (s), through the YAML front end."""
     if not Path(path).is_file():
         raise _Usage(f"{path}: no such diagram file")
-    from blocks.diagram_file import load_file
+    from blocks.diagram_file import load_diagram as load_file
 
-    loaded = load_file(path)
-    return loaded.diagram, getattr(loaded, "base_step", None)
+    loaded = load_file(path, overrides=overrides or None)
+    return loaded.diagram, loaded.base_step
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m blocks.cli.analyze ...``: this command alone (the same as ``blocks analyze``)."""
+    parser = argparse.ArgumentParser(prog="blocks")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["analyze", *(sys.argv[1:] if argv is None else argv)])
+    return args.handler(args)
+
+
+def _overrides(items: list[str]) -> dict[str, str]:
+    result = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise _Usage(f"--set {item!r}: write NAME=VALUE")
+        result[name.strip()] = value.strip()
+    return result
 
 
 class _Usage(Exception):
@@ -144,3 +174,7 @@ def _closed_loop(diagram, base_step, args, out: Path | None):
         text += "\n\n" + loop_text
         figures += loop_figures
     return document, text, figures
+
+
+if __name__ == "__main__":
+    sys.exit(main())

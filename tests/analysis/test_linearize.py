@@ -14,7 +14,7 @@ from blocks.engine import Diagram, Simulator
 from blocks.errors import SimulationError
 from blocks.library import LTI, Constant, Gain, Sine, Sum, UnitDelay
 
-TAU, PLANT_GAIN, KP, T = 0.05, 2.0, 3.0, 0.01
+TAU, PLANT_GAIN, KP, T = 0.05, 2.0, 2.0, 0.01  # Kp b = 0.725: a stable loop
 
 
 def plant_coefficients(T: float) -> tuple[float, float]:
@@ -46,6 +46,7 @@ def test_single_rate_loop_has_the_hand_derived_poles():
     assert lin.dt == pytest.approx(T)
     assert lin.period_ticks == 1
     assert lin.names == ["delay.state[0]", "plant.state[0]"]
+    assert lin.unstable() == []
     # The plant's realization of K/(tau s + 1) may scale its state; compare invariants.
     expected = np.sort_complex(np.roots([1, -a, KP * b]))
     np.testing.assert_allclose(np.sort_complex(lin.poles()), expected, atol=1e-9)
