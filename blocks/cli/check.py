@@ -1,0 +1,38 @@
+"""``blocks check``: load a diagram file and report every mistake, without running it."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from blocks.cli.common import add_diagram_argument, parse_sets
+from blocks.cli.main import EXIT_OK
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "check",
+        help="validate a diagram file without running it",
+        description="Check a diagram file: YAML, schema, block types and parameters, "
+        "connections and widths, unconnected inputs, algebraic loops, sample times. "
+        "Every mistake is printed as FILE:LINE:COLUMN: message; the exit code is 2 if any.",
+    )
+    add_diagram_argument(parser)
+    parser.set_defaults(handler=handle)
+    return parser
+
+
+def handle(args: argparse.Namespace) -> int:
+    from blocks.diagram_file import load_diagram
+
+    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
+    d = loaded.diagram
+    blocks = len(d.blocks) - (1 if loaded.recorded else 0)
+    step = f"{loaded.base_step:g} s" if loaded.base_step else "from the sample times"
+    duration = f"{loaded.duration:g} s" if loaded.duration else "not given"
+    print(
+        f"{args.diagram}: ok ({blocks} blocks, {len(d.connections) - len(loaded.recorded)} "
+        f"connections, {len(loaded.recorded)} recorded signals, {len(loaded.plots)} plots; "
+        f"base step {step}, duration {duration})"
+    )
+    return EXIT_OK

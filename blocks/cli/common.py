@@ -1,0 +1,58 @@
+"""What several subcommands share: finding the shipped diagram, reading ``--set`` options."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from blocks.cli.main import UsageError
+
+#: The diagram ``blocks run`` runs when none is given.
+DEFAULT_DIAGRAM = "figure1.yaml"
+
+
+def shipped_diagram(name: str = DEFAULT_DIAGRAM) -> Path:
+    """A diagram shipped with the package (``blocks.diagrams``), or from a source checkout."""
+    try:
+        candidate = resources.files("blocks.diagrams").joinpath(name)
+        if candidate.is_file():
+            return Path(str(candidate))
+    except (ModuleNotFoundError, TypeError):
+        pass
+    checkout = Path(__file__).resolve().parents[2] / "diagrams" / name
+    if checkout.is_file():
+        return checkout
+    raise UsageError(f"the shipped diagram {name} is not installed; give a diagram file")
+
+
+def parse_sets(items: list[str] | None) -> dict[str, str]:
+    """``["k=5", "arm.m1=2"]`` as ``{"k": "5", "arm.m1": "2"}``; UsageError for other shapes."""
+    result: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not value.strip():
+            raise UsageError(f"--set {item!r}: write NAME=VALUE or BLOCK.PARAM=VALUE")
+        parts = name.split(".")
+        if len(parts) > 2 or not all(p.isidentifier() for p in parts):
+            raise UsageError(f"--set {item!r}: {name!r} is not NAME or BLOCK.PARAM")
+        result[name] = value.strip()
+    return result
+
+
+def add_diagram_argument(parser, *, optional: bool = False) -> None:
+    if optional:
+        parser.add_argument(
+            "diagram",
+            nargs="?",
+            help=f"the diagram file (YAML); default: the shipped {DEFAULT_DIAGRAM}",
+        )
+    else:
+        parser.add_argument("diagram", help="the diagram file (YAML)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a parameter (NAME=VALUE) or a block parameter (BLOCK.PARAM=VALUE); "
+        "repeatable; VALUE is YAML: 5, [1, 2], 'k * 2'",
+    )

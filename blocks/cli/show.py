@@ -1,0 +1,80 @@
+"""``blocks show``: a diagram's blocks, ports, widths, sample times, execution order, and an SVG."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from blocks.cli.common import add_diagram_argument, parse_sets
+from blocks.cli.main import EXIT_OK
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    parser = subparsers.add_parser(
+        "show",
+        help="print a diagram's blocks, ports and schedule; draw it as SVG",
+        description="Print every block with its type, ports (width, driver), sample time "
+        "and feedthrough, then the execution order; write a drawing of the diagram as SVG.",
+    )
+    add_diagram_argument(parser)
+    parser.add_argument(
+        "--svg", metavar="FILE", help="where to write the drawing (default: NAME.svg here)"
+    )
+    parser.add_argument("--no-svg", action="store_true", help="do not write the drawing")
+    parser.set_defaults(handler=handle)
+    return parser
+
+
+def handle(args: argparse.Namespace) -> int:
+    from blocks.diagram_file import load_diagram
+    from blocks.diagram_file.drawing import diagram_svg
+    from blocks.engine.backend import SCALAR
+    from blocks.engine.results import write_atomic
+    from blocks.engine.schedule import compile_plan
+
+    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
+    diagram = loaded.diagram
+    plan = compile_plan(diagram, SCALAR, loaded.base_step)
+    print(describe_diagram(diagram, plan, loaded.locations))
+    if not args.no_svg:
+        target = Path(args.svg) if args.svg else Path(f"{Path(args.diagram).stem}.svg")
+        write_atomic(target, diagram_svg(diagram).encode())
+        print(f"wrote {target}")
+    return EXIT_OK
+
+
+def describe_diagram(diagram: Any, plan: Any, locations: dict[str, str]) -> str:
+    """The text report of ``blocks show``."""
+    from blocks.engine.diagram import Endpoint
+
+    lines = [
+        f"diagram {diagram.name}: base step {plan.base_step:g} s, "
+        f"hyperperiod {plan.hyperperiod} ticks"
+    ]
+    for name, block in diagram.blocks.items():
+        slot = plan.slots[name]
+        if block.sample_time is None:
+            rate = "every tick"
+        else:
+            rate = f"every {slot.period} ticks ({block.sample_time.period:g} s)"
+            if slot.offset:
+                rate += f", offset {slot.offset} ticks"
+        where = locations.get(name, "")
+        lines.append("")
+        lines.append(
+            f"{name}: {block.type_name or type(block).__name__}, {rate}"
+            + (f"   [{where}]" if where else "")
+        )
+        for port in block.input_ports:
+            driver = diagram.driver(Endpoint(name, port.name))
+            unit = f" {port.unit}" if port.unit else ""
+            lines.append(f"  in  {port.name} [{port.width}]{unit} <- {driver or '(unconnected)'}")
+        for port in block.output_ports:
+            deps = sorted(block.feedthrough_map.get(port.name, ()))
+            through = f"  (direct from {', '.join(deps)})" if deps else ""
+            unit = f" {port.unit}" if port.unit else ""
+            lines.append(f"  out {port.name} [{port.width}]{unit}{through}")
+    lines.append("")
+    lines.append("execution order: " + " -> ".join(plan.order))
+    return "\n".join(lines)
