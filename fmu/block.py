@@ -20,7 +20,7 @@ from blocks.engine.backend import Backend
 from blocks.engine.block import Block
 from blocks.errors import DiagramError, ParameterError
 from blocks.library.registry import register
-from fmu.archive import extract_safely
+from fmu.archive import check_archive, extract_safely
 from fmu.description import (
     feedthrough,
     load_description,
@@ -87,6 +87,7 @@ class FMUBlock(Block):
             raise ParameterError(f"fmu: substeps must be a positive integer, got {substeps!r}")
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
             raise ParameterError(f"fmu: dt (the communication step, s) must be positive: {dt!r}")
+        check_archive(path)  # before anything reads the zip
         md = load_description(str(path), label)
         kind = _interface(md, interface, label)
         in_ports = map_ports(md, inputs, ("input",), label, "input")

@@ -53,7 +53,9 @@ def build_fmu(model: NativeModel, path: str | os.PathLike, fmi_version: str = "2
         for file in files:
             shutil.copyfile(file, sources / file.name)
         c_files = [f.name for f in (glue, *model.sources)]
-        config_body = "".join(f"#define {k} {v}\n" for k, v in model.config.items())
+        time_vr = max(v.value_reference for v in model.variables) + 1
+        config = {**model.config, "MODEL_TIME_VR": f"{time_vr}u"}
+        config_body = "".join(f"#define {k} {v}\n" for k, v in config.items())
         digest = hashlib.sha256(config_body.encode())
         for file in files:
             digest.update(file.read_bytes())

@@ -1,6 +1,7 @@
 /* FMI 3.0 co-simulation interface of an exported blocks model: the state machine, callbacks
    and status codes around a model core (blocks_model.h). Generic: it knows no model.
-   MODEL_GUID (the instantiation token) comes from the generated model_config.h.
+   MODEL_GUID (the instantiation token) and MODEL_TIME_VR (the value reference of the
+   independent variable) come from the generated model_config.h.
    The functions at the end are those this FMU does not support: each logs and fails. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -139,6 +140,10 @@ fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     instance *i = c;
     if (nValues != n) return refuse(i, "fmi3GetFloat64", "the model has scalar variables only");
     for (size_t k = 0; k < n; ++k) {
+        if (vr[k] == MODEL_TIME_VR) { /* the independent variable */
+            v[k] = i->time;
+            continue;
+        }
         fmi3Status s = result(i, "fmi3GetFloat64", model_get_real(i->model, vr[k], &v[k]), vr[k]);
         if (s != fmi3OK) return s;
     }
