@@ -157,6 +157,10 @@ def _closed_loop(diagram, base_step, args, out: Path | None):
     from blocks.analysis.linearize import run_state_at
 
     sim, start = run_state_at(diagram, at=args.at, base_step=base_step)
+    if args.loop_at:
+        from blocks.analysis.analysis_point import resolve_signal
+
+        resolve_signal(sim, args.loop_at)  # a mistyped signal fails before anything is written
     lin = linearize_loop(sim, state=start)
     document: dict[str, Any] = {"diagram": diagram.name, "closed_loop": lin.to_json()}
     text = lin.table()

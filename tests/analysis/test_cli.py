@@ -79,13 +79,15 @@ def test_set_makes_the_loop_unstable_and_marks_it(hand_loop, capsys):
     assert "2 pole(s) on or outside the unit circle" in text
 
 
-def test_user_mistakes_exit_2_without_traceback(hand_loop, tmp_path, capsys):
+def test_user_mistakes_exit_2_without_traceback(hand_loop, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main([str(hand_loop), "nothere"]) == 2
     assert main([str(hand_loop), "kp"]) == 2
     assert main([str(tmp_path / "missing.yaml")]) == 2
     assert main([str(hand_loop), "--closed-loop"]) == 2
     assert main([str(hand_loop), "--closed-loop", "--at", "0.1", "--loop-at", "kp"]) == 2
     err = capsys.readouterr().err
+    assert not (tmp_path / "hand_loop-analysis").exists()  # nothing written on a mistake
     assert "Traceback" not in err
     assert "no block called 'nothere'" in err and "not an LTI block" in err
 
