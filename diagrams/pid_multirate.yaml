@@ -9,11 +9,11 @@ duration: 4.0               # s
 parameters:
   wn: 6.0                   # rad/s, plant natural frequency
   zeta: 0.2                 # plant damping ratio
-  Kp: 40.0
-  Ki: 60.0
-  Kd: 4.0
+  Kp: 3.0
+  Ki: 4.0
+  Kd: 0.4
   tau_d: 0.02               # s, derivative filter time constant
-  u_max: 30.0
+  u_max: 10.0
 
 blocks:
   reference:
