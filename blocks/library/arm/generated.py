@@ -123,8 +123,10 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
     def advance(q1, q2, qd1, qd2, Fa1, Fa2, h, substeps, min_det):
         """The state after h seconds with Fa held: ``substeps`` classical RK4 steps.
 
-        Returns None when |det J| fell below ``min_det`` after some substep.
+        Returns None when |det J| fell below ``min_det`` after some substep, or
+        changed sign (the arm passed through a singular configuration within one).
         """
+        det0 = det_scale * sin(q2)
         step = h / substeps
         half = 0.5 * step
         sixth = step / 6.0
@@ -249,7 +251,8 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
             q2 = q2 + sixth * (k1_2 + 2.0 * (k2_2 + k3_2) + k4_2)
             qd1 = qd1 + sixth * (k1_3 + 2.0 * (k2_3 + k3_3) + k4_3)
             qd2 = qd2 + sixth * (k1_4 + 2.0 * (k2_4 + k3_4) + k4_4)
-            if any_true(fabs(det_scale * sin(q2)) < min_det):
+            det = det_scale * sin(q2)
+            if any_true((fabs(det) < min_det) | (det * det0 <= 0.0)):
                 return None
         return (q1, q2, qd1, qd2)
 

@@ -119,6 +119,8 @@ int arm_advance(const arm_params *p, double x[4], const double Fa[2], double h,
     const double half = 0.5 * step;
     const double sixth = step / 6.0;
     double k1[4], k2[4], k3[4], k4[4], y[4];
+    const double det0 = arm_det_jacobian(p, x);
+    double det;
     int i, n;
     for (n = 0; n < substeps; ++n) {
         arm_derivatives(p, x, Fa, k1);
@@ -130,7 +132,9 @@ int arm_advance(const arm_params *p, double x[4], const double Fa[2], double h,
         arm_derivatives(p, y, Fa, k4);
         for (i = 0; i < 4; ++i)
             x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-        if (fabs(arm_det_jacobian(p, x)) < min_det) return 1;
+        det = arm_det_jacobian(p, x);
+        /* below min_det, or passed through zero within the substep */
+        if (fabs(det) < min_det || det * det0 <= 0.0) return 1;
     }
     return 0;
 }
