@@ -102,15 +102,26 @@ class LoopLinearization:
         return [m for m in self.modes() if abs(m.pole) >= 1.0]
 
     def dominant_states(self) -> list[str]:
-        """For each mode (in :meth:`modes` order), the state with the largest eigenvector entry."""
+        """For each mode (in :meth:`modes` order), the state that participates most in it.
+
+        The participation of state i in mode j is |v_ij w_ji| (right and left
+        eigenvectors), which does not depend on the units of the states, unlike
+        the eigenvector alone: a mode of the impedance filter that merely drives
+        the arm is still the filter's.
+        """
         if not self.A.size:
             return []
-        values, vectors = np.linalg.eig(self.A)
+        values, right = np.linalg.eig(self.A)
+        try:
+            left = np.linalg.inv(right)
+        except np.linalg.LinAlgError:
+            left = np.linalg.pinv(right)
         names = self.names
         out = []
         for mode in self.modes():
             j = int(np.argmin(np.abs(values - mode.pole)))
-            out.append(names[int(np.argmax(np.abs(vectors[:, j])))])
+            participation = np.abs(right[:, j] * left[j, :])
+            out.append(names[int(np.argmax(participation))])
         return out
 
     def table(self) -> str:
