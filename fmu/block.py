@@ -92,7 +92,7 @@ class FMUBlock(Block):
         kind = _interface(md, interface, label)
         in_ports = map_ports(md, inputs, ("input",), label, "input")
         out_ports = map_ports(
-            md, outputs, ("output", "local", "calculatedParameter"), label, "output"
+            md, outputs, ("output", "local", "calculatedParameter", "parameter"), label, "output"
         )
         starts = resolve_start_values(md, self.start_values, label)
         super().__init__(

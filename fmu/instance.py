@@ -13,6 +13,7 @@ from __future__ import annotations
 import ctypes
 from collections import deque
 from collections.abc import Callable, Sequence
+from ctypes import byref
 from typing import Any
 
 from fmpy import calloc, free
@@ -26,6 +27,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
+from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from fmu.errors import FMUError, FMUFileError, status_label
@@ -184,6 +186,7 @@ class FMUInstance:
             callbacks.logger = fmi2CallbackLoggerTYPE(self._logger2)
             callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
             callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            addLoggerProxy(byref(callbacks))  # formats the FMU's printf-style arguments in C
             self._keep.append(callbacks)
             try:
                 self.fmu.instantiate(callbacks=callbacks)

@@ -51,3 +51,23 @@ def build_lag_fmu(target: Path, model_description: str | None = None, binary: bo
 def lag_fmu(tmp_path_factory) -> Path:
     """Path of the hand-written lag FMU, built once per session."""
     return build_lag_fmu(tmp_path_factory.mktemp("lag") / "lag.fmu")
+
+
+@pytest.fixture(scope="session", params=["2.0", "3.0"])
+def arm_fmu(request, tmp_path_factory) -> Path:
+    """The Figure 1 arm exported as a native FMU, FMI 2.0 and 3.0, built from scratch."""
+    from blocks.library import block_class
+    from fmu.export import export_fmu
+
+    folder = tmp_path_factory.mktemp(f"arm{request.param[0]}")
+    return export_fmu(block_class("two_link_arm")(), "arm", folder / "arm.fmu", request.param)
+
+
+@pytest.fixture(scope="session")
+def arm_fmu2(tmp_path_factory) -> Path:
+    """The arm as an FMI 2.0 FMU only."""
+    from blocks.library import block_class
+    from fmu.export import export_fmu
+
+    folder = tmp_path_factory.mktemp("arm2only")
+    return export_fmu(block_class("two_link_arm")(), "arm", folder / "arm.fmu", "2.0")
