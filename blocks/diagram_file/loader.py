@@ -90,7 +90,12 @@ def load_text(
     folder: Path | None = None,
 ) -> DiagramFile:
     """Load a diagram from YAML ``text``; ``filename`` names it in messages."""
-    source, errors = read_source(text, filename)
+    try:
+        source, errors = read_source(text, filename)
+    except DiagramFileError:
+        raise
+    except DiagramError as exc:
+        raise DiagramFileError([exc]) from exc
     problems = Problems(source)
     problems.extend(errors)
     problems.extend(schema_errors(source))

@@ -75,6 +75,8 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
         mark = exc.problem_mark or exc.context_mark
         where = Mark(file, mark.line + 1, mark.column + 1) if mark else Mark(file, 1, 1)
         problem = exc.problem or exc.context or "invalid YAML"
+        if exc.context and exc.problem and exc.context_mark is not None:
+            problem += f" ({exc.context} that starts at line {exc.context_mark.line + 1})"
         raise DiagramError(f"YAML syntax: {problem}", location=str(where)) from exc
     except yaml.YAMLError as exc:
         raise DiagramError(f"YAML: {exc}", location=f"{file}:1:1") from exc

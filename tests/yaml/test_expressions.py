@@ -259,12 +259,15 @@ def test_derivative_matches_finite_differences(text, x, y):
     h = 1e-6
     try:
         f_plus = e.evaluate({"x": x + h, "y": y})
+        f_mid = e.evaluate({"x": x, "y": y})
         f_minus = e.evaluate({"x": x - h, "y": y})
         slope = d.evaluate({"x": x, "y": y})
     except ExpressionError:
         assume(False)
         return
     assume(all(math.isfinite(v) and abs(v) < 1e6 for v in (f_plus, f_minus, slope)))
+    forward, backward = (f_plus - f_mid) / h, (f_mid - f_minus) / h
+    assume(abs(forward - backward) < 1e-3 * (1 + abs(forward)))  # not at a kink (abs, min)
     numeric = (f_plus - f_minus) / (2 * h)
     assert slope == pytest.approx(numeric, rel=1e-4, abs=1e-4)
 
