@@ -22,6 +22,7 @@ from matplotlib.ticker import MaxNLocator
 from blocks.analysis.channels import channel_system
 from blocks.analysis.linearize import LoopLinearization
 from blocks.analysis.lti_report import ChannelReport, LTIReport
+from blocks.analysis.modes import format_complex
 
 #: At most this many channels are drawn in one figure (legends stay readable).
 MAX_CHANNELS = 6
@@ -130,46 +131,51 @@ def step_figure(report: LTIReport) -> Figure:
 
 
 def loop_poles_figure(lin: LoopLinearization, title: str | None = None) -> Figure:
-    """The closed-loop poles: z plane with the unit circle, and equivalent s (unstable in red)."""
-    fig = Figure(figsize=(10, 4.8), layout="constrained")
-    z_ax, s_ax = fig.subplots(1, 2)
+    """The closed-loop poles: z plane with the unit circle, a zoom, and the equivalent s.
+
+    Poles with |z| ≥ 1 are red, and their equivalent s is written next to them.
+    """
+    fig = Figure(figsize=(15, 4.8), layout="constrained")
+    z_ax, zoom_ax, s_ax = fig.subplots(1, 3)
     modes = lin.modes()
     inside = [m for m in modes if abs(m.pole) < 1.0]
     outside = [m for m in modes if abs(m.pole) >= 1.0]
-    _unit_circle(z_ax)
-    z_ax.plot(*_xy([m.pole for m in inside]), "x", color="C0", ms=9, mew=2, label="|z| < 1")
-    if outside:
-        z_ax.plot(
-            *_xy([m.pole for m in outside]),
-            "x",
-            color="C3",
-            ms=11,
-            mew=2.5,
-            label="|z| ≥ 1 (unstable)",
-        )
+    for ax in (z_ax, zoom_ax):
+        _unit_circle(ax)
+        ax.plot(*_xy([m.pole for m in inside]), "x", color="C0", ms=9, mew=2, label="|z| < 1")
+        if outside:
+            ax.plot(
+                *_xy([m.pole for m in outside]),
+                "x",
+                color="C3",
+                ms=11,
+                mew=2.5,
+                label="|z| ≥ 1 (unstable)",
+            )
+        ax.set_xlabel("Re z")
+        ax.set_ylabel("Im z")
     z_ax.set_title("z plane", fontsize=10)
-    z_ax.set_xlabel("Re z")
-    z_ax.set_ylabel("Im z")
     z_ax.legend(fontsize=8, loc="lower left")
+    _zoom_on(zoom_ax, [m.pole for m in modes])
+    zoom_ax.set_title("z plane, close to the poles", fontsize=10)
     finite_in = [m.s for m in inside if np.isfinite(m.s.real)]
     s_ax.plot(*_xy(finite_in), "x", color="C0", ms=9, mew=2)
     if outside:
         s_ax.plot(*_xy([m.s for m in outside]), "x", color="C3", ms=11, mew=2.5)
         for m in outside:
             s_ax.annotate(
-                f"s = {m.s.real:.4g}",
+                f"s = {format_complex(m.s, 4)} 1/s",
                 (m.s.real, m.s.imag),
                 textcoords="offset points",
-                xytext=(6, 8),
+                xytext=(-40, 10),
                 color="C3",
                 fontsize=9,
             )
     s_ax.axvline(0, color="0.5", lw=0.6)
     s_ax.axhline(0, color="0.5", lw=0.6)
-    s_ax.set_xscale("symlog", linthresh=1.0)
-    s_ax.set_xlabel("Re s = Re ln(z)/T (1/s, symmetric log scale)")
+    s_ax.set_xlabel("Re s = Re ln(z)/T (1/s)")
     s_ax.set_ylabel("Im s (rad/s)")
-    s_ax.set_title(f"equivalent s, T = {lin.dt:g} s", fontsize=10)
+    s_ax.set_title(f"equivalent s = ln(z)/T, T = {lin.dt:g} s", fontsize=10)
     s_ax.grid(True, alpha=0.3)
     fig.suptitle(
         title or f"Closed-loop poles at t = {lin.time:g} s ({len(modes)} states)", fontsize=11
