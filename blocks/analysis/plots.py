@@ -167,7 +167,7 @@ def loop_poles_figure(lin: LoopLinearization, title: str | None = None) -> Figur
                 f"s = {format_complex(m.s, 4)} 1/s",
                 (m.s.real, m.s.imag),
                 textcoords="offset points",
-                xytext=(-40, 10),
+                xytext=(-75, 10),
                 color="C3",
                 fontsize=9,
             )
