@@ -10,10 +10,10 @@ FA = (3.0, 12.0)
 SIGNALS = ("q", "qd", "x", "x_dot", "F")
 
 
-def open_loop(arm, duration: float = 2.0):
-    """Results of ``arm`` (a block) driven by the constant force FA, all outputs recorded."""
+def open_loop(arm, duration: float = 2.0, fa=FA):
+    """Results of ``arm`` (a block) driven by the constant force ``fa``, all outputs recorded."""
     d = Diagram()
-    d.add("Fa", Constant(list(FA)))
+    d.add("Fa", Constant(list(fa)))
     d.add("arm", arm)
     d.connect("Fa.y", "arm.Fa")
     d.record(*(f"arm.{s}" for s in SIGNALS))

@@ -1,0 +1,117 @@
+"""The exported arm in co-simulation masters that are not ours and not Python-hosted.
+
+libcosimpy (libcosim, FMI 2.0), ecospy's library (FMI 2.0 and 3.0) and the
+``ecos`` command-line host that ships with it load the native binary
+themselves. Each run, with the input held at FA, must equal the native block.
+"""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from .arm_fmus import FA, native_arm, open_loop
+
+OUTPUTS = [f"{s}[{i}]" for s in ("q", "qd", "x", "x_dot", "F") for i in (1, 2)]
+CHECKPOINTS = (500, 1000, 1500, 2000)  # steps of 1 ms
+
+
+def flat_outputs(results) -> np.ndarray:
+    """The outputs of a run, flattened in OUTPUTS order, one row per ms."""
+    return np.hstack([results[f"arm.{s}"] for s in ("q", "qd", "x", "x_dot", "F")])
+
+
+@pytest.fixture(scope="module")
+def native():
+    """The native block's outputs under Fa = FA."""
+    return flat_outputs(open_loop(native_arm(), 2.0))
+
+
+def _text(name) -> str:
+    return name.decode() if isinstance(name, bytes) else str(name)
+
+
+def test_libcosimpy_runs_the_fmi2_arm(arm_fmu2, native):
+    libcosimpy = pytest.importorskip("libcosimpy")  # noqa: F841 - a test dependency
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_step_size(step_size=1_000_000)  # 1 ms in ns
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(arm_fmu2), instance_name="arm"))
+    refs = {_text(v.name): v.reference for v in execution.slave_variables(index)}
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    execution.real_initial_value(index, refs["Fa[1]"], FA[0])
+    execution.real_initial_value(index, refs["Fa[2]"], FA[1])
+    done = 0
+    for step in CHECKPOINTS:
+        assert execution.step(step - done)
+        done = step
+        got = observer.last_real_values(index, [refs[n] for n in OUTPUTS])
+        assert np.max(np.abs(np.array(got) - native[step])) < 1e-12
+    assert CosimVariableType.REAL  # the enum the time series would use
+
+
+def test_ecospy_runs_the_fmi2_and_fmi3_arm(arm_fmu, native):
+    ecospy = pytest.importorskip("ecospy")
+    ecospy.EcosLib.set_log_level("err")
+    structure = ecospy.EcosSimulationStructure()
+    structure.add_model("arm", str(arm_fmu))
+    structure.add_parameter_set("push", {"arm::Fa[1]": FA[0], "arm::Fa[2]": FA[1]})
+    with ecospy.EcosSimulation(structure=structure, step_size=1e-3) as sim:
+        sim.init(parameter_set="push")
+        done = 0
+        for step in CHECKPOINTS:
+            sim.step(step - done)
+            done = step
+            got = np.array([sim.get_real(f"arm::{n}") for n in OUTPUTS])
+            assert np.max(np.abs(got - native[step])) < 1e-12
+        sim.terminate()
+
+
+def test_the_ecos_command_line_host_runs_the_arm(arm_fmu, tmp_path):
+    ecospy = pytest.importorskip("ecospy")
+    host = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    assert host.is_file(), "ecospy ships its native host binaries/ecos"
+    done = subprocess.run(
+        [
+            str(host),
+            "simulate",
+            "--path",
+            str(arm_fmu),
+            "--stepSize",
+            "0.001",
+            "--stopTime",
+            "0.8",
+            "-l",
+            "err",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    (table,) = tmp_path.glob("*.csv")
+    with open(table, newline="") as f:
+        rows = list(csv.reader(f, skipinitialspace=True))
+    header = rows[0]
+    column = {name.split("::", 1)[-1].removesuffix("[REAL]"): i for i, name in enumerate(header)}
+    data = np.array([[float(c) for c in row] for row in rows[1:]])
+    steps = np.rint(data[:, header.index("time")] / 1e-3).astype(int)
+    got = data[:, [column[n] for n in OUTPUTS]]
+    # The command line gives no inputs: Fa stays 0 and the arm falls (singular at 0.87 s).
+    native = flat_outputs(open_loop(native_arm(), 0.8, fa=(0.0, 0.0)))
+    # The host writes the fixed-point text %f (6 decimals): equal to rounding.
+    assert len(steps) > 700
+    assert np.max(np.abs(got - native[steps])) <= 5.1e-7
+    assert np.ptp(got[:, OUTPUTS.index("x[2]")]) > 0.01  # the arm moved
