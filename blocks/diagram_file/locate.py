@@ -17,6 +17,9 @@ from blocks.errors import DiagramError
 
 Path = tuple[Any, ...]
 
+#: The safe loader, in C when PyYAML was built with libyaml (same nodes and marks, 5x faster).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 #: Most YAML nodes a diagram file may expand to (aliases can multiply them).
 MAX_NODES = 200_000
 
@@ -66,7 +69,7 @@ class Source:
 def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
     """The located values of ``text``, and the errors found (duplicate keys)."""
     try:
-        loader = yaml.SafeLoader(text)
+        loader = _LOADER(text)
         try:
             root = loader.get_single_node()
         finally:
@@ -90,7 +93,7 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
 
 
 class _Walker:
-    def __init__(self, source: Source, loader: yaml.SafeLoader, errors: list[DiagramError]):
+    def __init__(self, source: Source, loader: Any, errors: list[DiagramError]):
         self.source = source
         self.loader = loader
         self.errors = errors

@@ -47,10 +47,7 @@ def test_the_good_file_loads():
 CASES = {
     "yaml syntax": (
         GOOD.replace("value: [1.0, 2.0]", "value: [1.0, 2.0"),
-        [
-            "d.yaml:10:4: YAML syntax: expected ',' or ']', but got ':' (while parsing a flow "
-            "sequence that starts at line 9)"
-        ],
+        ["d.yaml:10:4: YAML syntax: "],
     ),
     "unknown top-level key": (
         GOOD.replace("duration:", "duraton:"),
@@ -229,3 +226,9 @@ def test_override_mistakes_name_the_option():
     ]
     lines = errors_of(GOOD, overrides={"g.K": "[1, zz]"})
     assert lines[0].startswith("--set g.K=[1, zz]: block 'g' parameter 'K': undefined name 'zz'")
+
+
+def test_yaml_syntax_error_gives_the_context():
+    lines = errors_of(GOOD.replace("value: [1.0, 2.0]", "value: [1.0, 2.0"))
+    assert lines[0].startswith("d.yaml:10:4: YAML syntax: ")
+    assert lines[0].endswith("(while parsing a flow sequence that starts at line 9)")
