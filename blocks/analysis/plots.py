@@ -34,7 +34,7 @@ def bode_figure(report: LTIReport) -> Figure:
     reference = report.written if report.written is not None else report.simulated
     low = _lowest_frequency(reference, report.simulated, report.dt)
     omega = np.logspace(np.log10(low), np.log10(nyquist), 600)
-    fig = Figure(figsize=(8, 6.5), layout="constrained")
+    fig = Figure(figsize=(8, 7.5), layout="constrained")
     mag_ax, phase_ax = fig.subplots(2, 1, sharex=True)
     for n, (channel, label) in enumerate(distinct_channels(report)[:MAX_CHANNELS]):
         color = f"C{n}"
@@ -51,7 +51,7 @@ def bode_figure(report: LTIReport) -> Figure:
     mag_ax.set_ylabel("magnitude (dB)")
     phase_ax.set_ylabel("phase (deg)")
     phase_ax.set_xlabel("frequency (rad/s); dotted line: Nyquist π/T")
-    mag_ax.legend(fontsize=7, ncol=2)
+    fig.legend(*mag_ax.get_legend_handles_labels(), loc="outside lower center", fontsize=7, ncol=2)
     mag_ax.set_title(
         f"Bode plot of {report.name!r}: as written (solid), sampled at T = {report.dt:g} s "
         f"({report.method}, dashed)",
@@ -73,6 +73,7 @@ def pole_zero_figure(report: LTIReport) -> Figure:
     s_ax.plot(*_xy(finite), "+", ms=12, mew=1.5, label="simulated poles, ln(z)/T")
     s_ax.axhline(0, color="0.5", lw=0.6)
     s_ax.axvline(0, color="0.5", lw=0.6)
+    _square_up(s_ax, [m.s for m in report.written_modes] + finite)
     s_ax.set_xlabel("Re s (1/s)")
     s_ax.set_ylabel("Im s (rad/s)")
     s_ax.set_title("s plane (as written)", fontsize=10)
@@ -96,7 +97,8 @@ def pole_zero_figure(report: LTIReport) -> Figure:
 
 
 def step_figure(report: LTIReport) -> Figure:
-    """Unit step response of each channel: written (line) and simulated (samples held)."""
+    """Unit step response of each distinct channel, one panel each (their scales differ):
+    as written (line) and as simulated (dashed, samples held)."""
     slowest = min(
         (abs(m.s.real) for m in report.simulated_modes if np.isfinite(m.s.real) and m.s.real),
         default=1.0,
@@ -105,27 +107,29 @@ def step_figure(report: LTIReport) -> Figure:
     n = max(round(horizon / report.dt), 2)
     t_d = np.arange(n + 1) * report.dt
     t_c = np.linspace(0.0, t_d[-1], 800)
-    fig = Figure(figsize=(8, 4.8), layout="constrained")
-    ax = fig.subplots()
-    for k, (channel, label) in enumerate(distinct_channels(report)[:MAX_CHANNELS]):
+    channels = distinct_channels(report)[:MAX_CHANNELS]
+    fig = Figure(figsize=(8, 1.2 + 1.9 * len(channels)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(channels), 1, sharex=True, squeeze=False)[:, 0])
+    for k, ((channel, label), ax) in enumerate(zip(channels, axes, strict=True)):
         color = f"C{k}"
         if report.written is not None:
             resp = control.step_response(channel_system(report.written, channel.channel), t_c)
-            ax.plot(resp.time, np.squeeze(resp.outputs), color=color, label=f"{label} written")
+            ax.plot(resp.time, np.squeeze(resp.outputs), color=color, label="as written")
         resp = control.step_response(channel_system(report.simulated, channel.channel), t_d)
         ax.step(
             resp.time,
             np.squeeze(resp.outputs),
             "--",
             where="post",
-            color=color,
-            label=f"{label} simulated",
+            color="k",
+            lw=0.9,
+            label="as simulated",
         )
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("output per unit step of the input")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title(f"Step responses of {report.name!r}", fontsize=10)
+        ax.set_title(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"Unit step responses of {report.name!r}", fontsize=10)
     _note_omitted(fig, report)
     return fig
 
@@ -173,6 +177,7 @@ def loop_poles_figure(lin: LoopLinearization, title: str | None = None) -> Figur
             )
     s_ax.axvline(0, color="0.5", lw=0.6)
     s_ax.axhline(0, color="0.5", lw=0.6)
+    _square_up(s_ax, [m.s for m in modes if np.isfinite(m.s.real)])
     s_ax.set_xlabel("Re s = Re ln(z)/T (1/s)")
     s_ax.set_ylabel("Im s (rad/s)")
     s_ax.set_title(f"equivalent s = ln(z)/T, T = {lin.dt:g} s", fontsize=10)
@@ -290,6 +295,17 @@ def _zoom_on(ax, points) -> None:
     ax.ticklabel_format(useOffset=False)
     ax.xaxis.set_major_locator(MaxNLocator(4))
     ax.yaxis.set_major_locator(MaxNLocator(5))
+
+
+def _square_up(ax, points) -> None:
+    """An imaginary axis at least a quarter of the real extent, so that a round-off split
+    of a double pole (Im s ~ 1e-6) does not fill the plot as if it were a resonance."""
+    arr = np.asarray(list(points), dtype=complex)
+    if arr.size == 0:
+        return
+    extent = max(float(np.ptp(arr.real)), float(np.max(np.abs(arr.real))), 1e-3)
+    half = max(1.15 * float(np.max(np.abs(arr.imag))), 0.25 * extent)
+    ax.set_ylim(-half, half)
 
 
 def _unit_circle(ax) -> None:
