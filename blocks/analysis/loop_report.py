@@ -112,7 +112,9 @@ def loop_bode_figure(loops: dict[str, control.StateSpace], time: float) -> Figur
     for n, (name, loop) in enumerate(loops.items()):
         h = frequency_response(loop, omega)
         mag_ax.semilogx(omega, 20 * np.log10(np.abs(h)), color=f"C{n}", label=f"L at {name}")
-        phase_ax.semilogx(omega, np.degrees(np.unwrap(np.angle(h))), color=f"C{n}")
+        phase = np.degrees(np.unwrap(np.angle(h)))
+        phase -= 360.0 * math.ceil(phase[-1] / 360.0)  # the Nyquist end in (-360, 0]
+        phase_ax.semilogx(omega, phase, color=f"C{n}")
     mag_ax.axhline(0, color="0.4", lw=0.8)
     for ax in (mag_ax, phase_ax):
         ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
