@@ -17,13 +17,14 @@ from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.engine.block import Block
 from blocks.engine.diagram import Diagram
 from blocks.errors import BlocksError, DiagramError, SampleTimeError
-from blocks.library.registry import block_types, describe
 
 
 def build_blocks(
     blocks: dict[str, Any], reader: Reader, diagram: Diagram, problems: Problems
 ) -> None:
     """Add every block that can be built to ``diagram``; record the others' mistakes."""
+    from blocks.library.registry import block_types  # loads the library (and python-control)
+
     known_types = list(block_types())
     for name, spec in blocks.items():
         block = _build_one(name, spec, reader, problems, known_types)
@@ -47,6 +48,8 @@ def _build_one(
             block=name,
         )
         return None
+    from blocks.library.registry import describe
+
     info = describe(type_name)
     params = {p.name: p for p in info.parameters}
     ok = True

@@ -16,8 +16,6 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
-import control
-
 from blocks.errors import ParameterError
 
 FORMS = ("tf", "ss", "zpk")
@@ -47,6 +45,8 @@ def build_system(
     numbers; ``expression(text, extra_names, path)`` evaluates an expression
     with extra names (``s`` or ``z``). Paths are relative to the literal.
     """
+    import control  # here, not at module level: a file without LTI blocks need not load it
+
     (form,) = (k for k in value if k in FORMS)
     dt = number(value["dt"], ("dt",)) if "dt" in value else 0
     body = value[form]
