@@ -154,4 +154,4 @@ plots:
         labels: [theta1 = m1 estimate, theta2 = m2 estimate]
         ylabel: kg
         xlabel: t (s)
-        hlines: [{value: m1, label: m1}]
+        hlines: [{value: m1, label: true m1 = m2}]
