@@ -149,17 +149,48 @@ class FMUBlock(Block):
         def output(t, state, inputs):
             if state[0] != run.n or not run.started:
                 follow(t, state[0], inputs)
-            if has_inputs:
-                run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
-            values = run.real_out.get()
+            fast = run.fast
+            if fast is None:
+                if has_inputs:
+                    run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
+                values = run.real_out.get()
+                return tuple([tuple(values[a:b]) for a, b in bounds])
+            comp, set_real, in_vrs, in_vals, n_in, get_real, out_vrs, out_vals, n_out, _ = fast
+            if n_in:
+                flat = inputs[0] if single else [x for u in inputs for x in u]
+                in_vals[:] = flat
+                status = set_real(comp, in_vrs, n_in, in_vals)
+                if status > 1:
+                    run.inst.fail("fmi2SetReal", status)
+                run.last_inputs = flat
+            status = get_real(comp, out_vrs, n_out, out_vals)
+            if status > 1:
+                run.inst.fail("fmi2GetReal", status)
+            values = out_vals[:]
             return tuple([tuple(values[a:b]) for a, b in bounds])
 
         def update(t, state, inputs):
             if state[0] != run.n or not run.started:
                 follow(t, state[0], inputs)
-            if has_inputs:
-                run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
-            step(t, dt)
+            fast = run.fast
+            if fast is None:
+                if has_inputs:
+                    run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
+                step(t, dt)
+                return (run.n,)
+            comp, set_real, in_vrs, in_vals, n_in, _, _, _, _, do_step = fast
+            if n_in:
+                flat = inputs[0] if single else [x for u in inputs for x in u]
+                if flat != run.last_inputs:  # a non-feedthrough input changed since output()
+                    in_vals[:] = flat
+                    status = set_real(comp, in_vrs, n_in, in_vals)
+                    if status > 1:
+                        run.inst.fail("fmi2SetReal", status)
+                    run.last_inputs = flat
+            status = do_step(comp, t, dt, 1)
+            if status > 1:
+                run.inst.fail("fmi2DoStep", status)
+            run.n += 1
             return (run.n,)
 
         return output, update

@@ -50,6 +50,9 @@ class FMURun:
         self.n = 0
         self.started = False
         self.stepper: ModelExchangeStepper | None = None
+        #: FMI 2.0 co-simulation with Real ports only: the raw ctypes handles of the hot path.
+        self.fast: tuple | None = None
+        self.last_inputs = None
         self._flags = (c_bool(), c_bool(), c_bool(), c_double())
         self.inst: FMUInstance | None = None
         try:
@@ -80,6 +83,8 @@ class FMURun:
             self.inst = None
             self.inst = FMUInstance(self.label, self.md, str(self.folder), self.kind)
         self.started = False
+        self.fast = None
+        self.last_inputs = None
         inst = self.inst
         inst.instantiate()
         self.in_channels = _channels(inst, self.in_vars)
@@ -92,6 +97,8 @@ class FMURun:
         if inst.cs:
             self._do_step = inst.function(f"{inst.prefix}DoStep")
             self.stepper = None
+            if not inst.fmi3 and self.all_real and len(self.in_channels) <= 1:
+                self.fast = _fast_handles(inst, self.real_in, self.real_out, self._do_step)
         else:
             self.stepper = ModelExchangeStepper(inst, self.substeps)
             self.stepper.start(t)
@@ -159,3 +166,13 @@ def _channels(inst: FMUInstance, variables) -> list[tuple[list[int], Channel]]:
     for i, v in enumerate(variables):
         groups.setdefault(v.type, []).append(i)
     return [(pos, Channel(inst, [variables[i] for i in pos])) for pos in groups.values()]
+
+
+def _fast_handles(inst: FMUInstance, real_in: Channel | None, real_out: Channel, do_step):
+    """The raw handles: component, setReal, its vrs, values, count, getReal, ..., doStep."""
+    if real_in is None:
+        in_part = (None, None, None, 0)
+    else:
+        in_part = (inst.function("fmi2SetReal"), real_in.vrs, real_in.values, real_in.size)
+    out_part = (inst.function("fmi2GetReal"), real_out.vrs, real_out.values, real_out.size)
+    return (inst.component, *in_part, *out_part, do_step)
