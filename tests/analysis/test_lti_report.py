@@ -11,15 +11,16 @@ import pytest
 from blocks.analysis import analyze_lti
 from blocks.analysis.modes import continuous_mode, discrete_mode
 from blocks.errors import DiagramError
-from blocks.library import Gain
+from blocks.library import Gain, ImpedanceFilter, LambdaFilter
 
 from .filters import impedance_block, lambda_block
 
 T = 0.001
 
 
-def test_impedance_filter_has_a_double_pole_at_minus_five_per_axis():
-    report = analyze_lti(impedance_block(), "impedance")
+@pytest.mark.parametrize("make", [impedance_block, ImpedanceFilter], ids=["reference", "library"])
+def test_impedance_filter_has_a_double_pole_at_minus_five_per_axis(make):
+    report = analyze_lti(make(), "impedance")
     assert len(report.written_modes) == 4  # two axes, a double pole each
     for mode in report.written_modes:
         assert mode.pole == pytest.approx(-5.0, abs=1e-6)
@@ -27,8 +28,9 @@ def test_impedance_filter_has_a_double_pole_at_minus_five_per_axis():
         assert mode.damping == pytest.approx(1.0, abs=1e-6)  # B / (2 sqrt(K M))
 
 
-def test_impedance_filter_simulated_poles_are_exp_sT():
-    report = analyze_lti(impedance_block(), "impedance")
+@pytest.mark.parametrize("make", [impedance_block, ImpedanceFilter], ids=["reference", "library"])
+def test_impedance_filter_simulated_poles_are_exp_sT(make):
+    report = analyze_lti(make(), "impedance")
     for mode in report.simulated_modes:
         assert mode.pole == pytest.approx(math.exp(-5.0 * T), abs=1e-9)
         assert mode.s == pytest.approx(-5.0, abs=1e-4)
@@ -59,9 +61,14 @@ def test_impedance_filter_channels_and_dc_gains():
     assert acceleration.zeros_written == [0.0, 0.0]  # s²/(M s² + B s + K)
 
 
-def test_lambda_filter_pole_and_zero():
+@pytest.mark.parametrize(
+    "make",
+    [lambda lam, Kv: lambda_block(lam=lam, Kv=Kv), lambda lam, Kv: LambdaFilter(lam=lam, Kv=Kv)],
+    ids=["reference", "library"],
+)
+def test_lambda_filter_pole_and_zero(make):
     lam, Kv = 15.0, 20.0
-    report = analyze_lti(lambda_block(lam=lam, Kv=Kv), "lambda_filter")
+    report = analyze_lti(make(lam, Kv), "lambda_filter")
     poles = [m.pole for m in report.written_modes]
     assert len(poles) == 2  # one per axis
     assert all(p == pytest.approx(-lam, abs=1e-9) for p in poles)
@@ -110,3 +117,15 @@ def test_table_and_json():
 def test_not_an_lti_block():
     with pytest.raises(DiagramError, match="not an LTI block"):
         analyze_lti(Gain(2.0), "g")
+
+
+def test_library_impedance_filter_with_other_gains():
+    # M = 2, B = 4, K = 50: s = -1 ± 4.899j, wn = 5, zeta = 0.2.
+    report = analyze_lti(ImpedanceFilter(M=2.0, B=4.0, K=50.0, dt=0.002), "impedance")
+    for mode in report.written_modes:
+        assert mode.natural_frequency == pytest.approx(5.0)
+        assert mode.damping == pytest.approx(0.2)
+    for mode in report.simulated_modes:
+        assert abs(mode.pole) == pytest.approx(math.exp(-1.0 * 0.002))
+        assert mode.s.real == pytest.approx(-1.0)
+        assert abs(mode.s.imag) == pytest.approx(math.sqrt(24.0))
