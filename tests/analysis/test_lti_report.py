@@ -129,3 +129,23 @@ def test_library_impedance_filter_with_other_gains():
         assert abs(mode.pole) == pytest.approx(math.exp(-1.0 * 0.002))
         assert mode.s.real == pytest.approx(-1.0)
         assert abs(mode.s.imag) == pytest.approx(math.sqrt(24.0))
+
+
+def test_block_given_a_discrete_system(tmp_path):
+    import control
+
+    from blocks.analysis.plots import write_lti_figures
+    from blocks.library import LTI
+
+    # A discrete first-order lag, written in z: y = 0.2/(z - 0.8) u, sampled every 0.05 s.
+    block = LTI(control.tf([0.2], [1, -0.8], 0.05))
+    report = analyze_lti(block, "lag")
+    assert report.written is None and report.written_modes == []
+    (mode,) = report.simulated_modes
+    assert mode.pole == pytest.approx(0.8)
+    assert mode.s == pytest.approx(math.log(0.8) / 0.05)
+    assert report.channels[0].dc_gain_simulated == pytest.approx(1.0)  # 0.2 / (1 - 0.8)
+    assert "As written" not in report.table()
+    paths = write_lti_figures(report, tmp_path)
+    assert [p.name for p in paths] == ["lag-bode.png", "lag-pzmap.png", "lag-step.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
