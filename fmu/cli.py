@@ -26,7 +26,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "fmu",
         help="FMU co-simulation: export a block as an FMU",
-        description=__doc__.split("\n\n")[0],
+        description="FMU commands: export a block of a diagram as a native FMU.",
     )
     commands = parser.add_subparsers(dest="fmu_command", metavar="COMMAND", required=True)
     export = commands.add_parser(
