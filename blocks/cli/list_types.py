@@ -60,6 +60,29 @@ def default_ports(type_name: str) -> tuple[list, list] | None:
     return list(block.input_ports), list(block.output_ports)
 
 
+def description(doc: str) -> str:
+    """A docstring without its summary paragraph and its "Parameters" entries."""
+    import re
+
+    entry = re.compile(r"^[A-Za-z_]\w*(\s*,\s*[A-Za-z_]\w*)*(\s+:.*)?$")
+    kept: list[str] = []
+    lines = doc.split("\n\n", 1)[1].splitlines() if "\n\n" in doc else []
+    in_parameters = False
+    for k, line in enumerate(lines):
+        if line.strip() == "Parameters" and k + 1 < len(lines) and set(lines[k + 1]) == {"-"}:
+            in_parameters = True
+            continue
+        if in_parameters:
+            if set(line.strip()) == {"-"} or line.startswith(" ") or not line.strip():
+                continue
+            if entry.match(line):
+                continue
+            in_parameters = False
+        kept.append(line)
+    paragraphs = "\n".join(kept).split("\n\n")
+    return "\n\n".join(p.strip() for p in paragraphs if p.strip())
+
+
 def _ports_text(ports: list) -> str:
     return ", ".join(f"{p.name} [{p.width}]" for p in ports) or "(none)"
 
@@ -107,6 +130,9 @@ def blocks_markdown(names: list[str]) -> str:
     for name in names:
         info = describe(name)
         out += [f"## {name}", "", info.summary, ""]
+        details = description(info.doc)
+        if details:
+            out += [details, ""]
         if info.parameters:
             out += ["| parameter | default | meaning |", "| --- | --- | --- |"]
             for p in info.parameters:
