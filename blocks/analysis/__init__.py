@@ -4,12 +4,14 @@
   (continuous) and as simulated (discrete), with ``s = ln(z)/T``;
 * :func:`linearize_loop`: the closed-loop poles of the sampled loop, from the
   Jacobian of the diagram's tick map around a point of a run;
-* :mod:`blocks.analysis.plots`: Bode, pole-zero, step and closed-loop pole figures.
+* :mod:`blocks.analysis.lti_plots`, :mod:`blocks.analysis.loop_plots`: the figures (PNG);
+* :mod:`blocks.analysis.analysis_point`: loop transfers and signal-to-signal transfers.
 
 The package works on Diagram, Block and LTI objects; it knows nothing of YAML.
 """
 
-from blocks.analysis.linearize import LoopLinearization, linearize_loop
+from blocks.analysis.linearize import linearize_loop
+from blocks.analysis.loop_linearization import LoopLinearization
 from blocks.analysis.lti_report import LTIReport, analyze_lti
 from blocks.analysis.modes import Mode, continuous_mode, discrete_mode, modes
 from blocks.analysis.state_vector import StateLayout, layout_for

@@ -22,7 +22,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from blocks.analysis.analysis_point import loop_transfer, resolve_signal
-from blocks.analysis.plots import save_figure
+from blocks.analysis.figures import save_figure
 from blocks.engine.simulator import RunState, Simulator
 
 

@@ -144,7 +144,7 @@ def _blocks(diagram, names: list[str], out: Path | None):
     reports = [analyze_lti(diagram.block(name), name) for name in names]
     figures: list[Path] = []
     if out is not None:
-        from blocks.analysis.plots import write_lti_figures
+        from blocks.analysis.lti_plots import write_lti_figures
 
         for report in reports:
             figures += write_lti_figures(report, out, prefix="analysis-")
@@ -166,7 +166,8 @@ def _closed_loop(diagram, base_step, args, out: Path | None):
     text = lin.table()
     figures: list[Path] = []
     if out is not None:
-        from blocks.analysis.plots import loop_poles_figure, save_figure
+        from blocks.analysis.figures import save_figure
+        from blocks.analysis.loop_plots import loop_poles_figure
 
         name = f"analysis-{diagram.name}-loop-t{lin.time:g}.png"
         figures.append(save_figure(loop_poles_figure(lin), out / name))

@@ -134,7 +134,7 @@ def test_library_impedance_filter_with_other_gains():
 def test_block_given_a_discrete_system(tmp_path):
     import control
 
-    from blocks.analysis.plots import write_lti_figures
+    from blocks.analysis.lti_plots import write_lti_figures
     from blocks.library import LTI
 
     # A discrete first-order lag, written in z: y = 0.2/(z - 0.8) u, sampled every 0.05 s.
