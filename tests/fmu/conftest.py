@@ -14,14 +14,19 @@ HERE = Path(__file__).parent
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 
 
-def build_lag_fmu(target: Path, model_description: str | None = None, binary: bool = True) -> Path:
-    """The hand-written first-order-lag FMU (``lag/``), compiled with gcc and zipped to ``target``.
+def build_lag_fmu(
+    target: Path, model_description: str | None = None, binary: bool = True, fmi: int = 2
+) -> Path:
+    """The hand-written first-order-lag FMU, compiled with gcc and zipped to ``target``.
 
+    ``fmi=2`` builds ``lag/`` (FMI 2.0), ``fmi=3`` builds ``lag3/`` (FMI 3.0).
     ``model_description`` replaces the XML text (to break it); ``binary=False``
     leaves the shared library out.
     """
+    name, platform = ("lag", "linux64") if fmi == 2 else ("lag3", "x86_64-linux")
+    source = HERE / name
     work = target.parent / (target.stem + "_build")
-    lib = work / "binaries" / "linux64" / "lag.so"
+    lib = work / "binaries" / platform / f"{name}.so"
     lib.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run(
         [
@@ -32,25 +37,31 @@ def build_lag_fmu(target: Path, model_description: str | None = None, binary: bo
             f"-I{FMI_HEADERS}",
             "-o",
             str(lib),
-            str(HERE / "lag" / "lag.c"),
+            str(source / f"{name}.c"),
             "-lm",
         ],
         check=True,
     )
-    text = model_description or (HERE / "lag" / "modelDescription.xml").read_text()
+    text = model_description or (source / "modelDescription.xml").read_text()
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", text)
         if binary:
-            z.write(lib, "binaries/linux64/lag.so")
-        z.write(HERE / "lag" / "lag.c", "sources/lag.c")
+            z.write(lib, f"binaries/{platform}/{name}.so")
+        z.write(source / f"{name}.c", f"sources/{name}.c")
     shutil.rmtree(work)
     return target
 
 
 @pytest.fixture(scope="session")
 def lag_fmu(tmp_path_factory) -> Path:
-    """Path of the hand-written lag FMU, built once per session."""
+    """Path of the hand-written FMI 2.0 lag FMU, built once per session."""
     return build_lag_fmu(tmp_path_factory.mktemp("lag") / "lag.fmu")
+
+
+@pytest.fixture(scope="session", params=[2, 3], ids=["fmi2", "fmi3"])
+def any_lag_fmu(request, tmp_path_factory) -> Path:
+    """The hand-written lag FMU in FMI 2.0 and in FMI 3.0."""
+    return build_lag_fmu(tmp_path_factory.mktemp("lag") / "lag.fmu", fmi=request.param)
 
 
 @pytest.fixture(scope="session", params=["2.0", "3.0"])

@@ -142,6 +142,14 @@ def test_a_failing_do_step_stops_the_run_naming_the_call_and_keeping_the_results
     assert len(error.value.results.t) == 6  # t = 0 ... 0.05 recorded before the failure
 
 
+def test_a_failing_do_step_is_named_in_fmi2_and_fmi3(any_lag_fmu):
+    with pytest.raises(
+        SimulationError, match=r"fmi[23]DoStep returned status Error \(3\)"
+    ) as error:
+        lag_run(any_lag_fmu, duration=1.0, start_values={"fail_at": 0.05})
+    assert "doStep failed on purpose" in str(error.value)
+
+
 def test_a_failing_initialization_names_the_call(lag_fmu):
     with pytest.raises(SimulationError, match="fmi2ExitInitializationMode.*T must be positive"):
         lag_run(lag_fmu, start_values={"T": 0.0})

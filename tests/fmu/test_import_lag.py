@@ -1,4 +1,4 @@
-"""The block type ``fmu`` on a hand-written C FMU (FMI 2.0, co-simulation and model exchange).
+"""The block type ``fmu`` on hand-written C FMUs (FMI 2.0 and 3.0, co-simulation, model exchange).
 
 The lag T y' = k u - y under a unit step has the closed form
 y(t) = k (1 - exp(-t / T)); e = k u - y feeds u through, y does not.
@@ -28,6 +28,12 @@ def lag_diagram(path: Path, **options) -> Diagram:
     d.connect("u.y", "lag.u")
     d.record("lag.y", "lag.e")
     return d
+
+
+@pytest.fixture
+def lag_fmu(any_lag_fmu):
+    """Every test here runs on the FMI 2.0 and on the FMI 3.0 lag."""
+    return any_lag_fmu
 
 
 def closed_form(t: float) -> float:
