@@ -1,0 +1,28 @@
+"""The getting-started page's example works as the page says."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from blocks.cli.main import main
+from blocks.engine.results import Results
+
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "getting-started.md"
+
+
+def test_the_example_runs_and_its_mistake_reads_as_shown(tmp_path, capsys, monkeypatch):
+    text = PAGE.read_text()
+    yaml_text = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
+    monkeypatch.chdir(tmp_path)
+    Path("mass.yaml").write_text(yaml_text)
+    assert main(["run", "mass.yaml", "--out", "mass"]) == 0
+    assert Path("mass/position.png").is_file()
+    final = Results.load("mass")["mass.y"][-1, 0]
+    assert abs(final - 0.08) < 1e-3  # the page says it settles at 0.08 m
+    assert main(["run", "mass.yaml", "--out", "stiff", "--set", "k=80", "--no-plots"]) == 0
+    Path("mass.yaml").write_text(yaml_text.replace("mass.y -> error.u2", "mass.x -> error.u2"))
+    capsys.readouterr()
+    assert main(["check", "mass.yaml"]) == 2
+    shown = re.search(r"```text\n(mass\.yaml:.*?)\n```", text, re.S).group(1)
+    assert capsys.readouterr().err.strip() == shown
