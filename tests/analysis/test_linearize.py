@@ -129,3 +129,22 @@ def test_bad_requests_are_refused():
         linearize_loop(loop())
     with pytest.raises(SimulationError, match=">= 0"):
         linearize_loop(loop(), at=-1.0)
+
+
+def test_a_kink_in_the_tick_map_is_reported():
+    from blocks.library import DiscreteCallable
+
+    # x+ = 0.5 |x| + 0.25 y, y+ = 0.5 y: at x = 0 the map has a kink in x, none in y.
+    d = Diagram("kink")
+    d.add(
+        "k",
+        DiscreteCallable(
+            output=lambda t, s, u: (),
+            update=lambda t, s, u: (0.5 * abs(s[0]) + 0.25 * s[1], 0.5 * s[1]),
+            initial_state=(0.0, 0.0),
+            dt=0.1,
+        ),
+    )
+    lin = linearize_loop(d, at=0.0)
+    assert lin.nonsmooth == ["k.state[0]"]
+    assert "not smooth" in lin.table()
