@@ -177,13 +177,18 @@ def arm_rhs(q1, q2, qd1, qd2, Fa1, Fa2, l1, l2, m1, m2, g, x1e, ke, be):
     return (qd1, qd2, (M22 * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det)
 
 
-def best_of(fn, repeat: int) -> float:
-    times = []
+def best_of(fns: dict, repeat: int) -> dict:
+    """The best time of each function over ``repeat`` rounds, the functions interleaved.
+
+    Interleaving spreads the noise of a shared machine over all of them alike.
+    """
+    best = {name: math.inf for name in fns}
     for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return best
 
 
 def scenario_of(file) -> dict:
@@ -195,6 +200,48 @@ def scenario_of(file) -> dict:
         "M": imp.M, "B": imp.B, "K": imp.K, "lam": lam.lam, "Kp": ctrl.Kp, "Kv": ctrl.Kv,
         "Gamma": ctrl.Gamma, "X0": arm.X0,
     }  # fmt: skip
+
+
+def kernels_only(file, n_ticks: int) -> float:
+    """Seconds for the blocks' own kernels: Figure 1's wiring called directly, no scheduler.
+
+    The same kernels as the diagram run, in its feedthrough order, with the
+    values passed by hand and the same 14 signals logged; what the diagram run
+    takes beyond this is the scheduler's dispatch, slot copies and finite check.
+    """
+    sim = Simulator(file.diagram, base_step=file.base_step)
+    blocks = file.diagram.blocks
+    k = {name: blocks[name].kernels(sim.backend) for name in blocks if name != "recorder"}
+    dt = file.base_step
+    start = time.perf_counter()
+    s_arm, s_imp = blocks["arm"].initial_state(), blocks["impedance"].initial_state()
+    s_lam, s_ctl = blocks["lambda_filter"].initial_state(), blocks["controller"].initial_state()
+    (traj, _), (arm, arm_up), (fd, _) = k["trajectory"], k["arm"], k["Fd"]
+    (ferr, _), (imp, imp_up), (lam, lam_up) = k["force_error"], k["impedance"], k["lambda_filter"]
+    (ctl, ctl_up), (x0s, _), (x0d, _) = k["controller"], k["x0"], k["x0_dot"]
+    (x0dd, _), (xis, _), (xid, _) = k["x0_ddot"], k["xi"], k["xi_dot"]
+    log = []
+    for i in range(n_ticks):
+        t = i * dt
+        xd, xd_dot, xd_ddot = traj(t, (), ())
+        q, qd, x, x_dot, F = arm(t, s_arm, ())
+        (Fd,) = fd(t, (), ())
+        (Fe,) = ferr(t, (), (F, Fd))
+        xa, xa_dot, xa_ddot = imp(t, s_imp, (Fe,))
+        (x0,) = x0s(t, (), (xd, xa))
+        (x0_dot,) = x0d(t, (), (xd_dot, xa_dot))
+        (x0_ddot,) = x0dd(t, (), (xd_ddot, xa_ddot))
+        (xi,) = xis(t, (), (x, x0))
+        (xi_dot,) = xid(t, (), (x_dot, x0_dot))
+        (v,) = lam(t, s_lam, (xi, xi_dot))
+        ctl_in = (x0_ddot, xi, xi_dot, v, q, qd, x_dot, F)
+        Fa, theta = ctl(t, s_ctl, ctl_in)
+        log.append((xd, xd_dot, x, x_dot, q, qd, F, xa, xa_dot, v, Fa, theta, xi, xi_dot))
+        s_imp = imp_up(t, s_imp, (Fe,))
+        s_lam = lam_up(t, s_lam, (xi, xi_dot))
+        s_ctl = ctl_up(t, s_ctl, ctl_in)
+        s_arm = arm_up(t, s_arm, (Fa,))
+    return time.perf_counter() - start
 
 
 def profile_split(file) -> None:
@@ -246,14 +293,23 @@ def main(argv: list[str] | None = None) -> int:
         f = load_diagram(FIGURE1, overrides=overrides)
         Simulator(f.diagram, base_step=f.base_step).run(f.duration)
 
-    t_hand = best_of(lambda: hand_loop(n_ticks, c), args.repeat)
-    t_diag = best_of(diagram_run, args.repeat)
-    t_yaml = best_of(yaml_run, args.repeat)
+    timed = {
+        "hand": lambda: hand_loop(n_ticks, c),
+        "diagram": diagram_run,
+        "yaml": yaml_run,
+        "kernels": lambda: kernels_only(file, n_ticks),
+    }
+    best = best_of(timed, args.repeat)
+    t_hand, t_diag, t_yaml, t_kern = best["hand"], best["diagram"], best["yaml"], best["kernels"]
     print(f"hand-written Python loop  {t_hand:7.3f} s")
     print(
         f"diagram run (compiled)    {t_diag:7.3f} s   ratio {t_diag / t_hand:5.2f}  (goal <= 1.5)"
     )
     print(f"YAML load + compile + run {t_yaml:7.3f} s   ratio {t_yaml / t_hand:5.2f}")
+    print(
+        f"the blocks' kernels alone {t_kern:7.3f} s   ({100 * t_kern / t_diag:4.1f} % of the "
+        f"diagram run; scheduler {1e6 * (t_diag - t_kern) / n_ticks:.1f} µs per tick)"
+    )
     if not args.no_numba:
         try:
             import numba
@@ -264,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
             globals()["arm_rhs"] = rhs
             jitted = numba.njit(cache=False)(hand_loop)
             jitted(10, c)  # compile
-            t_jit = best_of(lambda: jitted(n_ticks, c), args.repeat)
+            t_jit = best_of({"jit": lambda: jitted(n_ticks, c)}, args.repeat)["jit"]
             globals()["arm_rhs"] = arm_rhs.py_func if hasattr(arm_rhs, "py_func") else arm_rhs
             print(
                 f"the same loop under numba {t_jit:7.3f} s   diagram / numba {t_diag / t_jit:6.1f}"
