@@ -87,6 +87,7 @@ def linearize_loop(
     at: float | None = None,
     state: RunState | None = None,
     base_step: float | None = None,
+    relative_step: float = RELATIVE_STEP,
 ) -> LoopLinearization:
     """Linearize the sampled closed loop of ``diagram`` at time ``at`` of its run (s).
 
@@ -94,8 +95,11 @@ def linearize_loop(
     nearest ``at``) or ``state`` (an operating point: a run state of this
     diagram, e.g. reached in another run or built with
     :meth:`StateLayout.unflatten`) is given. A run that fails on the way raises
-    its :class:`SimulationError`.
+    its :class:`SimulationError`. ``relative_step`` scales the finite-difference
+    step (h_i = relative_step · max(1, |x_i|)); the default is eps^(1/3).
     """
+    if not (0 < relative_step < 1):
+        raise SimulationError(f"relative_step must lie in (0, 1), got {relative_step!r}")
     sim, start = run_state_at(diagram, at=at, state=state, base_step=base_step)
     window = sim.plan.hyperperiod
     layout = layout_for(sim, start.k)
@@ -109,7 +113,7 @@ def linearize_loop(
     f0 = window_map(x0)
     n = x0.size
     A = np.zeros((n, n))
-    steps = RELATIVE_STEP * np.maximum(1.0, np.abs(x0))
+    steps = relative_step * np.maximum(1.0, np.abs(x0))
     nonsmooth = []
     names = layout.names
     for i in range(n):

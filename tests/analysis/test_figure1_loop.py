@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from blocks.analysis import linearize_loop
-from blocks.analysis.linearize import run_state_at
+from blocks.analysis.linearize import RELATIVE_STEP, run_state_at
 from tests.figure1.build import SCENARIO, figure1
 
 K, KE, M = SCENARIO["K"], SCENARIO["ke"], SCENARIO["M"]
@@ -60,3 +61,12 @@ def test_literal_sign_run_just_after_the_touch():
     lin = linearize_loop(figure1(force_sign="literal"), at=5.15)
     (bad,) = lin.unstable()
     assert bad.s.real == pytest.approx(math.sqrt((KE - K) / M), rel=0.05)
+
+
+def test_poles_do_not_depend_on_the_finite_difference_step(contact):
+    state, lin = contact
+    sim, _ = run_state_at(figure1(), at=0.0)
+    for factor in (0.1, 10.0):
+        other = linearize_loop(sim, state=state, relative_step=factor * RELATIVE_STEP)
+        # 1e-8 in z is 1e-5 1/s in s: the round-off split of the double pole, no more.
+        assert np.max(np.abs(np.sort_complex(other.poles()) - np.sort_complex(lin.poles()))) < 1e-8
