@@ -25,13 +25,24 @@ from typing import Any
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE = 0, 1, 2
 
+EXAMPLES = """examples:
+  blocks analyze diagrams/figure1.yaml impedance        poles, zeros, Bode of one LTI block
+  blocks analyze diagrams/figure1.yaml --closed-loop --at 8
+  blocks analyze diagrams/figure1.yaml --closed-loop --at 2 --loop-at controller.Fa
+  blocks analyze diagrams/figure1.yaml --closed-loop --at 5.15 --set impedance.force_sign=literal
+
+exit codes: 0 done, 1 the run failed before --at, 2 a mistake in the command or the diagram"""
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``analyze`` on an ``argparse`` subparsers object; returns its parser."""
     parser = subparsers.add_parser(
         "analyze",
         help="linear analysis: LTI block poles and Bode plots, poles of the sampled loop",
-        description=__doc__.split("\n\n")[0],
+        description="Linear analysis of a diagram file: LTI blocks as written and as simulated, "
+        "and the closed-loop poles of the sampled loop around a point of its run.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("diagram", help="the diagram file (YAML)")
     parser.add_argument("blocks", nargs="*", metavar="BLOCK", help="LTI blocks to analyse")
