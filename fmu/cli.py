@@ -1,9 +1,10 @@
 """``blocks fmu``: FMU commands of the command line.
 
-    blocks fmu export DIAGRAM BLOCK -o arm.fmu [--fmi-version 2.0|3.0]
+    blocks fmu export DIAGRAM BLOCK -o arm.fmu [--fmi-version 2.0|3.0] [--python]
 
 ``export`` builds block BLOCK of the diagram file DIAGRAM as a native
-co-simulation FMU (compiled with the system's C compiler; see docs/fmu.md).
+co-simulation FMU (compiled with the system's C compiler; see docs/fmu.md);
+``--python`` exports any Python block through pythonfmu instead (Python hosts only).
 Exit codes: 0 done, 2 a mistake in the command, the diagram or the block.
 
 The main command line discovers this module through the entry-point group
@@ -40,6 +41,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     export.add_argument(
         "--fmi-version", choices=("2.0", "3.0"), default="2.0", help="FMI version (2.0)"
     )
+    export.add_argument(
+        "--python",
+        action="store_true",
+        help="export through pythonfmu (any Python block; runs only in hosts with Python "
+        "and blocks installed)",
+    )
     export.set_defaults(handler=run_export)
     return parser
 
@@ -56,11 +63,19 @@ def run_export(args: argparse.Namespace) -> int:
         from blocks.diagram_file import load_diagram
 
         diagram = load_diagram(args.diagram).diagram
-        path = export_fmu(diagram, args.block, output, args.fmi_version)
+        if args.python:
+            from fmu.export.python_fmu import export_python_fmu
+
+            if args.fmi_version != "2.0":
+                raise _Usage("--python exports FMI 2.0 only (pythonfmu)")
+            path = export_python_fmu(diagram, args.block, output)
+        else:
+            path = export_fmu(diagram, args.block, output, args.fmi_version)
     except (_Usage, BlocksError, OSError) as exc:
         print(f"blocks fmu export: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    print(f"wrote {path} (FMI {args.fmi_version} co-simulation, block {args.block!r})")
+    kind = "pythonfmu, needs a Python host" if args.python else "native"
+    print(f"wrote {path} (FMI {args.fmi_version} co-simulation, {kind}, block {args.block!r})")
     return EXIT_OK
 
 
