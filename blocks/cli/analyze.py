@@ -39,7 +39,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "analyze",
         help="linear analysis: LTI block poles and Bode plots, poles of the sampled loop",
-        description="Linear analysis of a diagram file: LTI blocks as written and as simulated, "
+        description="Linear analysis of a diagram file: LTI blocks as written and as simulated,\n"
         "and the closed-loop poles of the sampled loop around a point of its run.",
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
