@@ -52,9 +52,13 @@ def build_system(
     body = value[form]
     if form == "tf" and isinstance(body, str):
         var = "z" if dt else "s"
-        system = expression(
-            body, {var: control.tf(var) if not dt else control.tf("z", dt)}, (form,)
-        )
+        unit = control.tf([1.0, 0.0], [1.0], dt)  # s, or z at period dt
+        try:
+            system = expression(body, {var: unit}, (form,))
+        except (TypeError, ValueError, ArithmeticError, control.ControlArgument) as exc:
+            raise ParameterError(
+                f"tf: {body!r} is not a transfer function of {var}: {exc}"
+            ) from exc
         if isinstance(system, (int, float)):
             system = control.tf([float(system)], [1.0], dt)
         if not isinstance(system, control.TransferFunction):

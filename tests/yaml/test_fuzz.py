@@ -106,11 +106,37 @@ def test_random_text(text):
 @settings(max_examples=100, deadline=None)
 @given(
     st.recursive(
-        st.none() | st.booleans() | st.floats() | st.integers() | st.text(max_size=8),
+        st.none()
+        | st.booleans()
+        | st.floats()
+        | st.integers()
+        | st.text(max_size=8)
+        | st.sampled_from(["s", "1/(s+1)", "z**2", "k", "s**0.5", "1/s**2"]),
         lambda children: (
             st.lists(children, max_size=4)
             | st.dictionaries(
-                st.sampled_from(["type", "K", "blocks", "dt", "value", "x"]), children, max_size=4
+                st.sampled_from(
+                    [
+                        "type",
+                        "K",
+                        "dt",
+                        "tf",
+                        "ss",
+                        "zpk",
+                        "num",
+                        "den",
+                        "A",
+                        "B",
+                        "C",
+                        "D",
+                        "zeros",
+                        "poles",
+                        "gain",
+                        "members",
+                    ]
+                ),
+                children,
+                max_size=4,
             )
         ),
         max_leaves=20,
