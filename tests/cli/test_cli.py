@@ -244,3 +244,32 @@ def test_progress_bar_waits_a_second_then_reports():
     assert len(lines) == 2
     assert lines[0].startswith("[#########") and "30%" in lines[0] and "t = 3 of 10 s" in lines[0]
     assert "100%" in lines[1]
+
+
+class _FakeEntryPoint:
+    name = "hello"
+    value = "tests.cli.hello_command"
+
+
+def test_plugin_commands_come_from_the_entry_point_group(monkeypatch, capsys):
+    import blocks.cli.main as cli_main
+
+    def fake_entry_points(group):
+        assert group == "blocks.commands"
+        return [_FakeEntryPoint()]
+
+    monkeypatch.setattr(cli_main, "entry_points", fake_entry_points)
+    code, out, _ = run_cli(capsys, "hello", "world")
+    assert code == 0 and out == "hello world\n"
+
+
+def test_a_broken_plugin_leaves_the_other_commands(monkeypatch, capsys):
+    import blocks.cli.main as cli_main
+
+    class Broken:
+        name, value = "broken", "tests.cli.no_such_module"
+
+    monkeypatch.setattr(cli_main, "entry_points", lambda group: [Broken()])
+    with pytest.warns(UserWarning, match="command 'broken'"):
+        code, _, _ = run_cli(capsys, "check", PID)
+    assert code == 0

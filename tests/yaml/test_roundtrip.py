@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
@@ -118,8 +120,9 @@ def test_members_and_discrete_systems_round_trip():
     assert_same_diagram(d, load_text(diagram_to_yaml(d)).diagram)
 
 
-def test_shipped_example_round_trips():
-    loaded = load_diagram("diagrams/pid_multirate.yaml")
+@pytest.mark.parametrize("name", ["pid_multirate.yaml", "figure1.yaml"])
+def test_shipped_diagrams_round_trip(name):
+    loaded = load_diagram(Path(__file__).resolve().parents[2] / "diagrams" / name)
     again = load_text(diagram_to_yaml(loaded.diagram))
     assert_same_diagram(loaded.diagram, again.diagram)
 
