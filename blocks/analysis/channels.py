@@ -115,6 +115,19 @@ def channel_zeros(system: control.StateSpace) -> list[complex]:
     return sorted((complex(v) for v in finite if abs(v) < 1e12), key=lambda v: (abs(v), v.imag))
 
 
+def input_poles(system: control.StateSpace, inputs: Sequence[int]) -> list[complex]:
+    """The poles that the input components ``inputs`` excite and the outputs see.
+
+    For a two-axis filter, the poles seen from each axis's input: the modes
+    written per axis, rather than all of them in one list.
+    """
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    part = control.ss(A, B[:, list(inputs)], C, D[:, list(inputs)], system.dt)
+    reduced = minimal_part(part)[0]
+    values = np.linalg.eigvals(reduced) if reduced.size else np.zeros(0, dtype=complex)
+    return sorted((complex(v) for v in values), key=lambda v: (abs(v), v.imag))
+
+
 def minimal_part(system: control.StateSpace, rtol: float = 1e-9) -> tuple[np.ndarray, ...]:
     """(A, B, C, D) restricted to the controllable, then observable, subspace (orthonormal)."""
     A, B, C, D = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))

@@ -21,6 +21,7 @@ from blocks.analysis.channels import (
     channel_zeros,
     component_names,
     dc_gain,
+    input_poles,
     nonzero_channels,
 )
 from blocks.analysis.modes import Mode, clean, format_complex, modes
@@ -56,6 +57,7 @@ class LTIReport:
     written_modes: list[Mode]
     simulated_modes: list[Mode]
     channels: list[ChannelReport] = field(default_factory=list)
+    poles_by_input: dict[str, list[complex]] = field(default_factory=dict)
 
     @property
     def nyquist_frequency(self) -> float:
@@ -88,6 +90,13 @@ class LTIReport:
                 f"{format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
             )
         lines.append("")
+        if len(self.poles_by_input) > 1:
+            kind = "s" if self.written is not None else "z"
+            lines.append(f"Poles ({kind}) seen from each input:")
+            for name, poles in self.poles_by_input.items():
+                shown = ", ".join(format_complex(p, 6) for p in poles) or "none"
+                lines.append(f"  {name:<22}  {shown}")
+            lines.append("")
         lines.append("Channels (identically zero ones omitted):")
         lines.append(
             f"  {'channel':<22}  {'DC gain written':>15}  {'DC gain simulated':>17}  "
@@ -113,6 +122,10 @@ class LTIReport:
             if self.written is None
             else {"poles": [m.to_json(discrete=False) for m in self.written_modes]},
             "simulated": {"poles": [m.to_json(discrete=True) for m in self.simulated_modes]},
+            "poles_by_input": {
+                name: [[p.real, p.imag] for p in poles]
+                for name, poles in self.poles_by_input.items()
+            },
             "channels": [
                 {
                     "input": c.channel.input_name,
@@ -169,6 +182,10 @@ def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
         written_modes=modes(clean(written.poles(), floor=floor_w)) if written is not None else [],
         simulated_modes=modes(clean(simulated.poles()), dt=block.dt),
         channels=reports,
+        poles_by_input={
+            name: clean(input_poles(reference, [j]), floor=_noise_floor(reference))
+            for j, name in enumerate(inputs)
+        },
     )
 
 

@@ -26,6 +26,11 @@ def test_impedance_filter_has_a_double_pole_at_minus_five_per_axis(make):
         assert mode.pole == pytest.approx(-5.0, abs=1e-6)
         assert mode.natural_frequency == pytest.approx(5.0, abs=1e-6)  # sqrt(K/M)
         assert mode.damping == pytest.approx(1.0, abs=1e-6)  # B / (2 sqrt(K M))
+    # Per axis: each input excites its own double pole.
+    per_input = list(report.poles_by_input.values())
+    assert [len(p) for p in per_input] == [2, 2]
+    assert all(p == pytest.approx(-5.0, abs=1e-6) for poles in per_input for p in poles)
+    assert "seen from each input" in report.table()
 
 
 @pytest.mark.parametrize("make", [impedance_block, ImpedanceFilter], ids=["reference", "library"])
