@@ -62,8 +62,9 @@ class TwoLinkArm(Block):
     dt
         Sample period, s: outputs are taken and Fa is read every dt.
     substeps
-        RK4 steps per sample period (the default keeps the end-effector
-        position within 1e-6 m of a tight continuous solve over Figure 1).
+        RK4 steps per sample period. With the default, one sample's advance is
+        within 1e-7 m of a tight scipy solve over Figure 1's scenario, and more
+        substeps move the closed-loop run by less than 1e-6 m (tests/figure1).
     min_det
         Smallest admissible |det J| = l1 l2 |sin q2|, m²; below it the run stops
         with a SingularConfigurationError (the controller needs J⁻¹).
@@ -113,7 +114,11 @@ class TwoLinkArm(Block):
             if isinstance(wall, Members)
             else float(bool(wall))
         )
-        angles = components(q0, 2) if q0 is not None else self._inverse_kinematics(X0 or PAPER_X0)
+        angles = (
+            components(q0, 2)
+            if q0 is not None
+            else self._inverse_kinematics(PAPER_X0 if X0 is None else X0)
+        )
         self._state0 = (*angles, *components(qd0, 2))
         det = _values(self._params["l1"] * self._params["l2"] * np.sin(np.asarray(angles[1])))
         if np.any(np.abs(det) < float(min_det)):
