@@ -1,0 +1,1 @@
+"""The JSON Schema of diagram files (``diagram.schema.json``), shipped as package data."""
