@@ -118,29 +118,16 @@ def load_text(
     declared = set(blocks)
     connect_all(data.get("connections", []), diagram, declared, problems)
 
-    record = data.get("record", [])
-    record_signals = record["signals"] if isinstance(record, dict) else record
-    record_path = ("record", "signals") if isinstance(record, dict) else ("record",)
-    period = (
-        _seconds(record, "dt", reader, problems, ("record",)) if isinstance(record, dict) else None
-    )
     plots = data.get("plots", [])
-    wanted = [(s, (*record_path, i)) for i, s in enumerate(record_signals)]
-    recorded = record_all(wanted + plotted_signals(plots), period, diagram, declared, problems)
+    signals, period = _record_section(data.get("record", []), reader, problems)
+    recorded = record_all(signals + plotted_signals(plots), period, diagram, declared, problems)
 
-    built_all = len(diagram.blocks) - ("recorder" in diagram.blocks and bool(recorded)) == len(
-        blocks
-    )
-    if not problems and built_all:
+    if not problems and set(blocks) <= set(diagram.blocks):
         check_unconnected(diagram, problems)
     if not problems:
         base_step = check_schedule(diagram, base_step, problems, blocks) or base_step
 
-    widths = {
-        s: diagram.blocks[s.split(".")[0]].output_port(s.split(".")[1]).width
-        for s in recorded
-        if s.split(".")[0] in diagram.blocks
-    }
+    widths = {s: _width(diagram, s) for s in recorded}
     resolved = resolve_plots(plots, widths, reader, problems)
     problems.raise_if_any()
     return DiagramFile(
@@ -155,6 +142,21 @@ def load_text(
         imported=list(reader.imported),
         overrides=overrides,
     )
+
+
+def _record_section(
+    record: list | dict, reader: Reader, problems: Problems
+) -> tuple[list[tuple[str, tuple]], float | None]:
+    """``(signal, path)`` pairs of the ``record`` section, and its period (s) if it gives one."""
+    if isinstance(record, dict):
+        period = _seconds(record, "dt", reader, problems, ("record",))
+        return [(s, ("record", "signals", i)) for i, s in enumerate(record["signals"])], period
+    return [(s, ("record", i)) for i, s in enumerate(record)], None
+
+
+def _width(diagram: Diagram, signal: str) -> int:
+    block, _, port = signal.partition(".")
+    return diagram.blocks[block].output_port(port).width
 
 
 def _seconds(

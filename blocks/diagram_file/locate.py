@@ -141,10 +141,7 @@ class _Walker:
                     DiagramError("a key must be a plain name", location=str(self.mark(key_node)))
                 )
                 continue
-            key = self.value(key_node, (*path, "\0key"))
-            if not isinstance(key, (str, int, float, bool)) or isinstance(key, bool):
-                key = str(key_node.value)
-            key = str(key) if not isinstance(key, str) else key
+            key = self.key(key_node)
             if key in result:
                 first = self.source.keys[(*path, key)]
                 self.errors.append(
@@ -156,5 +153,12 @@ class _Walker:
                 continue
             self.source.keys[(*path, key)] = self.mark(key_node)
             result[key] = self.value(value_node, (*path, key))
-        self.source.values.pop((*path, "\0key"), None)
         return result
+
+    def key(self, node: yaml.ScalarNode) -> str:
+        """A mapping key as text (``1:`` and ``yes:`` are keys "1" and "yes", not numbers)."""
+        try:
+            value = self.loader.construct_object(node, deep=True)
+        except (yaml.YAMLError, ValueError, OverflowError):
+            return str(node.value)
+        return value if isinstance(value, str) else str(node.value)
