@@ -4,6 +4,8 @@
     blocks analyze DIAGRAM --closed-loop --at T   the sampled loop's poles at t = T s
     blocks analyze DIAGRAM --closed-loop --at T --loop-at SIGNAL
                                                   ... and the loop transfer broken at SIGNAL
+    blocks analyze DIAGRAM --closed-loop --at T --transfer FROM TO
+                                                  ... and the response from FROM to TO
 
 Without BLOCK every LTI block of the diagram is analysed. Tables go to
 standard output (``--json``: one JSON document instead); figures are written
@@ -29,6 +31,7 @@ EXAMPLES = """examples:
   blocks analyze diagrams/figure1.yaml impedance        poles, zeros, Bode of one LTI block
   blocks analyze diagrams/figure1.yaml --closed-loop --at 8
   blocks analyze diagrams/figure1.yaml --closed-loop --at 2 --loop-at controller.Fa
+  blocks analyze diagrams/figure1.yaml --closed-loop --at 8 --transfer trajectory.xd arm.x
   blocks analyze diagrams/figure1.yaml --closed-loop --at 5.15 --set impedance.force_sign=literal
 
 exit codes: 0 done, 1 the run failed before --at, 2 a mistake in the command or the diagram"""
@@ -58,6 +61,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="with --closed-loop: break the loop at block.port[i] and give its loop transfer",
     )
     parser.add_argument(
+        "--transfer",
+        nargs=2,
+        metavar=("FROM", "TO"),
+        help="with --closed-loop: frequency response from a disturbance added to signal FROM "
+        "to signal TO",
+    )
+    parser.add_argument(
         "--set",
         action="append",
         default=[],
@@ -76,8 +86,8 @@ def run(args: argparse.Namespace) -> int:
     from blocks.errors import BlocksError, DiagramError, SimulationError
 
     try:
-        if args.loop_at and not args.closed_loop:
-            raise _Usage("--loop-at needs --closed-loop")
+        if (args.loop_at or args.transfer) and not args.closed_loop:
+            raise _Usage("--loop-at and --transfer need --closed-loop")
         if args.closed_loop and args.at is None:
             raise _Usage("--closed-loop needs --at T, the time of the run to linearize at (s)")
         if args.closed_loop and args.blocks:
@@ -168,10 +178,11 @@ def _closed_loop(diagram, base_step, args, out: Path | None):
     from blocks.analysis.linearize import run_state_at
 
     sim, start = run_state_at(diagram, at=args.at, base_step=base_step)
-    if args.loop_at:
-        from blocks.analysis.analysis_point import resolve_signal
+    from blocks.analysis.analysis_point import resolve_signal
 
-        resolve_signal(sim, args.loop_at)  # a mistyped signal fails before anything is written
+    for signal in [args.loop_at, *(args.transfer or [])]:
+        if signal:
+            resolve_signal(sim, signal)  # a mistyped signal fails before anything is written
     lin = linearize_loop(sim, state=start)
     document: dict[str, Any] = {"diagram": diagram.name, "closed_loop": lin.to_json()}
     text = lin.table()
@@ -189,6 +200,13 @@ def _closed_loop(diagram, base_step, args, out: Path | None):
         document["loop_transfer"] = summary
         text += "\n\n" + loop_text
         figures += loop_figures
+    if args.transfer:
+        from blocks.analysis.transfer_report import transfer_report
+
+        summary, transfer_text, transfer_figures = transfer_report(sim, start, *args.transfer, out)
+        document["transfer"] = summary
+        text += "\n\n" + transfer_text
+        figures += transfer_figures
     return document, text, figures
 
 

@@ -104,3 +104,15 @@ def test_figure1_impedance_filter_double_pole_per_axis(capsys):
     assert all(
         p["abs_z"] == pytest.approx(math.exp(-5 * 0.001)) for p in report["simulated"]["poles"]
     )
+
+
+def test_transfer_between_two_signals(hand_loop, tmp_path, capsys):
+    a, b = plant_coefficients(T)
+    out = tmp_path / "figs"
+    args = [str(hand_loop), "--closed-loop", "--at", "0.3", "--transfer", "r.y", "plant.y"]
+    assert main([*args, "--json", "--out", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (pair,) = data["transfer"].values()
+    assert pair["dc_gain"] == pytest.approx(KP * b / (1 - a + KP * b), rel=1e-6)
+    assert (out / "analysis-hand_loop-r-y-to-plant-y-t0.3.png").exists()
+    assert main([str(hand_loop), "--transfer", "r.y", "plant.y"]) == 2

@@ -70,3 +70,17 @@ def test_poles_do_not_depend_on_the_finite_difference_step(contact):
         other = linearize_loop(sim, state=state, relative_step=factor * RELATIVE_STEP)
         # 1e-8 in z is 1e-5 1/s in s: the round-off split of the double pole, no more.
         assert np.max(np.abs(np.sort_complex(other.poles()) - np.sort_complex(lin.poles()))) < 1e-8
+
+
+def test_contact_compliance_from_the_desired_position(contact):
+    # At the wall, x1 settles at (K x1d + ke x1e)/(K + ke): dx1/dx1d = K/(K + ke) at DC;
+    # the free axis tracks, dx2/dx2d = 1.
+    from blocks.analysis.analysis_point import signal_transfer
+
+    state, _ = contact
+    sim, _ = run_state_at(figure1(), at=0.0)
+    T = signal_transfer(sim, "trajectory.xd", "arm.x", state=state)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (T.A, T.B, T.C, T.D))
+    dc = C @ np.linalg.solve(np.eye(A.shape[0]) - A, B) + D
+    assert dc[0, 0] == pytest.approx(K / (K + KE), rel=1e-3)
+    assert dc[1, 1] == pytest.approx(1.0, abs=0.01)
