@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -173,11 +174,17 @@ class TwoLinkArm(Block):
     def initial_state(self) -> tuple:
         return self._state0
 
+    @cached_property
+    def _scalar_kernels(self):
+        return self.kernels(SCALAR)
+
     def output(self, t, state, inputs):
-        return self.kernels(SCALAR)[0](t, state, inputs)
+        """Outputs at one hit, for Python floats (a run calls :meth:`kernels`)."""
+        return self._scalar_kernels[0](t, state, inputs)
 
     def update(self, t, state, inputs):
-        return self.kernels(SCALAR)[1](t, state, inputs)
+        """State at the next hit, for Python floats (a run calls :meth:`kernels`)."""
+        return self._scalar_kernels[1](t, state, inputs)
 
     def kernels(self, backend: Backend):
         model = self.functions(backend)
