@@ -8,6 +8,7 @@ themselves. Each run, with the input held at FA, must equal the native block.
 from __future__ import annotations
 
 import csv
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -79,8 +80,12 @@ def test_ecospy_runs_the_fmi2_and_fmi3_arm(arm_fmu, native):
 
 def test_the_ecos_command_line_host_runs_the_arm(arm_fmu, tmp_path):
     ecospy = pytest.importorskip("ecospy")
-    host = Path(ecospy.__file__).parent / "binaries" / "ecos"
-    assert host.is_file(), "ecospy ships its native host binaries/ecos"
+    shipped = Path(ecospy.__file__).parent / "binaries" / "ecos"
+    assert shipped.is_file(), "ecospy ships its native host binaries/ecos"
+    # pip installs it without the executable bit: run a copy that has it.
+    host = tmp_path / "ecos"
+    shutil.copyfile(shipped, host)
+    host.chmod(0o755)
     done = subprocess.run(
         [
             str(host),
