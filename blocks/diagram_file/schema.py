@@ -67,16 +67,33 @@ def _sort_key(location: str) -> tuple[int, int]:
         return 0, 0
 
 
+_SINGULAR = {
+    "plots": "plot",
+    "axes": "axes",
+    "connections": "connection",
+    "record": "record entry",
+    "signals": "signal",
+    "hlines": "reference line",
+    "labels": "label",
+}
+
+
 def _where(path: tuple) -> str:
-    named = [p for p in path if isinstance(p, str)]
+    """A path said the way a reader of the file would: "block 'arm' key 'q0'", "plot 2"."""
     if not path:
         return "the file"
     if path[0] == "blocks" and len(path) >= 2:
         rest = ".".join(str(p) for p in path[2:])
         return f"block {path[1]!r}" + (f" key {rest!r}" if rest else "")
-    if isinstance(path[-1], int):
-        return f"{'.'.join(map(str, path[:-1]))} entry {path[-1] + 1}"
-    return f"{'.'.join(named)!r}"
+    words: list[str] = []
+    for k, part in enumerate(path):
+        if isinstance(part, int):
+            continue
+        if k + 1 < len(path) and isinstance(path[k + 1], int):
+            words.append(f"{_SINGULAR.get(part, part)} {path[k + 1] + 1}")
+        else:
+            words.append(repr(part) if not words else f"key {part!r}")
+    return ", ".join(words)
 
 
 def _translate(error: jsonschema.ValidationError, source: Source) -> list[DiagramError]:
@@ -105,6 +122,10 @@ def _translate(error: jsonschema.ValidationError, source: Source) -> list[Diagra
                 f"{_where(path)}: {error.message.replace(' property', ' key')}", location=location
             )
         ]
+    if validator in ("oneOf", "anyOf") and isinstance(error.instance, dict):
+        inner = _matching_branch(error)
+        if inner:
+            return [e for sub in inner for e in _translate(sub, source)]
     if validator in ("oneOf", "anyOf", "pattern", "propertyNames") or "x-error" in error.schema:
         hint = error.schema.get("x-error") or _best_hint(error)
         key = error.instance
@@ -115,9 +136,8 @@ def _translate(error: jsonschema.ValidationError, source: Source) -> list[Diagra
                     location=str(source.key_at((*path, key))),
                 )
             ]
-        return [
-            DiagramError(f"{_where(path)}: {hint}, got {_show(error.instance)}", location=location)
-        ]
+        got = "" if isinstance(error.instance, (dict, list)) else f", got {_show(error.instance)}"
+        return [DiagramError(f"{_where(path)}: {hint}{got}", location=location)]
     if validator == "type":
         wanted = error.validator_value
         wanted = [wanted] if isinstance(wanted, str) else wanted
@@ -131,6 +151,19 @@ def _translate(error: jsonschema.ValidationError, source: Source) -> list[Diagra
     if validator == "minProperties":
         return [DiagramError(f"{_where(path)} is empty", location=location)]
     return [DiagramError(f"{_where(path)}: {error.message}", location=location)]
+
+
+def _matching_branch(error: jsonschema.ValidationError) -> list[jsonschema.ValidationError]:
+    """The errors of the one alternative whose type fits the value (a mapping), if just one."""
+    branches: dict[int, list[jsonschema.ValidationError]] = {}
+    for sub in error.context or ():
+        branches.setdefault(sub.relative_schema_path[0], []).append(sub)
+    fitting = [
+        errs
+        for errs in branches.values()
+        if not any(e.validator == "type" and not e.relative_path for e in errs)
+    ]
+    return fitting[0] if len(fitting) == 1 else []
 
 
 def _is_key_of(path: tuple, key: str, source: Source) -> bool:

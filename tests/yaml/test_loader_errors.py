@@ -120,7 +120,7 @@ CASES = {
     ),
     "connection syntax": (
         GOOD.replace("src.y -> g.u", "src.y => g.u"),
-        ["d.yaml:15:5: connections entry 1: a connection is written source.port -> target.port"],
+        ["d.yaml:15:5: connection 1: a connection is written source.port -> target.port"],
     ),
     "unknown recorded port": (
         GOOD.replace("record: [g.y]", "record: [g.y, g.z]"),
@@ -155,6 +155,14 @@ CASES = {
     "plot component out of range": (
         GOOD + "plots:\n  - signals: ['g.y[2]']\n",
         ["d.yaml:18:15: g.y has width 2: component [2] does not exist"],
+    ),
+    "record mapping": (
+        GOOD.replace("record: [g.y]", "record: {signal: [g.y]}"),
+        ["d.yaml:16:10: unknown key 'signal' in 'record'; did you mean 'signals'?"],
+    ),
+    "plot without signals": (
+        GOOD + "plots:\n  - title: x\n    axes: [{signals: [g.y], ylable: q}]\n",
+        ["d.yaml:19:29: unknown key 'ylable' in plot 1, axes 1; did you mean 'ylabel'?"],
     ),
     "a file that is not a mapping": ("- 1\n- 2\n", ["d.yaml:1:1: a diagram file is a mapping"]),
 }
