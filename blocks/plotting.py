@@ -101,7 +101,7 @@ def _curves(results: Results, signal: dict[str, Any], x_spec: dict[str, Any] | N
         else:
             for m in range(values.shape[0]):
                 x = times if xs is None else xs[m]
-                yield (label if m == 0 else None), (x, values[m, :, c])
+                yield f"{label}, member {m}", (x, values[m, :, c])
 
 
 def _values(results: Results, name: str) -> np.ndarray:

@@ -273,3 +273,30 @@ def test_a_broken_plugin_leaves_the_other_commands(monkeypatch, capsys):
     with pytest.warns(UserWarning, match="command 'broken'"):
         code, _, _ = run_cli(capsys, "check", PID)
     assert code == 0
+
+
+MEMBERS = """\
+base_step: 0.01
+duration: 0.5
+blocks:
+  src: {type: step, step_time: 0.1}
+  k: {type: gain, K: {members: [0.5, 1.0, 2.0]}}
+  plant:
+    type: lti
+    system: {tf: {num: [1], den: [0.2, 1]}}
+    dt: 0.01
+connections: [src.y -> k.u, k.y -> plant.u]
+record: [plant.y]
+plots: [{title: lags, signals: [plant.y]}]
+"""
+
+
+def test_a_members_run_from_yaml(tmp_path, capsys):
+    path = tmp_path / "members.yaml"
+    path.write_text(MEMBERS)
+    code, _, err = run_cli(capsys, "run", path, "--out", tmp_path / "out")
+    assert code == 0, err
+    y = Results.load(tmp_path / "out")["plant.y"]
+    assert y.shape == (3, 51, 1)
+    np.testing.assert_allclose(y[:, -1, 0] / y[1, -1, 0], [0.5, 1.0, 2.0])
+    assert (tmp_path / "out" / "lags.png").is_file()
