@@ -43,7 +43,7 @@ class ProgressBar:
         text = (
             f"[{'#' * round(WIDTH * fraction):<{WIDTH}}] {fraction:4.0%}  "
             f"t = {fraction * self.duration:.3g} of {self.duration:.3g} s, "
-            f"{remaining:.0f} s to go"
+            f"{remaining:.{1 if remaining < 10 else 0}f} s to go"
         )
         if self.tty:
             self.stream.write("\r" + text)
