@@ -6,7 +6,7 @@ description: >
   adaptive inverse-dynamics controller (internal loop), all sampled at 1 ms.
   Default scenario of model.md; docs/theory.md says which values are the
   paper's and which ours.
-base_step: 0.001            # s
+base_step: dt               # s, the base tick: the sample time below
 duration: 10.0              # s
 
 parameters:
