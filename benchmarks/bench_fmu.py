@@ -145,7 +145,9 @@ def main() -> None:
     print(f"  engine alone (stand-in block) {us['engine']:7.2f} us/step  (scheduler, recorder)")
     print(f"  the block's own FMI work     {us['block'] - us['engine']:8.2f} us/step")
     ratio = overhead_block / overhead_bare
-    print(f"  overhead ratio block / bare  {ratio:8.2f}   (goal <= 2)")
+    own = (us["block"] - us["engine"] - us["raw"]) / overhead_bare
+    print(f"  overhead ratio block / bare  {ratio:8.2f}   (goal <= 2; engine's share included)")
+    print(f"  the block's own overhead / bare {own:5.2f}   (engine's share taken out)")
     print(f"  total time ratio block / bare {us['block'] / us['bare']:7.2f}")
 
 

@@ -28,6 +28,7 @@ from fmu.description import (
     resolve_start_values,
 )
 from fmu.errors import FMUFileError
+from fmu.kernels import fast_kernels
 from fmu.run import FMURun
 
 INTERFACES = ("auto", "CoSimulation", "ModelExchange")
@@ -137,63 +138,7 @@ class FMUBlock(Block):
                 f"FMU {self._run.label}: an fmu block runs a single member; it cannot run "
                 f"{backend.members} members at once"
             )
-        run = self._run
-        if not run.all_real:
-            return self.output, self.update
-        bounds = run.out_bounds
-        follow, step = run.follow, run.step
-        single = len(self.input_ports) == 1
-        has_inputs = bool(self.input_ports)
-        dt = self.dt
-
-        def output(t, state, inputs):
-            if state[0] != run.n or not run.started:
-                follow(t, state[0], inputs)
-            fast = run.fast
-            if fast is None:
-                if has_inputs:
-                    run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
-                values = run.real_out.get()
-                return tuple([tuple(values[a:b]) for a, b in bounds])
-            comp, set_real, in_vrs, in_vals, n_in, get_real, out_vrs, out_vals, n_out, _ = fast
-            if n_in:
-                flat = inputs[0] if single else [x for u in inputs for x in u]
-                in_vals[:] = flat
-                status = set_real(comp, in_vrs, n_in, in_vals)
-                if status > 1:
-                    run.inst.fail("fmi2SetReal", status)
-                run.last_inputs = flat
-            status = get_real(comp, out_vrs, n_out, out_vals)
-            if status > 1:
-                run.inst.fail("fmi2GetReal", status)
-            values = out_vals[:]
-            return tuple([tuple(values[a:b]) for a, b in bounds])
-
-        def update(t, state, inputs):
-            if state[0] != run.n or not run.started:
-                follow(t, state[0], inputs)
-            fast = run.fast
-            if fast is None:
-                if has_inputs:
-                    run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
-                step(t, dt)
-                return (run.n,)
-            comp, set_real, in_vrs, in_vals, n_in, _, _, _, _, do_step = fast
-            if n_in:
-                flat = inputs[0] if single else [x for u in inputs for x in u]
-                if flat != run.last_inputs:  # a non-feedthrough input changed since output()
-                    in_vals[:] = flat
-                    status = set_real(comp, in_vrs, n_in, in_vals)
-                    if status > 1:
-                        run.inst.fail("fmi2SetReal", status)
-                    run.last_inputs = flat
-            status = do_step(comp, t, dt, 1)
-            if status > 1:
-                run.inst.fail("fmi2DoStep", status)
-            run.n += 1
-            return (run.n,)
-
-        return output, update
+        return fast_kernels(self, self._run)
 
 
 def _interface(md, interface: str, label: str) -> str:

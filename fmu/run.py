@@ -50,7 +50,7 @@ class FMURun:
         self.n = 0
         self.started = False
         self.stepper: ModelExchangeStepper | None = None
-        #: FMI 2.0 co-simulation with Real ports only: the raw ctypes handles of the hot path.
+        #: Co-simulation with Real ports only: the raw ctypes handles of the hot path.
         self.fast: tuple | None = None
         self.last_inputs = None
         self._flags = (c_bool(), c_bool(), c_bool(), c_double())
@@ -97,7 +97,7 @@ class FMURun:
         if inst.cs:
             self._do_step = inst.function(f"{inst.prefix}DoStep")
             self.stepper = None
-            if not inst.fmi3 and self.all_real and len(self.in_channels) <= 1:
+            if self.all_real and len(self.in_channels) <= 1:
                 self.fast = _fast_handles(inst, self.real_in, self.real_out, self._do_step)
         else:
             self.stepper = ModelExchangeStepper(inst, self.substeps)
@@ -173,6 +173,6 @@ def _fast_handles(inst: FMUInstance, real_in: Channel | None, real_out: Channel,
     if real_in is None:
         in_part = (None, None, None, 0)
     else:
-        in_part = (inst.function("fmi2SetReal"), real_in.vrs, real_in.values, real_in.size)
-    out_part = (inst.function("fmi2GetReal"), real_out.vrs, real_out.values, real_out.size)
+        in_part = (inst.function(real_in.set_name), real_in.vrs, real_in.values, real_in.size)
+    out_part = (inst.function(real_out.get_name), real_out.vrs, real_out.values, real_out.size)
     return (inst.component, *in_part, *out_part, do_step)
