@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import control
@@ -29,6 +30,16 @@ def positive_definite(value: Any, width: int, name: str, where: str) -> np.ndarr
     if not np.all(np.isfinite(arr)) or np.min(np.linalg.eigvalsh(arr)) <= 0.0:
         raise ParameterError(f"{where}: {name} must be positive definite, got {arr.tolist()}")
     return arr
+
+
+def decoupled_axes(matrix: np.ndarray, row_axes: Sequence[int], col_axes: Sequence[int]) -> bool:
+    """Whether ``matrix`` couples no row with a column of another axis (zeros off the axes)."""
+    return all(
+        matrix[i, j] == 0.0
+        for i, ri in enumerate(row_axes)
+        for j, cj in enumerate(col_axes)
+        if ri != cj
+    )
 
 
 @register("impedance_filter")
@@ -119,6 +130,16 @@ class ImpedanceFilter(LTI):
         b21, b23 = float(Bd[1, 1]), float(Bd[3, 1])
         c1x, c1v, d1 = float(C[4, 0]), float(C[4, 2]), float(D[4, 0])
         c2x, c2v, d2 = float(C[5, 1]), float(C[5, 3]), float(D[5, 1])
+        states, inputs, outputs = (0, 1, 0, 1), (0, 1), (0, 1, 0, 1, 0, 1)
+        if not (
+            decoupled_axes(A, states, states)
+            and decoupled_axes(Bd, states, inputs)
+            and decoupled_axes(C, outputs, states)
+            and decoupled_axes(D, outputs, inputs)
+            and np.array_equal(C[:4], np.eye(4))
+            and not np.any(D[:4])
+        ):  # e.g. a Tustin sampling feeds F̃ through to every output: the general kernel
+            return super().kernels(backend)
 
         def output(t, state, inputs):
             x1, x2, v1, v2 = state

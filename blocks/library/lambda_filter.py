@@ -9,7 +9,7 @@ import numpy as np
 
 from blocks.engine.backend import Backend
 from blocks.errors import ParameterError
-from blocks.library.impedance_filter import positive_definite
+from blocks.library.impedance_filter import decoupled_axes, positive_definite
 from blocks.library.lti import LTI
 from blocks.library.registry import register
 
@@ -82,6 +82,15 @@ class LambdaFilter(LTI):
         a1, a2 = float(A[0, 0]), float(A[1, 1])
         p1, p2, v1, v2 = float(B[0, 0]), float(B[1, 1]), float(B[0, 2]), float(B[1, 3])
         c1, c2, d1, d2 = float(C[0, 0]), float(C[1, 1]), float(D[0, 2]), float(D[1, 3])
+        states, inputs = (0, 1), (0, 1, 0, 1)
+        if not (
+            decoupled_axes(A, states, states)
+            and decoupled_axes(B, states, inputs)
+            and decoupled_axes(C, states, states)
+            and decoupled_axes(D, states, inputs)
+            and not np.any(D[:, :2])
+        ):  # e.g. a Tustin sampling feeds e0 through: the general kernel
+            return super().kernels(backend)
 
         def output(t, state, inputs):
             w1, w2 = state

@@ -134,6 +134,8 @@ def test_impedance_filter_is_the_transfer_function_and_its_fast_kernel_is_exact(
     assert f.feedthrough_map == {"xa": frozenset(), "xa_dot": frozenset(),
                                  "xa_ddot": frozenset({"F_error"})}  # fmt: skip
     _same_kernels(f, [(2,)], seed=1)
+    for method in ("foh", "tustin"):
+        _same_kernels(ImpedanceFilter(M=2.0, B=10.0, K=25.0, method=method), [(2,)], seed=4)
     literal = ImpedanceFilter(force_sign="literal")
     assert control.dcgain(literal.system[0, 0]) == pytest.approx(-1 / 25.0)
 
@@ -149,6 +151,8 @@ def test_lambda_filter_is_the_paper_filter_and_its_fast_kernel_is_exact():
     g = LambdaFilter(Kp=30.0, Kv=20.0, lam=5.0)
     np.testing.assert_allclose(control.ss2tf(g.system[0, 2])(w), ((s + 20) / (s + 5))(w))
     _same_kernels(g, [(2,), (2,)], seed=2)
+    for method in ("foh", "tustin"):
+        _same_kernels(LambdaFilter(Kp=30.0, Kv=20.0, lam=5.0, method=method), [(2,), (2,)], seed=5)
     with pytest.raises(ParameterError):
         LambdaFilter(lam=0.0)
 
