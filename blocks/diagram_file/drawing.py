@@ -15,7 +15,7 @@ from blocks.engine.diagram import Diagram
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import feedthrough_order
 
-BOX_W, PORT_GAP, HEAD = 150, 18, 38
+BOX_W, PORT_GAP, HEAD, CHAR_W = 150, 18, 38, 6.2
 COL_GAP, ROW_GAP, MARGIN = 90, 36, 30
 
 
@@ -34,6 +34,12 @@ def diagram_svg(diagram: Diagram) -> str:
     columns: dict[int, list[str]] = {}
     for n in names:
         columns.setdefault(layer[n], []).append(n)
+    box_w = {n: _box_width(diagram, n) for n in names}
+    col_w = {col: max(box_w[n] for n in members) for col, members in columns.items()}
+    col_x, x = {}, float(MARGIN)
+    for col in sorted(columns):
+        col_x[col] = x
+        x += col_w[col] + COL_GAP
     boxes: dict[str, tuple[float, float, float, float]] = {}
     height = 0.0
     for col, members in columns.items():
@@ -42,10 +48,10 @@ def diagram_svg(diagram: Diagram) -> str:
             block = diagram.blocks[n]
             ports = max(len(block.input_ports), len(block.output_ports), 1)
             h = HEAD + PORT_GAP * ports
-            boxes[n] = (MARGIN + col * (BOX_W + COL_GAP), y, BOX_W, h)
+            boxes[n] = (col_x[col], y, col_w[col], h)
             y += h + ROW_GAP
         height = max(height, y)
-    width = MARGIN * 2 + (max(columns, default=0) + 1) * (BOX_W + COL_GAP) - COL_GAP
+    width = x - COL_GAP + MARGIN
     back = [c for c in wires if position[c.source.block] >= position[c.target.block]]
     loop_gap = 22
     total_h = height + MARGIN + loop_gap * len(back)
@@ -86,18 +92,32 @@ def _order(diagram: Diagram) -> list[str]:
         return list(diagram.blocks)
 
 
-def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) -> list[str]:
-    x, y, w, h = box
+def _caption(diagram: Diagram, name: str) -> str:
     block = diagram.blocks[name]
     kind = block.type_name or type(block).__name__
     rate = f"dt {block.sample_time.period:g} s" if block.sample_time else "every tick"
+    return f"{kind}, {rate}"
+
+
+def _box_width(diagram: Diagram, name: str) -> float:
+    """Wide enough for the caption and for an input and an output label side by side."""
+    block = diagram.blocks[name]
+    labels = [f"{p.name} [{p.width}]" for p in (*block.input_ports, *block.output_ports)]
+    widest_port = max((len(t) for t in labels), default=0)
+    chars = max(len(name) * 1.15, len(_caption(diagram, name)), 2 * widest_port + 4)
+    return max(BOX_W, CHAR_W * chars + 16)
+
+
+def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) -> list[str]:
+    x, y, w, h = box
+    block = diagram.blocks[name]
     out = [
         f'<rect x="{x:.1f}" y="{y:.1f}" width="{w}" height="{h}" rx="6" fill="#eef3fb" '
         f'stroke="#335" stroke-width="1.2"/>',
         f'<text x="{x + w / 2:.1f}" y="{y + 15:.1f}" text-anchor="middle" font-weight="bold" '
         f'font-size="12">{escape(name)}</text>',
         f'<text x="{x + w / 2:.1f}" y="{y + 29:.1f}" text-anchor="middle" fill="#556">'
-        f"{escape(kind)}, {escape(rate)}</text>",
+        f"{escape(_caption(diagram, name))}</text>",
     ]
     for i, port in enumerate(block.input_ports):
         py = y + HEAD + PORT_GAP * (i + 0.5)
