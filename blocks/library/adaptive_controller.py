@@ -8,7 +8,7 @@ from typing import Any
 
 from blocks.engine.backend import SCALAR, Backend
 from blocks.engine.block import Block, Port
-from blocks.engine.members import components, count_members, matrix_coefficients
+from blocks.engine.members import Members, components, count_members, matrix_coefficients
 from blocks.library.arm.generated import regressor_functions
 from blocks.library.impedance_filter import positive_definite
 from blocks.library.registry import register
@@ -44,7 +44,8 @@ class AdaptiveImpedanceController(Block):
     Parameters
     ----------
     Kp
-        Position gain, 1/s²: a scalar (Kp·I) or a 2×2 symmetric positive definite matrix.
+        Position gain, 1/s²: a scalar (Kp·I) or a 2×2 symmetric positive definite matrix
+        (the three gains and theta0 may be ``Members``, one value per member).
     Kv
         Velocity gain, 1/s: scalar or 2×2 symmetric positive definite matrix.
     Gamma
@@ -74,7 +75,9 @@ class AdaptiveImpedanceController(Block):
         self.Kp, self.Kv, self.Gamma = Kp, Kv, Gamma
         self.l1, self.l2, self.g, self.theta0, self.dt = l1, l2, g, theta0, dt
         for name in ("Kp", "Kv", "Gamma"):
-            positive_definite(getattr(self, name), 2, name, "adaptive_impedance_controller")
+            value = getattr(self, name)
+            for one in value.values if isinstance(value, Members) else [value]:
+                positive_definite(one, 2, name, "adaptive_impedance_controller")
         self._gains = [matrix_coefficients(getattr(self, n), 2, 2) for n in ("Kp", "Kv", "Gamma")]
         self._theta0 = components(theta0, 2)
         super().__init__(
@@ -89,7 +92,7 @@ class AdaptiveImpedanceController(Block):
 
     @property
     def members(self) -> int | None:
-        return count_members(self.theta0)
+        return count_members(self.Kp, self.Kv, self.Gamma, self.theta0)
 
     def regressor(self, backend: Backend = SCALAR):
         """The generated regressor functions with this controller's kinematics."""

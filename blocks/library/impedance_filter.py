@@ -9,6 +9,7 @@ import control
 import numpy as np
 
 from blocks.engine.backend import Backend
+from blocks.engine.members import Members
 from blocks.errors import ParameterError
 from blocks.library.lti import LTI
 from blocks.library.registry import register
@@ -18,6 +19,11 @@ FORCE_SIGNS = ("on_robot", "literal")
 
 def positive_definite(value: Any, width: int, name: str, where: str) -> np.ndarray:
     """``value`` (a scalar s meaning s·I, or a width×width matrix) as a symmetric PD matrix."""
+    if isinstance(value, Members):
+        raise ParameterError(
+            f"{where}: {name} must be one value for all members (a python-control system "
+            "has one set of matrices)"
+        )
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = float(arr) * np.eye(width)

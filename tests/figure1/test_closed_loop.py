@@ -171,14 +171,16 @@ def test_default_substeps_are_converged_over_the_scenario(run):
 
 
 def test_members_run_of_figure1_matches_single_runs():
-    """Member arrays through every Figure 1 kernel: one run of two walls and two masses."""
+    """Member arrays through every Figure 1 kernel: two walls, masses and adaptation gains."""
     from blocks.engine.members import Members
 
-    walls, masses = (0.52, 0.6), (0.8, 1.3)
-    both = Simulator(figure1(x1e=Members(list(walls)), m2=Members(list(masses)))).run(0.6)
+    walls, masses, gains = (0.52, 0.6), (0.8, 1.3), (0.5, 2.0)
+    both = Simulator(
+        figure1(x1e=Members(list(walls)), m2=Members(list(masses)), Gamma=Members(list(gains)))
+    ).run(0.6)
     assert both.members == 2
-    for i, (x1e, m2) in enumerate(zip(walls, masses, strict=True)):
-        one = Simulator(figure1(x1e=x1e, m2=m2)).run(0.6)
+    for i, (x1e, m2, gamma) in enumerate(zip(walls, masses, gains, strict=True)):
+        one = Simulator(figure1(x1e=x1e, m2=m2, Gamma=gamma)).run(0.6)
         for name in ("arm.x", "arm.F", "controller.theta_hat", "xi.y", "lambda_filter.v"):
             np.testing.assert_allclose(both[name][i], one[name], rtol=1e-12, atol=1e-12)
     assert np.any(both["arm.F"][0][:, 0] < 0) and np.all(both["arm.F"][1] == 0)
