@@ -9,6 +9,8 @@ nothing of it. The block type reaches the registry through the entry point
 group ``blocks.block_types``.
 """
 
-from fmu.errors import FMUError, FMUFileError
+from fmu.block import FMUBlock
+from fmu.errors import FMUError, FMUExportError, FMUFileError
+from fmu.export import export_fmu
 
-__all__ = ["FMUError", "FMUFileError"]
+__all__ = ["FMUBlock", "FMUError", "FMUExportError", "FMUFileError", "export_fmu"]

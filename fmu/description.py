@@ -230,23 +230,23 @@ def resolve_start_values(
 
 
 def _convert(var: ModelVariable, value: Any, label: str) -> Any:
-    try:
-        if var.type in REAL_TYPES:
-            return float(value)
-        if var.type in INTEGER_TYPES or var.type == "Enumeration":
-            if float(value) != int(value):
-                raise ValueError("not a whole number")
-            return int(value)
-        if var.type == "Boolean":
-            if not isinstance(value, (bool, int)) or value not in (0, 1):
-                raise ValueError("not a boolean")
-            return bool(value)
-        if var.type == "String":
-            if not isinstance(value, str):
-                raise ValueError("not a string")
-            return value
-    except (TypeError, ValueError) as exc:
-        raise FMUFileError(
-            label, f"parameter {var.name!r} ({var.type}): {value!r} is {exc}"
-        ) from exc
-    raise FMUFileError(label, f"parameter {var.name!r} has type {var.type}, which cannot be set")
+    """``value`` as the Python type of ``var``'s FMI type; FMUFileError if it does not fit."""
+    kind = var.type
+    ok = True
+    if kind in REAL_TYPES:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        converted = float(value) if ok else None
+    elif kind in INTEGER_TYPES or kind == "Enumeration":
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value == int(value)
+        converted = int(value) if ok else None
+    elif kind == "Boolean":
+        ok = isinstance(value, (bool, int)) and value in (0, 1)
+        converted = bool(value) if ok else None
+    elif kind == "String":
+        ok = isinstance(value, str)
+        converted = value
+    else:
+        raise FMUFileError(label, f"parameter {var.name!r} has type {kind}, which cannot be set")
+    if not ok:
+        raise FMUFileError(label, f"parameter {var.name!r} is of type {kind}; {value!r} is not")
+    return converted

@@ -127,6 +127,8 @@ def test_a_variable_that_does_not_exist_is_named_with_a_hint(lag_fmu):
         FMUBlock(str(lag_fmu), dt=0.01, start_values={"nope": 1.0})
     with pytest.raises(FMUFileError, match="causality 'parameter'; a block input"):
         FMUBlock(str(lag_fmu), dt=0.01, inputs=["T"])
+    with pytest.raises(FMUFileError, match=r"parameter 'T' is of type Real; 'fast' is not"):
+        FMUBlock(str(lag_fmu), dt=0.01, start_values={"T": "fast"})
     with pytest.raises(DiagramError, match="interface must be one of"):
         FMUBlock(str(lag_fmu), dt=0.01, interface="Scheduled")
 
