@@ -24,6 +24,17 @@ def build_lag_fmu(
     leaves the shared library out.
     """
     name, platform = ("lag", "linux64") if fmi == 2 else ("lag3", "x86_64-linux")
+    return build_c_fmu(name, platform, target, model_description, binary)
+
+
+def build_c_fmu(
+    name: str,
+    platform: str,
+    target: Path,
+    model_description: str | None = None,
+    binary: bool = True,
+) -> Path:
+    """The hand-written FMU in folder ``name`` (``name.c``, modelDescription.xml), zipped."""
     source = HERE / name
     work = target.parent / (target.stem + "_build")
     lib = work / "binaries" / platform / f"{name}.so"
@@ -82,3 +93,9 @@ def arm_fmu2(tmp_path_factory) -> Path:
 
     folder = tmp_path_factory.mktemp("arm2only")
     return export_fmu(block_class("two_link_arm")(), "arm", folder / "arm.fmu", "2.0")
+
+
+@pytest.fixture(scope="session")
+def ball_fmu(tmp_path_factory) -> Path:
+    """The hand-written bouncing-ball FMU (FMI 2.0 model exchange, state and time events)."""
+    return build_c_fmu("ball", "linux64", tmp_path_factory.mktemp("ball") / "ball.fmu")
