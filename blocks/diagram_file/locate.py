@@ -50,6 +50,9 @@ class Source:
     data: Any
     values: dict[Path, Mark] = field(default_factory=dict)
     keys: dict[Path, Mark] = field(default_factory=dict)
+    #: Text positions inside single-line plain or quoted strings: path -> column of the
+    #: first character of the string's text (after an opening quote).
+    text_starts: dict[Path, Mark] = field(default_factory=dict)
 
     def at(self, path: Path) -> Mark:
         """The position of the value at ``path``, or of its closest written ancestor."""
@@ -59,6 +62,13 @@ class Source:
                 return self.values[path]
             path = path[:-1]
         return self.values.get((), Mark(self.file, 1, 1))
+
+    def within(self, path: Path, offset: int) -> Mark:
+        """The position ``offset`` characters into the string at ``path`` (else the value's)."""
+        start = self.text_starts.get(tuple(path))
+        if start is None:
+            return self.at(path)
+        return Mark(start.file, start.line, start.column + offset)
 
     def key_at(self, path: Path) -> Mark:
         """The position of the key that names ``path`` (its value's position if unknown)."""
@@ -115,6 +125,12 @@ class _Walker:
             return self.mapping(node, path)
         if isinstance(node, yaml.SequenceNode):
             return [self.value(item, (*path, i)) for i, item in enumerate(node.value)]
+        quotes = 2 if node.style in ("'", '"') else 0
+        span = node.end_mark.index - node.start_mark.index - quotes
+        if node.start_mark.line == node.end_mark.line and span == len(node.value):
+            mark = self.mark(node)  # the text maps one to one onto the line: columns inside it
+            shift = quotes // 2
+            self.source.text_starts[path] = Mark(mark.file, mark.line, mark.column + shift)
         try:
             return self.loader.construct_object(node, deep=True)
         except yaml.YAMLError as exc:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
+from blocks.diagram_file.locate import Mark
 from blocks.diagram_file.problems import Problems
 from blocks.engine.backend import SCALAR
 from blocks.engine.diagram import Diagram
@@ -30,18 +31,24 @@ def connect_all(
     entries: list[str], diagram: Diagram, declared: set[str], problems: Problems
 ) -> None:
     """Make every connection; ``declared`` are all block names (built or not)."""
+    source_of_file = problems.source
     for i, entry in enumerate(entries):
         path = ("connections", i)
         source, targets = parse_connection(entry)
-        if not _endpoint_ok(source, diagram, declared, problems, path, output=True):
+        where = source_of_file.within(path, entry.index(source))
+        if not _endpoint_ok(source, diagram, declared, problems, where, output=True):
             continue
+        search_from = entry.index("->")
         for target in targets:
-            if not _endpoint_ok(target, diagram, declared, problems, path, output=False):
+            at = entry.index(target, search_from)
+            search_from = at + len(target)
+            where = source_of_file.within(path, at)
+            if not _endpoint_ok(target, diagram, declared, problems, where, output=False):
                 continue
             try:
                 diagram.connect(source, target)
             except DiagramError as exc:
-                problems.add(exc.message, path, block=exc.block, port=exc.port)
+                problems.add(exc.message, where, block=exc.block, port=exc.port)
 
 
 def _endpoint_ok(
@@ -49,7 +56,7 @@ def _endpoint_ok(
     diagram: Diagram,
     declared: set[str],
     problems: Problems,
-    path: tuple,
+    path: tuple | Mark,
     *,
     output: bool,
 ) -> bool:
@@ -92,11 +99,11 @@ def record_all(
     """Record ``(signal, path)`` pairs; returns the signals recorded."""
     recorded: list[str] = []
     for signal, path in signals:
-        signal = signal.strip()
-        if signal in recorded:
+        if signal.strip() in recorded:
             continue
-        if _endpoint_ok(signal, diagram, declared, problems, path, output=True):
-            recorded.append(signal)
+        where = problems.source.within(path, len(signal) - len(signal.lstrip()))
+        if _endpoint_ok(signal.strip(), diagram, declared, problems, where, output=True):
+            recorded.append(signal.strip())
     if recorded:
         if "recorder" in diagram.blocks:
             problems.add(

@@ -96,11 +96,11 @@ CASES = {
     ),
     "unknown port": (
         GOOD.replace("src.y -> g.u", "src.y -> g.x"),
-        ["d.yaml:15:5: g.x: block 'g' has no input port 'x' (its inputs: u (2))"],
+        ["d.yaml:15:14: g.x: block 'g' has no input port 'x' (its inputs: u (2))"],
     ),
     "output used as input": (
         GOOD.replace("src.y -> g.u", "src.y -> g.y"),
-        ["d.yaml:15:5: g.y: block 'g' has no input port 'y'; 'y' is an output port"],
+        ["d.yaml:15:14: g.y: block 'g' has no input port 'y'; 'y' is an output port"],
     ),
     "unknown block in a connection": (
         GOOD.replace("src.y -> g.u", "sorc.y -> g.u"),
@@ -108,7 +108,7 @@ CASES = {
     ),
     "width mismatch": (
         GOOD.replace("width: 2", "width: 3"),
-        ["d.yaml:15:5: cannot connect src.y (width 2) to g.u (width 3): widths differ"],
+        ["d.yaml:15:14: cannot connect src.y (width 2) to g.u (width 3): widths differ"],
     ),
     "unconnected input": (
         GOOD.replace("  - src.y -> g.u\n", "  []\n"),
@@ -116,7 +116,7 @@ CASES = {
     ),
     "input driven twice": (
         GOOD.replace("  - src.y -> g.u\n", "  - src.y -> g.u\n  - g.y -> g.u\n"),
-        ["d.yaml:16:5: input g.u is driven twice: by src.y and by g.y"],
+        ["d.yaml:16:12: input g.u is driven twice: by src.y and by g.y"],
     ),
     "connection syntax": (
         GOOD.replace("src.y -> g.u", "src.y => g.u"),
