@@ -150,7 +150,7 @@ class TwoLinkArm(Block):
         )
 
     def _inverse_kinematics(self, X0: Any) -> tuple[Any, Any]:
-        """q with x(q) = X0 and q2 in (0, π) (elbow up for X0 in front of the base)."""
+        """q with x(q) = X0 and q2 in (0, π) (for X0 = [0.5, 0] the elbow is below the x1 axis)."""
         x1, x2 = (np.asarray(c, dtype=float) for c in components(X0, 2))
         l1, l2 = (np.asarray(self._params[n]) for n in ("l1", "l2"))
         cos_q2 = (x1 * x1 + x2 * x2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
