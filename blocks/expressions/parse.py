@@ -29,6 +29,9 @@ from blocks.expressions.nodes import (
 
 #: Longest expression text accepted (characters); longer ones are refused, not parsed.
 MAX_LENGTH = 10_000
+#: Deepest nesting of operations accepted (evaluation, compiled closures and derivatives
+#: recurse along it, and must stay well inside Python's recursion limit).
+MAX_DEPTH = 100
 
 _BINARY = {
     ast.Add: "+",
@@ -116,6 +119,7 @@ def _short(text: str) -> str:
 class _Converter:
     def __init__(self, source: str) -> None:
         self.source = source
+        self.depth = 0
 
     def refuse(self, node: ast.AST, what: str) -> ExpressionError:
         segment = ast.get_source_segment(self.source, node) or type(node).__name__
@@ -135,7 +139,16 @@ class _Converter:
         if method is None:
             reason = _REFUSED.get(type(node), f"{type(node).__name__} is")
             raise self.refuse(node, f"{reason} not allowed")
-        return method(node)
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise ExpressionError(
+                f"expression {_short(self.source)} nests operations more than {MAX_DEPTH} deep",
+                text=self.source,
+            )
+        try:
+            return method(node)
+        finally:
+            self.depth -= 1
 
     def _Constant(self, node: ast.Constant) -> Node:
         value = node.value

@@ -131,6 +131,11 @@ def test_huge_input_is_refused_without_parsing():
         parse_expression("1+" * 6000 + "1")
     with pytest.raises(ExpressionError):
         parse_expression("(" * 500 + "1" + ")" * 500)
+    with pytest.raises(ExpressionError, match="more than 100 deep"):
+        parse_expression("x+" * 150 + "1")
+    e = parse_expression("x+" * 90 + "1")  # deep but allowed: every path works
+    assert e.evaluate({"x": 1.0}) == e.compile(["x"])(1.0) == 91.0
+    assert e.derivative("x").evaluate({"x": 0.0}) == 90.0
 
 
 # -- compiling ---------------------------------------------------------------------------------
