@@ -76,6 +76,8 @@ def load_diagram(
     file = Path(path)
     try:
         text = file.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise DiagramError("no such diagram file", location=str(file)) from exc
     except (OSError, UnicodeDecodeError) as exc:
         raise DiagramError(f"cannot read the diagram file: {exc}", location=str(file)) from exc
     return load_text(text, str(file), overrides=overrides, duration=duration, folder=file.parent)
