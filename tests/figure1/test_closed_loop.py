@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 
 from blocks.diagram_file import load_diagram
+from blocks.engine.diagram import Diagram
 from blocks.engine.simulator import Simulator
 from blocks.errors import SimulationError
+from blocks.library import TwoLinkArm
 from tests.figure1 import reference as R
 from tests.figure1.build import SCENARIO, figure1
 
@@ -184,3 +186,33 @@ def test_members_run_of_figure1_matches_single_runs():
         for name in ("arm.x", "arm.F", "controller.theta_hat", "xi.y", "lambda_filter.v"):
             np.testing.assert_allclose(both[name][i], one[name], rtol=1e-12, atol=1e-12)
     assert np.any(both["arm.F"][0][:, 0] < 0) and np.all(both["arm.F"][1] == 0)
+
+
+class ScipyArm(TwoLinkArm):
+    """The arm block with its RK4 replaced by a tight DOP853 solve of the same sample interval."""
+
+    def kernels(self, backend):
+        output, _ = super().kernels(backend)
+        dt = float(self.dt)
+
+        def update(t, state, inputs):
+            return tuple(R.arm_steps(np.array([state]), np.array([inputs[0]]), dt)[0])
+
+        return output, update
+
+
+@pytest.mark.slow
+def test_arm_integration_error_over_the_whole_closed_loop(run):
+    """Figure 1 with every 1 ms arm advance solved by scipy at rtol 1e-12: RK4 within 1e-6 m."""
+    d = figure1()
+    tight = ScipyArm(**d.blocks["arm"].parameters())
+    reference = Diagram("figure1_scipy_arm")
+    for name, block in d.blocks.items():
+        if name != "recorder":
+            reference.add(name, tight if name == "arm" else block)
+    for c in d.connections:
+        if c.target.block != "recorder":
+            reference.connect(str(c.source), str(c.target))
+    reference.record("arm.x")
+    r = Simulator(reference).run(6.0)  # free motion, first contact and a second of it
+    assert np.abs(r["arm.x"] - run["arm.x"][: len(r.t)]).max() < 1e-6
