@@ -77,7 +77,7 @@ class FMURun:
     def restart(self, t: float, inputs: Sequence) -> None:
         """Instantiate and initialize afresh at time ``t`` with the inputs at their values there."""
         if self.inst is None:
-            raise SimulationError(f"FMU {self.label}: the block was closed", time=t)
+            raise SimulationError(f"FMU {self.label}: the block was closed (close() was called)")
         if self.started or self.inst.component is not None:
             self.inst.free()
             self.inst = None

@@ -132,3 +132,10 @@ def test_nothing_is_left_in_the_temporary_folder(lag_fmu):
     assert len(set(Path(tempfile.gettempdir()).glob("blocks-fmu-*")) - before) == 1
     block.close()
     assert set(Path(tempfile.gettempdir()).glob("blocks-fmu-*")) == before
+
+
+def test_a_closed_block_says_so(lag_fmu):
+    d = lag_diagram(lag_fmu)
+    d.blocks["lag"].close()
+    with pytest.raises(BlockFailure, match="the block was closed"):
+        Simulator(d).run(0.1)
