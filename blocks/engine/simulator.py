@@ -18,6 +18,7 @@ import numpy as np
 
 from blocks.engine.backend import SCALAR, Backend, member_backend
 from blocks.engine.diagram import Diagram
+from blocks.engine.fused import FusedPlan, TickInterrupted, build_fused, fusable
 from blocks.engine.results import Results, build_results
 from blocks.engine.schedule import ExecutionPlan, compile_plan
 from blocks.errors import BlockFailure, BlocksError, NonFiniteError, SimulationError
@@ -50,10 +51,19 @@ class Simulator:
     members
         The number of parameter sets run at once; by default the number the
         blocks' ``Members`` parameters carry, or a single run.
+    fused
+        Run a single-rate single run through the fused fast path
+        (:mod:`blocks.engine.fused`); False keeps the interpreted loop. Both
+        give the same results.
     """
 
     def __init__(
-        self, diagram: Diagram, *, base_step: float | None = None, members: int | None = None
+        self,
+        diagram: Diagram,
+        *,
+        base_step: float | None = None,
+        members: int | None = None,
+        fused: bool = True,
     ) -> None:
         declared = diagram.members()
         if members is not None and declared is not None and members != declared:
@@ -64,11 +74,19 @@ class Simulator:
         self.backend: Backend = SCALAR if count is None else member_backend(count)
         self.diagram = diagram
         self.plan: ExecutionPlan = compile_plan(diagram, self.backend, base_step)
+        self._fused: FusedPlan | None = (
+            build_fused(self.plan) if fused and fusable(self.plan) else None
+        )
 
     @property
     def base_step(self) -> float:
         """The tick, in seconds."""
         return self.plan.base_step
+
+    @property
+    def fused_source(self) -> str | None:
+        """The Python source of the fused loop, or None when the interpreted loop runs."""
+        return self._fused.source if self._fused else None
 
     @property
     def members(self) -> int | None:
@@ -130,7 +148,39 @@ class Simulator:
         return self._results(logs, started, status, metadata, duration, None)
 
     def advance(self, state: RunState, k_end: int, logs: dict[str, list] | None = None) -> None:
-        """Advance ``state`` in place from its tick to tick ``k_end`` (exclusive)."""
+        """Advance ``state`` in place from its tick to tick ``k_end`` (exclusive).
+
+        ``logs`` maps recorder names to the lists their rows ``(k, values)`` go to.
+        """
+        if self._fused is None:
+            self._advance_interpreted(state, k_end, logs)
+            return
+        sinks: list = [_DISCARD] * len(self.diagram.blocks)
+        for name in self.plan.recorders:
+            if logs is not None and name in logs:
+                sinks[self.plan.slots[name].index] = logs[name]
+        dt = self.plan.base_step
+        while state.k < k_end:
+            try:
+                k = self._fused.run(state.k, k_end, state.states, state.values, sinks, dt)
+            except TickInterrupted as stop:
+                state.k = stop.k
+                if not isinstance(stop.cause, Exception):
+                    raise stop.cause from stop  # KeyboardInterrupt, SystemExit: as they are
+                # Replay the tick on the interpreted loop, which names the block.
+                _drop_rows(logs, stop.k)
+                self._advance_interpreted(state, stop.k + 1, logs)
+                raise self._block_failure(stop.k, "a fused tick", -1, stop.cause) from stop.cause
+            state.k = k
+            if k < k_end:
+                # A non-finite value at tick k: the interpreted replay of the tick reports it
+                # (or, if only the check's sum overflowed, carries on).
+                _drop_rows(logs, k)
+                self._advance_interpreted(state, k + 1, logs)
+
+    def _advance_interpreted(
+        self, state: RunState, k_end: int, logs: dict[str, list] | None = None
+    ) -> None:
         plan = self.plan
         values, states = state.values, state.states
         dt = plan.base_step
@@ -238,3 +288,21 @@ class Simulator:
             metadata=metadata or {},
             error=error,
         )
+
+
+class _Discard:
+    """A log that keeps nothing: the recorder rows of a run that asked for none."""
+
+    @staticmethod
+    def append(row: object) -> None:
+        del row
+
+
+_DISCARD = _Discard()
+
+
+def _drop_rows(logs: dict[str, list] | None, k: int) -> None:
+    """Remove the rows logged at tick ``k`` (before that tick is replayed)."""
+    for log in (logs or {}).values():
+        while log and log[-1][0] == k:
+            log.pop()

@@ -17,6 +17,7 @@ import numpy as np
 
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block, Port
+from blocks.engine.emit import EmitContext, Emitted, assign, linear_combination
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -74,7 +75,7 @@ class LTI(Block):
         self.outputs = dict(outputs) if outputs is not None else None
         self.x0 = x0
         self.dt = dt = _period(system, dt)
-        ss = control.ss(system)
+        ss = realize(system)
         if control.isctime(ss, strict=True):
             self.discrete_system = control.sample_system(ss, dt, method=method)
         else:
@@ -141,6 +142,50 @@ class LTI(Block):
             return tuple([sum(map(mul, coefs, map(get, idx))) for idx, coefs in state_rows])
 
         return output, update
+
+    def emit(self, ctx: EmitContext) -> Emitted:
+        """y = C x + D u and x' = A x + B u as straight-line sums of their non-zero terms."""
+        z = ctx.state + ctx.all_inputs()
+
+        def row_source(row: tuple[tuple[int, ...], tuple[float, ...]]) -> str:
+            idx, coefs = row
+            return linear_combination((c, z[j]) for j, c in zip(idx, coefs, strict=True))
+
+        return Emitted(
+            output=assign(ctx.all_outputs(), [row_source(r) for r in self._output_rows]),
+            update=assign(ctx.new_state, [row_source(r) for r in self._state_rows]),
+        )
+
+
+def realize(system: Any) -> control.StateSpace:
+    """A state-space realization of ``system`` (a StateSpace is returned as it is).
+
+    A MIMO transfer function is realized channel by channel (each SISO entry on
+    its own states, outputs summed) when python-control cannot do it without
+    Slycot: not minimal, but exact, and what runs is the realization returned.
+    """
+    if isinstance(system, control.StateSpace):
+        return system
+    try:
+        return control.ss(system)
+    except control.ControlMIMONotImplemented:
+        pass
+    p, m = system.noutputs, system.ninputs
+    blocks = [
+        [control.ss(control.tf(system.num[i][j], system.den[i][j], system.dt)) for j in range(m)]
+        for i in range(p)
+    ]
+    n = sum(b.nstates for row in blocks for b in row)
+    A, B, C, D = np.zeros((n, n)), np.zeros((n, m)), np.zeros((p, n)), np.zeros((p, m))
+    k = 0
+    for i in range(p):
+        for j in range(m):
+            b = blocks[i][j]
+            r = slice(k, k + b.nstates)
+            A[r, r], B[r, j], C[i, r] = b.A, b.B[:, 0], b.C[0, :]
+            D[i, j] = b.D[0, 0]
+            k += b.nstates
+    return control.ss(A, B, C, D, system.dt)
 
 
 def _period(system: Any, dt: float | None) -> float:

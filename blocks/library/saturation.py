@@ -6,6 +6,7 @@ from typing import Any
 
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block
+from blocks.engine.emit import EmitContext, Emitted
 from blocks.engine.members import components
 from blocks.errors import ParameterError
 from blocks.library.registry import register
@@ -53,3 +54,14 @@ class Saturation(Block):
             return (tuple(np.clip(u, a, b) for u, a, b in zip(inputs[0], lo, hi, strict=True)),)
 
         return clip, self.update
+
+    def emit(self, ctx: EmitContext) -> Emitted | None:
+        """min(max(u, lower), upper) per component, inlined for the fused path."""
+        return Emitted(
+            output=[
+                f"{y} = min(max({u}, {ctx.literal(lo)}), {ctx.literal(hi)})"
+                for y, u, lo, hi in zip(
+                    ctx.outputs["y"], ctx.inputs["u"], self._lo, self._hi, strict=True
+                )
+            ]
+        )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block
+from blocks.engine.emit import EmitContext, Emitted, assign, linear_combination
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -56,3 +57,12 @@ class Sum(Block):
 
             return subtract, self.update
         return self.output, self.update
+
+    def emit(self, ctx: EmitContext) -> Emitted:
+        """y[i] = ±u1[i] ± u2[i] ..., inlined for the fused path."""
+        ports = list(ctx.inputs.values())
+        coefs = [1.0 if c == "+" else -1.0 for c in self.signs]
+        rows = [
+            [(c, port[i]) for c, port in zip(coefs, ports, strict=True)] for i in range(self.width)
+        ]
+        return Emitted(output=assign(ctx.outputs["y"], [linear_combination(r) for r in rows]))

@@ -122,3 +122,22 @@ def test_sine_and_step_sources():
     assert np.allclose(r["s.y"][:, 1], 2 * np.sin(np.pi * r.t + 0.1) + 1)
     assert r["st.y"][49].tolist() == [0.0, 0.0]
     assert r["st.y"][50].tolist() == [1.0, 2.0]
+
+
+def test_mimo_transfer_function_without_slycot_is_realized_channel_by_channel():
+    num = [[[1.0], [0.5, 0.0]], [[0.0], [2.0]]]
+    den = [[[1.0, 1.0], [1.0, 2.0, 2.0]], [[1.0], [1.0, 3.0]]]
+    sys = control.tf(num, den)
+    block = LTI(sys, dt=DT, inputs={"u": 2})
+    u_fn = lambda t: (np.cos(t), 1.0)
+    ours = run_lti(block, u_fn, width=2)
+    U = inputs_of(u_fn, 2)
+    for i in range(2):
+        ref = sum(
+            control.forced_response(
+                control.sample_system(control.ss(control.tf(num[i][j], den[i][j])), DT),
+                T=T, U=U[j],
+            ).outputs
+            for j in range(2)
+        )
+        assert np.max(np.abs(ours[:, i] - ref)) < 1e-12
