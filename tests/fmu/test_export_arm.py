@@ -157,3 +157,20 @@ def test_exporting_a_block_without_a_native_model_is_refused(tmp_path):
 
     with pytest.raises(FMUExportError, match="has no native FMU export"):
         export_fmu(Gain(2.0), "g", tmp_path / "g.fmu")
+
+
+def test_a_missing_compiler_is_named_and_nothing_is_written(tmp_path, monkeypatch):
+    monkeypatch.setenv("CC", "no-such-cc")
+    with pytest.raises(FMUExportError, match="no C compiler 'no-such-cc'"):
+        export_fmu(native_arm(), "arm", tmp_path / "arm.fmu")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_compiler_error_is_reported_with_its_output(tmp_path, monkeypatch):
+    fake = tmp_path / "fakecc"
+    fake.write_text("#!/bin/sh\necho 'arm_model.c:1: error: broken' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    with pytest.raises(FMUExportError, match=r"compiling the FMU of 'arm' failed:\n.*broken"):
+        export_fmu(native_arm(), "arm", tmp_path / "out" / "arm.fmu")
+    assert not (tmp_path / "out" / "arm.fmu").exists()
