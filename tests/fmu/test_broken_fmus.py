@@ -23,12 +23,14 @@ GUID = "{8c4e810f-3df3-4a00-8276-176fa3c9f000}"
 
 
 @pytest.fixture(autouse=True)
-def no_leftovers():
-    """Every test here must leave the temporary folder as it found it."""
-    before = set(Path(tempfile.gettempdir()).glob("blocks-fmu-*"))
+def no_leftovers(tmp_path, monkeypatch):
+    """Every test here must leave its (private) temporary folder empty."""
+    private = tmp_path / "tmpdir"
+    private.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(private))
     yield
     gc.collect()
-    assert set(Path(tempfile.gettempdir()).glob("blocks-fmu-*")) == before
+    assert list(private.iterdir()) == []
 
 
 def with_extra_member(source: Path, target: Path, info: zipfile.ZipInfo, data: bytes) -> Path:

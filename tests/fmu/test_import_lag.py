@@ -6,6 +6,7 @@ y(t) = k (1 - exp(-t / T)); e = k u - y feeds u through, y does not.
 
 from __future__ import annotations
 
+import gc
 import math
 import tempfile
 from pathlib import Path
@@ -126,12 +127,16 @@ def test_vector_ports_by_mapping(lag_fmu):
     block.close()
 
 
-def test_nothing_is_left_in_the_temporary_folder(lag_fmu):
-    before = set(Path(tempfile.gettempdir()).glob("blocks-fmu-*"))
+def test_nothing_is_left_in_the_temporary_folder(lag_fmu, tmp_path, monkeypatch):
+    private = tmp_path / "tmpdir"
+    private.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(private))
     block = FMUBlock(str(lag_fmu), dt=DT)
-    assert len(set(Path(tempfile.gettempdir()).glob("blocks-fmu-*")) - before) == 1
+    assert [p.name[:11] for p in private.iterdir()] == ["blocks-fmu-"]
+    Simulator(lag_diagram(lag_fmu)).run(0.1)
     block.close()
-    assert set(Path(tempfile.gettempdir()).glob("blocks-fmu-*")) == before
+    gc.collect()
+    assert list(private.iterdir()) == []
 
 
 def test_a_closed_block_says_so(lag_fmu):
