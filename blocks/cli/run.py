@@ -81,8 +81,9 @@ def handle(args: argparse.Namespace) -> int:
     if profiler is not None:
         print(profiler.table(wall))
     status = results.status
+    reached = results.t[-1] if status == "interrupted" and rows else loaded.duration
     print(
-        f"{loaded.diagram.name}: {status}, {loaded.duration:g} s simulated in {wall:.2f} s; "
+        f"{loaded.diagram.name}: {status}, {reached:g} s simulated in {wall:.2f} s; "
         f"{rows} rows of {len(results.signals)} signals in {out}/"
     )
     return EXIT_INTERRUPTED if status == "interrupted" else EXIT_OK

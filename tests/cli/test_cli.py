@@ -165,7 +165,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_results(tmp_path, capsys):
     path.write_text(INTERRUPTING)
     code, out, _ = run_cli(capsys, "run", path, "--out", tmp_path / "out")
     assert code == 130
-    assert "interrupted" in out
+    assert "interrupted, 0.019 s simulated" in out
     results = Results.load(tmp_path / "out")
     assert results.status == "interrupted"
     assert results.t[-1] < 0.02
