@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from blocks.cli.common import add_diagram_argument, parse_sets
@@ -26,6 +27,8 @@ def handle(args: argparse.Namespace) -> int:
     from blocks.diagram_file import load_diagram
 
     loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
+    for warning in loaded.warnings:
+        print(warning, file=sys.stderr)
     d = loaded.diagram
     blocks = len(d.blocks) - (1 if loaded.recorded else 0)
     step = f"{loaded.base_step:g} s" if loaded.base_step else "from the sample times"

@@ -47,6 +47,8 @@ def handle(args: argparse.Namespace) -> int:
 
     path = Path(args.diagram) if args.diagram else shipped_diagram()
     loaded = load_diagram(path, overrides=parse_sets(args.set), duration=args.duration)
+    for warning in loaded.warnings:
+        print(warning, file=sys.stderr)
     if loaded.duration is None:
         raise UsageError(f"{path} gives no duration: add `duration:` or use --duration S")
     if not loaded.recorded:

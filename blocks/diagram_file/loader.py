@@ -51,6 +51,8 @@ class DiagramFile:
     locations: dict[str, str] = field(default_factory=dict)
     imported: list[str] = field(default_factory=list)
     overrides: dict[str, str] = field(default_factory=dict)
+    #: Things that are not mistakes but look like one (``FILE:LINE:COLUMN: warning: ...``).
+    warnings: list[str] = field(default_factory=list)
 
     def metadata(self) -> dict[str, Any]:
         """What a run's metadata.json should say about the file (JSON-ready)."""
@@ -143,6 +145,11 @@ def load_text(
         locations={name: str(source.key_at(("blocks", name))) for name in blocks},
         imported=list(reader.imported),
         overrides=overrides,
+        warnings=[
+            f"{source.key_at(('parameters', name))}: warning: parameter {name!r} is never used"
+            for name in parameters
+            if name not in reader.used
+        ],
     )
 
 

@@ -62,6 +62,8 @@ class Reader:
     imported: list[str] = field(default_factory=list)
     #: Parameters that failed to evaluate: expressions using them fail quietly (no cascade).
     failed: set[str] = field(default_factory=set)
+    #: Names that some expression has used (to find parameters nothing uses).
+    used: set[str] = field(default_factory=set)
 
     def read(self, raw: Any, annotation: Annotations = ANY, path: Path = ()) -> Any:
         """The constructor value of YAML value ``raw``; ValueProblem with the failing path."""
@@ -98,6 +100,7 @@ class Reader:
     def expression(self, text: str, extra: dict[str, Any], path: Path) -> Any:
         try:
             expression = parse_expression(text)
+            self.used |= expression.names
             if expression.names & self.failed:
                 raise ValueProblem("", path)  # already reported where the parameter is defined
             return expression.evaluate(self.env | extra)
@@ -127,6 +130,7 @@ class Reader:
     def function_of_time(self, text: str, path: Path) -> Any:
         try:
             expression = parse_expression(text)
+            self.used |= expression.names
             constants = {k: v for k, v in self.env.items() if isinstance(v, (int, float))}
             return expression.compile(["t"], constants)
         except ExpressionError as exc:

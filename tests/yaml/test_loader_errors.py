@@ -240,3 +240,9 @@ def test_yaml_syntax_error_gives_the_context():
     lines = errors_of(GOOD.replace("value: [1.0, 2.0]", "value: [1.0, 2.0"))
     assert lines[0].startswith("d.yaml:10:4: YAML syntax: ")
     assert lines[0].endswith("(while parsing a flow sequence that starts at line 9)")
+
+
+def test_a_parameter_nothing_uses_is_a_warning():
+    loaded = load_text(GOOD.replace("k: 2.0", "k: 2.0\n  unused: 3"), "d.yaml")
+    assert loaded.warnings == ["d.yaml:6:3: warning: parameter 'unused' is never used"]
+    assert load_text(GOOD, "d.yaml").warnings == []
