@@ -20,6 +20,8 @@ Path = tuple[Any, ...]
 #: The safe loader, in C when PyYAML was built with libyaml (same nodes and marks, 5x faster).
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
+_MERGE = "tag:yaml.org,2002:merge"
+
 #: Most YAML nodes a diagram file may expand to (aliases can multiply them).
 MAX_NODES = 200_000
 
@@ -144,14 +146,25 @@ class _Walker:
 
     def mapping(self, node: yaml.MappingNode, path: Path) -> dict:
         result: dict = {}
-        if node.tag == "tag:yaml.org,2002:merge" or any(
-            k.tag == "tag:yaml.org,2002:merge" for k, _ in node.value
-        ):
-            raise DiagramError(
-                "YAML merge keys (<<) are not supported in diagram files",
-                location=str(self.mark(node)),
-            )
+        merged: list[tuple[yaml.Node, yaml.Node]] = []
+        own: list[tuple[yaml.Node, yaml.Node]] = []
         for key_node, value_node in node.value:
+            if key_node.tag == _MERGE:
+                merged.extend(self.merge_sources(value_node))
+            else:
+                own.append((key_node, value_node))
+        own_keys = {k.value for k, _ in own if isinstance(k, yaml.ScalarNode)}
+        # Keys written in the mapping win over merged ones; earlier merge sources over later.
+        inherited, seen = [], set(own_keys)
+        for key_node, value_node in merged:
+            if isinstance(key_node, yaml.ScalarNode) and key_node.value not in seen:
+                seen.add(key_node.value)
+                inherited.append((key_node, value_node))
+        for key_node, value_node in inherited:
+            key = self.key(key_node)
+            self.source.keys[(*path, key)] = self.mark(key_node)
+            result[key] = self.value(value_node, (*path, key))
+        for key_node, value_node in own:
             if not isinstance(key_node, yaml.ScalarNode):
                 self.errors.append(
                     DiagramError("a key must be a plain name", location=str(self.mark(key_node)))
@@ -170,6 +183,23 @@ class _Walker:
             self.source.keys[(*path, key)] = self.mark(key_node)
             result[key] = self.value(value_node, (*path, key))
         return result
+
+    def merge_sources(self, node: yaml.Node) -> list[tuple[yaml.Node, yaml.Node]]:
+        """The key/value pairs a merge key (``<<: *defaults`` or a list of them) brings in."""
+        sources = node.value if isinstance(node, yaml.SequenceNode) else [node]
+        pairs: list[tuple[yaml.Node, yaml.Node]] = []
+        for source in sources:
+            if not isinstance(source, yaml.MappingNode):
+                raise DiagramError(
+                    "a merge key (<<) takes a mapping or a list of mappings",
+                    location=str(self.mark(source)),
+                )
+            for key_node, value_node in source.value:
+                if key_node.tag == _MERGE:
+                    pairs.extend(self.merge_sources(value_node))
+                else:
+                    pairs.append((key_node, value_node))
+        return pairs
 
     def key(self, node: yaml.ScalarNode) -> str:
         """A mapping key as text (``1:`` and ``yes:`` are keys "1" and "yes", not numbers)."""

@@ -246,3 +246,30 @@ def test_a_parameter_nothing_uses_is_a_warning():
     loaded = load_text(GOOD.replace("k: 2.0", "k: 2.0\n  unused: 3"), "d.yaml")
     assert loaded.warnings == ["d.yaml:6:3: warning: parameter 'unused' is never used"]
     assert load_text(GOOD, "d.yaml").warnings == []
+
+
+MERGED = """\
+base_step: 0.001
+blocks:
+  c: {type: constant, value: [1.0, 2.0]}
+  s1: &sum2
+    type: sum
+    signs: "++"
+    width: 2
+  s2:
+    <<: *sum2
+    signs: "+-"
+connections: [c.y -> s1.u1, c.y -> s1.u2, s1.y -> s2.u1, c.y -> s2.u2]
+"""
+
+
+def test_merge_keys_share_settings_and_locate_mistakes_at_the_anchor():
+    blocks = load_text(MERGED, "m.yaml").diagram.blocks
+    assert (blocks["s2"].signs, blocks["s2"].width) == ("+-", 2)
+    lines = errors_of(MERGED.replace('signs: "++"', 'signs: "++"\n    widht: 3'))
+    assert [line.split(": ")[0:2] for line in lines] == [
+        ["d.yaml:7:5", "block 's1'"],
+        ["d.yaml:7:5", "block 's2'"],
+    ]
+    lines = errors_of(MERGED.replace("<<: *sum2", "<<: [1, 2]"))
+    assert lines[0].startswith("d.yaml:9:10: a merge key (<<) takes a mapping")
