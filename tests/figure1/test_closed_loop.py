@@ -216,3 +216,17 @@ def test_arm_integration_error_over_the_whole_closed_loop(run):
     reference.record("arm.x")
     r = Simulator(reference).run(6.0)  # free motion, first contact and a second of it
     assert np.abs(r["arm.x"] - run["arm.x"][: len(r.t)]).max() < 1e-6
+
+
+def test_fused_fast_path_is_the_interpreted_run(run):
+    """The engine's fused loop (blocks inlined by their emit) gives the same run, bit for bit."""
+    file = load_diagram(FIGURE1)
+    fused = Simulator(file.diagram, base_step=file.base_step)
+    assert fused.fused_source is not None and "arm" in fused._fused.emitted_blocks
+    interpreted = Simulator(file.diagram, base_step=file.base_step, fused=False).run(2.0)
+    n = len(interpreted.t)
+    for name in interpreted.signals:
+        np.testing.assert_array_equal(run[name][:n], interpreted[name], err_msg=name)
+    with pytest.raises(SimulationError, match="singular configuration") as info:
+        Simulator(figure1(force_sign="literal"), fused=False).run(10.0)
+    assert info.value.block == "arm"

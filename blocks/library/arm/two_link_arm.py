@@ -10,6 +10,7 @@ import numpy as np
 
 from blocks.engine.backend import SCALAR, Backend
 from blocks.engine.block import Block, Port
+from blocks.engine.emit import EmitContext, Emitted, assign
 from blocks.engine.members import Members, coefficient, components, count_members
 from blocks.errors import ParameterError, SingularConfigurationError
 from blocks.library.arm.generated import plant_functions
@@ -196,19 +197,53 @@ class TwoLinkArm(Block):
             x1, x2, v1, v2, F1, F2 = outputs(q1, q2, qd1, qd2)
             return ((q1, q2), (qd1, qd2), (x1, x2), (v1, v2), (F1, F2))
 
+        singular = self._singular
+
         def update(t, state, inputs):
             Fa1, Fa2 = inputs[0]
             new = advance(*state, Fa1, Fa2, h, substeps, min_det)
             if new is None:
-                raise SingularConfigurationError(
-                    f"the arm reached a singular configuration (|det J| < {min_det} m²) "
-                    f"between t = {t:.6g} s and t = {t + h:.6g} s, starting from "
-                    f"q = ({_show(state[0])}, {_show(state[1])}) rad with Fa = "
-                    f"({_show(Fa1)}, {_show(Fa2)}) N; the arm is stretched out or folded"
-                )
+                singular(t, state[0], state[1], Fa1, Fa2)
             return new
 
         return output, update
+
+    def emit(self, ctx: EmitContext) -> Emitted:
+        """The fused path's source: the generated outputs and RK4 advance, called directly."""
+        model = self.functions(SCALAR)
+        outputs = ctx.bind(model.outputs, "outputs")
+        advance = ctx.bind(model.advance, "advance")
+        singular = ctx.bind(self._singular, "singular")
+        q1, q2, qd1, qd2 = ctx.state
+        o = ctx.outputs
+        Fa1, Fa2 = ctx.inputs["Fa"]
+        new = ctx.temporary("new")
+        steps = str(int(self.substeps))
+        h, min_det = ctx.literal(self.dt), ctx.literal(self.min_det)
+        return Emitted(
+            output=[
+                *assign([*o["q"], *o["qd"]], [q1, q2, qd1, qd2]),
+                f"{', '.join([*o['x'], *o['x_dot'], *o['F']])} = "
+                f"{outputs}({q1}, {q2}, {qd1}, {qd2})",
+            ],
+            update=[
+                f"{new} = {advance}({q1}, {q2}, {qd1}, {qd2}, {Fa1}, {Fa2}, {h}, {steps}, "
+                f"{min_det})",
+                f"if {new} is None:",
+                f"    {singular}(t, {q1}, {q2}, {Fa1}, {Fa2})",
+                f"{', '.join(ctx.new_state)} = {new}",
+            ],
+        )
+
+    def _singular(self, t: float, q1: Any, q2: Any, Fa1: Any, Fa2: Any) -> None:
+        """Raise the error of an advance that met a singular configuration."""
+        h, min_det = float(self.dt), float(self.min_det)
+        raise SingularConfigurationError(
+            f"the arm reached a singular configuration (|det J| < {min_det} m²) "
+            f"between t = {t:.6g} s and t = {t + h:.6g} s, starting from "
+            f"q = ({_show(q1)}, {_show(q2)}) rad with Fa = "
+            f"({_show(Fa1)}, {_show(Fa2)}) N; the arm is stretched out or folded"
+        )
 
 
 def _values(value: Any) -> np.ndarray:
