@@ -198,4 +198,15 @@ def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
     )
 
 
+def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.Node:
+    if "\n" in data.rstrip("\n"):
+        style = "|"
+    elif len(data) > 80:
+        style = ">"
+    else:
+        style = None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", data, style=style)
+
+
 _Dumper.add_representer(list, _represent_list)
+_Dumper.add_representer(str, _represent_str)
