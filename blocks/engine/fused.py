@@ -122,8 +122,8 @@ def build_fused(plan: ExecutionPlan) -> FusedPlan:
     for index, _get in tick.records:
         rec_name = names[index]
         rec = plan.slots[rec_name]
-        ports = ", ".join(_tuple(slot_vars[slot]) for slot in rec.inputs)
-        records_src.append(f"log{index}((k, ({ports},)))")
+        flat = ", ".join(v for slot in rec.inputs for v in slot_vars[slot])
+        records_src.append(f"log{index}((k, {flat}))")
 
     checked = [v for slot in sorted(slot_vars) for v in slot_vars[slot]]
     checked += [

@@ -171,14 +171,14 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def _stack(rows: list[Any], members: int | None, width: int) -> np.ndarray:
-    """Rows of port values (tuples of components) as (T, width) or (N, T, width)."""
+def _columns(log: list[tuple], members: int | None, n_components: int) -> np.ndarray:
+    """Recorder rows ``(k, c0, c1, ...)`` as an array (T, 1 + n) or (N, T, 1 + n)."""
     if members is None:
-        if not rows:
-            return np.zeros((0, width))
-        return np.asarray(rows, dtype=float).reshape(len(rows), width)
-    out = np.empty((members, len(rows), width))
-    for j, row in enumerate(rows):
+        if not log:
+            return np.zeros((0, 1 + n_components))
+        return np.asarray(log, dtype=float)
+    out = np.empty((members, len(log), 1 + n_components))
+    for j, row in enumerate(log):
         for i, comp in enumerate(row):
             out[:, j, i] = comp
     return out
@@ -202,14 +202,17 @@ def build_results(
     for name in plan.recorders:
         recorder = plan.diagram.blocks[name]
         log = logs.get(name, [])
-        t = np.array([k for k, _ in log], dtype=float) * plan.base_step
+        data = _columns(log, members, sum(recorder.widths))
+        ticks = data[..., 0] if members is None else data[0, :, 0]
+        t = ticks * plan.base_step
         if first_t is None:
             first_t = t
-        for i, (signal, width) in enumerate(zip(recorder.signals, recorder.widths, strict=True)):
-            if signal in signals:
-                signal = f"{name}.{signal}"
-            signals[signal] = _stack([row[i] for _, row in log], members, width)
-            times[signal] = t
+        lo = 1
+        for signal, width in zip(recorder.signals, recorder.widths, strict=True):
+            key = f"{name}.{signal}" if signal in signals else signal
+            signals[key] = np.ascontiguousarray(data[..., lo : lo + width])
+            times[key] = t
+            lo += width
     meta = {
         "diagram": plan.diagram.name,
         "diagram_sha256": plan.diagram.fingerprint(),

@@ -150,7 +150,8 @@ class Simulator:
     def advance(self, state: RunState, k_end: int, logs: dict[str, list] | None = None) -> None:
         """Advance ``state`` in place from its tick to tick ``k_end`` (exclusive).
 
-        ``logs`` maps recorder names to the lists their rows ``(k, values)`` go to.
+        ``logs`` maps recorder names to the lists their rows go to: ``(k, c0, c1, ...)``,
+        the tick and the recorded components, signals in order.
         """
         if self._fused is None:
             self._advance_interpreted(state, k_end, logs)
@@ -205,7 +206,7 @@ class Simulator:
                 for index, get in tick.records:
                     log = recorder_logs[index]
                     if log is not None:
-                        log.append((k, get(values)))
+                        log.append((k, *chain.from_iterable(get(values))))
                 stage = "update"
                 for index, update, get in tick.updates:
                     states[index] = update(t, states[index], get(values))
