@@ -53,7 +53,10 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"{path} gives no duration: add `duration:` or use --duration S")
     if not loaded.recorded:
         print(f"blocks run: note: {path} records no signals", file=sys.stderr)
-    simulator = Simulator(loaded.diagram, base_step=loaded.base_step)
+    if args.profile:  # the fused fast path inlines blocks: profile the interpreted loop
+        simulator = Simulator(loaded.diagram, base_step=loaded.base_step, fused=False)
+    else:
+        simulator = Simulator(loaded.diagram, base_step=loaded.base_step)
     profiler = attach_profiler(simulator) if args.profile else None
     progress = ProgressBar(loaded.duration)
     failure: SimulationError | None = None

@@ -2,7 +2,9 @@
 
 :func:`attach_profiler` replaces the output and update functions in a
 simulator's compiled plan with timed wrappers (the blocks themselves are not
-touched), so the next run measures every call. The wrapper's own cost is
+touched), so the next run measures every call. It profiles the interpreted run loop
+(the fused fast path of single-rate diagrams inlines the blocks and has no
+calls to time; its shares are close, its total smaller). The wrapper's own cost is
 measured once and subtracted; a profiled run is still slower than a plain one,
 so read the shares, not the total.
 """
@@ -77,12 +79,20 @@ class Profiler:
             lines.append(f"{name:<{width}}  {share:>7.1%}  {per_call:>9.2f}  {calls:>9d}")
         rest = max(0.0, 1.0 - spent)
         lines.append(f"{rest_label:<{width}}  {rest:>7.1%}")
-        lines.append(f"profiled run: {wall_time:.3f} s wall time")
+        lines.append(f"profiled run (interpreted loop, with timers): {wall_time:.3f} s wall time")
         return "\n".join(lines)
 
 
 def attach_profiler(simulator: Simulator) -> Profiler:
-    """Time every kernel call of ``simulator``'s next runs; returns the gathering profiler."""
+    """Time every kernel call of ``simulator``'s next runs; returns the gathering profiler.
+
+    The simulator must run the interpreted loop (``Simulator(..., fused=False)``):
+    the fused fast path inlines the blocks, so there is no call to time.
+    """
+    if getattr(simulator, "fused_source", None) is not None:
+        raise ValueError(
+            "profile a Simulator built with fused=False (the fused loop inlines blocks)"
+        )
     profiler = Profiler(simulator)
     plan = simulator.plan
     wrapped: dict[tuple[int, str], object] = {}

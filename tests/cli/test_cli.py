@@ -300,3 +300,13 @@ def test_a_members_run_from_yaml(tmp_path, capsys):
     assert y.shape == (3, 51, 1)
     np.testing.assert_allclose(y[:, -1, 0] / y[1, -1, 0], [0.5, 1.0, 2.0])
     assert (tmp_path / "out" / "lags.png").is_file()
+
+
+def test_profile_of_a_single_rate_diagram_times_its_blocks(tmp_path, capsys):
+    """Single-rate diagrams run fused (blocks inlined); --profile runs them interpreted."""
+    path = tmp_path / "single.yaml"
+    path.write_text(DIVERGING.replace("K: 1e200", "K: 0.5"))
+    code, out, err = run_cli(capsys, "run", path, "--out", tmp_path / "out", "--profile")
+    assert code == 0, err
+    named = {line.split()[0] for line in out.splitlines()[1:5]}
+    assert named == {"one", "acc", "grow", "delay"}
