@@ -6,6 +6,7 @@ from collections.abc import Mapping, Sequence
 
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block, Port
+from blocks.engine.emit import EmitContext, Emitted
 from blocks.errors import ParameterError
 from blocks.expressions import ExpressionError, parse_expression
 from blocks.library.registry import register
@@ -90,3 +91,12 @@ class Trajectory(Block):
             return ((x1(t), x2(t)), (v1(t), v2(t)), (a1(t), a2(t)))
 
         return output, self.update
+
+    def emit(self, ctx: EmitContext) -> Emitted:
+        """The fused path's source: each compiled expression called with t."""
+        lines = []
+        for i, port in enumerate(("xd", "xd_dot", "xd_ddot")):
+            for axis, name in enumerate(ctx.outputs[port]):
+                fn = ctx.bind(self._functions[axis][i], port)
+                lines.append(f"{name} = {fn}(t)")
+        return Emitted(output=lines)
