@@ -31,6 +31,7 @@ _BUILTIN = (
     "blocks.cli.show",
     "blocks.cli.list_types",
     "blocks.cli.plot",
+    "blocks.cli.schema",
 )
 
 

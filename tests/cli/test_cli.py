@@ -306,7 +306,16 @@ def test_profile_of_a_single_rate_diagram_times_its_blocks(tmp_path, capsys):
     """Single-rate diagrams run fused (blocks inlined); --profile runs them interpreted."""
     path = tmp_path / "single.yaml"
     path.write_text(DIVERGING.replace("K: 1e200", "K: 0.5"))
-    code, out, err = run_cli(capsys, "run", path, "--out", tmp_path / "out", "--profile", "--no-plots")
+    code, out, err = run_cli(
+        capsys, "run", path, "--out", tmp_path / "out", "--profile", "--no-plots"
+    )
     assert code == 0, err
     named = {line.split()[0] for line in out.splitlines()[1:5]}
     assert named == {"one", "acc", "grow", "delay"}
+
+
+def test_schema_prints_the_loaders_schema(capsys):
+    from blocks.diagram_file.schema import diagram_schema
+
+    code, out, _ = run_cli(capsys, "schema")
+    assert code == 0 and json.loads(out) == diagram_schema()
