@@ -93,9 +93,12 @@ def _curves(results: Results, signal: dict[str, Any], x_spec: dict[str, Any] | N
     components = (
         [signal["component"]] if signal["component"] is not None else range(values.shape[-1])
     )
-    base = signal.get("label") or signal["name"]
+    explicit = signal.get("label")
     for c in components:
-        label = base if signal["component"] is not None or values.shape[-1] == 1 else f"{base}[{c}]"
+        if explicit:
+            label = explicit if len(components) == 1 else f"{explicit}[{c}]"
+        else:
+            label = signal["name"] if values.shape[-1] == 1 else f"{signal['name']}[{c}]"
         if results.members is None:
             yield label, (times if xs is None else xs, values[:, c])
         else:

@@ -82,6 +82,12 @@ def _resolve_axes(
             for s, label in zip(signals, labels, strict=True):
                 s["label"] = label
     x = _signal(spec["x"], (*base, "x"), widths, problems) if "x" in spec else None
+    if x is not None and x["component"] is None and widths.get(x["name"], 1) > 1:
+        problems.add(
+            f"x: {x['name']} has width {widths[x['name']]}; an axis is one component: "
+            f"write {x['name']}[i]",
+            (*base, "x"),
+        )
     hlines = []
     for k, line in enumerate(spec.get("hlines", [])):
         value, label = (

@@ -42,6 +42,11 @@ def test_run_writes_results_plots_and_metadata(tmp_path, capsys):
     meta = json.loads((tmp_path / "metadata.json").read_text())
     assert meta["status"] == "completed"
     assert meta["plots"][0]["file"] == "step_response"
+    effort = meta["plots"][0]["axes"][1]
+    assert effort["hlines"] == [{"value": 10.0, "label": ""}, {"value": -10.0, "label": ""}]
+    assert effort["signals"] == [
+        {"name": "limit.y", "component": None, "label": "saturated effort"}
+    ]
     assert meta["parameters"]["Kp"] == 3.0
     results = Results.load(tmp_path)
     assert results.t[-1] == pytest.approx(1.0)
@@ -319,3 +324,29 @@ def test_schema_prints_the_loaders_schema(capsys):
 
     code, out, _ = run_cli(capsys, "schema")
     assert code == 0 and json.loads(out) == diagram_schema()
+
+
+XY = """\
+base_step: 0.01
+duration: 1.0
+blocks:
+  w: {type: sine, frequency: 1.0, width: 2, phase: 0.5}
+record: [w.y]
+plots:
+  - title: Phase portrait
+    signals: ["w.y[1]"]
+    x: "w.y[0]"
+"""
+
+
+def test_an_xy_plot_and_a_bad_component(tmp_path, capsys):
+    path = tmp_path / "xy.yaml"
+    path.write_text(XY)
+    code, _, _ = run_cli(capsys, "run", path, "--out", tmp_path / "out")
+    assert code == 0 and (tmp_path / "out" / "phase_portrait.png").is_file()
+    path.write_text(XY.replace('x: "w.y[0]"', 'x: "w.y[2]"'))
+    code, _, err = run_cli(capsys, "check", path)
+    assert code == 2 and err.startswith(f"{path}:9:8: w.y has width 2: component [2] does not")
+    path.write_text(XY.replace('x: "w.y[0]"', "x: w.y"))
+    code, _, err = run_cli(capsys, "check", path)
+    assert code == 2 and "x: w.y has width 2; an axis is one component" in err
