@@ -55,8 +55,9 @@ def apply_overrides(source: Source, overrides: Mapping[str, str], problems: Prob
 
 def _relocate(source: Source, path: tuple, value: Any, mark: Mark) -> None:
     """Errors in an overridden value point at the command line option."""
-    for p in [p for p in source.values if p[: len(path)] == path]:
-        del source.values[p]
+    for positions in (source.values, source.text_starts):
+        for p in [p for p in positions if p[: len(path)] == path]:
+            del positions[p]
     stack = [(path, value)]
     while stack:
         p, v = stack.pop()

@@ -24,7 +24,7 @@ def plotted_signals(plots: list[dict[str, Any]]) -> list[tuple[str, tuple]]:
     """Every ``block.port`` a plot draws, with its path in the file (they are recorded)."""
     found = []
     for i, plot in enumerate(plots):
-        for _j, axes, base in _axes_of(plot, ("plots", i)):
+        for axes, base in _axes_of(plot, ("plots", i)):
             for k, text in enumerate(axes.get("signals", [])):
                 found.append((_split(text)[0], (*base, "signals", k)))
             if "x" in axes:
@@ -32,10 +32,11 @@ def plotted_signals(plots: list[dict[str, Any]]) -> list[tuple[str, tuple]]:
     return found
 
 
-def _axes_of(plot: dict[str, Any], path: tuple) -> list[tuple[int, dict[str, Any], tuple]]:
+def _axes_of(plot: dict[str, Any], path: tuple) -> list[tuple[dict[str, Any], tuple]]:
+    """Each axes spec of a plot with its path (a plot without ``axes`` is one axes)."""
     if "axes" in plot:
-        return [(j, a, (*path, "axes", j)) for j, a in enumerate(plot["axes"])]
-    return [(0, {k: v for k, v in plot.items() if k in _AXES_KEYS and k != "title"}, path)]
+        return [(a, (*path, "axes", j)) for j, a in enumerate(plot["axes"])]
+    return [({k: v for k, v in plot.items() if k in _AXES_KEYS and k != "title"}, path)]
 
 
 def _split(text: str) -> tuple[str, int | None]:
@@ -62,7 +63,7 @@ def resolve_plots(
             problems.add(f"two plots write {file}.png; give one a `file`", ("plots", i))
         used_files.add(file)
         axes = []
-        for _j, spec, base in _axes_of(plot, ("plots", i)):
+        for spec, base in _axes_of(plot, ("plots", i)):
             axes.append(_resolve_axes(spec, base, widths, reader, problems))
         resolved.append({"title": title, "file": file, "axes": axes})
     return resolved
