@@ -111,6 +111,10 @@ class _Builder:
                 return _Const(self.constants[node.name])
             i = self.variables.index(node.name)
             return _ARG if self.single else itemgetter(i)
+        if isinstance(node, Call) and len(node.args) == 1 and isinstance(node.args[0], Bin):
+            fused = self.call_of_binary(node.function, node.args[0])
+            if fused is not None:
+                return fused
         parts = [self.build(c) for c in _operands(node)]
         if all(isinstance(p, _Const) for p in parts):
             return _Const(self.fold(node, [p.value for p in parts]))  # type: ignore[union-attr]
@@ -174,6 +178,17 @@ class _Builder:
             return lambda x: impl(f(x), g(x))  # type: ignore[operator]
         fs = [self.fn(p) for p in parts]
         return lambda x: impl(*[f(x) for f in fs])  # type: ignore[operator]
+
+    def call_of_binary(self, name: str, arg: Bin) -> Compiled | None:
+        """``sin(c * x)``, ``cos(f(x) / c)``, ...: one closure for the call and its argument."""
+        table = _CALL_SHAPES.get(arg.op)
+        if table is None:
+            return None
+        a, b = self.build(arg.left), self.build(arg.right)
+        make = table.get(_shape(a) + _shape(b))
+        if make is None:
+            return None
+        return make(FUNCTIONS[name][1], _payload(a), _payload(b))
 
     def compare(self, ops: tuple[str, ...], fs: list[Fn]) -> Fn:
         if len(ops) == 1:
@@ -294,5 +309,34 @@ _SHAPES: dict[str, dict[str, Callable[[Any, Any], Fn]]] = {
         "fc": lambda f, c: lambda x: f(x) ** c,
         "cv": lambda c, _: lambda x: c**x,
         "vc": lambda _, c: lambda x: x**c,
+    },
+}
+
+# A one-argument function of a binary operation, fused into one closure (same arithmetic,
+# one call level less): g is the function, c a folded number, f a closure.
+_CALL_SHAPES: dict[str, dict[str, Callable[[Any, Any, Any], Fn]]] = {
+    "+": {
+        "cv": lambda g, c, _: lambda x: g(c + x),
+        "vc": lambda g, _, c: lambda x: g(x + c),
+        "cf": lambda g, c, f: lambda x: g(c + f(x)),
+        "fc": lambda g, f, c: lambda x: g(f(x) + c),
+    },
+    "-": {
+        "cv": lambda g, c, _: lambda x: g(c - x),
+        "vc": lambda g, _, c: lambda x: g(x - c),
+        "cf": lambda g, c, f: lambda x: g(c - f(x)),
+        "fc": lambda g, f, c: lambda x: g(f(x) - c),
+    },
+    "*": {
+        "cv": lambda g, c, _: lambda x: g(c * x),
+        "vc": lambda g, _, c: lambda x: g(x * c),
+        "cf": lambda g, c, f: lambda x: g(c * f(x)),
+        "fc": lambda g, f, c: lambda x: g(f(x) * c),
+    },
+    "/": {
+        "cv": lambda g, c, _: lambda x: g(c / x),
+        "vc": lambda g, _, c: lambda x: g(x / c),
+        "cf": lambda g, c, f: lambda x: g(c / f(x)),
+        "fc": lambda g, f, c: lambda x: g(f(x) / c),
     },
 }
