@@ -7,7 +7,9 @@ Is a list a list of strings? Which annotation applies to a mapping's values?
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
+from typing import Any
 
 _SEQUENCES = {"Sequence", "list", "tuple", "Iterable", "Collection", "List", "Tuple"}
 _MAPPINGS = {"Mapping", "dict", "Dict", "MutableMapping"}
@@ -24,6 +26,26 @@ class Annotation:
 Annotations = tuple[Annotation, ...]  # the alternatives of a union
 
 ANY: Annotations = (Annotation("Any"),)
+
+
+def annotation_text(annotation: Any) -> str:
+    """An annotation object or string as text: ``float``, ``str | None``, ``Sequence[int]``."""
+    if isinstance(annotation, str):
+        return annotation
+    if annotation is inspect.Parameter.empty:
+        return ""
+    if isinstance(annotation, type):
+        return annotation.__name__
+    return str(annotation).replace("typing.", "").replace("collections.abc.", "")
+
+
+def constructor_annotations(cls: type) -> dict[str, Annotations]:
+    """Each constructor parameter's annotation, parsed (from the signature itself, so that
+    unions and generics keep their arguments whether or not the module defers annotations)."""
+    result = {}
+    for name, p in inspect.signature(cls.__init__).parameters.items():
+        result[name] = parse_annotation(annotation_text(p.annotation))
+    return result
 
 
 def parse_annotation(text: str) -> Annotations:

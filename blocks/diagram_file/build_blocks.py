@@ -11,7 +11,7 @@ import difflib
 import re
 from typing import Any
 
-from blocks.diagram_file.annotations import parse_annotation
+from blocks.diagram_file.annotations import constructor_annotations
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.engine.block import Block
@@ -52,6 +52,7 @@ def _build_one(
 
     info = describe(type_name)
     params = {p.name: p for p in info.parameters}
+    annotations = constructor_annotations(info.cls)
     ok = True
     kwargs: dict[str, Any] = {}
     for key, raw in spec.items():
@@ -71,9 +72,7 @@ def _build_one(
             ok = False
             continue
         try:
-            kwargs[key] = reader.read(
-                raw, parse_annotation(params[key].annotation), ("blocks", name, key)
-            )
+            kwargs[key] = reader.read(raw, annotations[key], ("blocks", name, key))
         except ValueProblem as exc:
             problems.add(
                 exc.message and f"block {name!r} parameter {key!r}: {exc.message}",

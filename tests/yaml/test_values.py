@@ -138,3 +138,18 @@ def test_overrides_replace_parameters_before_evaluation():
     assert b.K == 10.0
     b = load_block("type: gain\nK: k\n", overrides={"b.K": "[[3]]"})
     assert b.K == [[3]]
+
+
+def test_annotations_read_from_objects_keep_unions_and_arguments():
+    import typing
+    from collections.abc import Mapping, Sequence
+
+    from blocks.diagram_file.annotations import annotation_text
+
+    assert annotation_text(str | None) == "str | None"
+    assert annotation_text(float) == "float"
+    assert annotation_text(Sequence[int]) == "Sequence[int]"
+    assert annotation_text(typing.Optional[typing.List[str]]) == "Optional[List[str]]"  # noqa: UP006, UP045
+    assert read("k", annotation_text(str | None)) == "k"
+    assert read("[a]", annotation_text(typing.Optional[typing.List[str]])) == ["a"]  # noqa: UP006, UP045
+    assert read("{u: n}", annotation_text(Mapping[str, int])) == {"u": 3}
