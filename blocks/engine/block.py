@@ -30,6 +30,7 @@ import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 from blocks.errors import DiagramError, ParameterError, SampleTimeError
@@ -265,6 +266,33 @@ class Block:
         return (
             f"<{type(self).__name__} in={_names(self.input_ports)} out={_names(self.output_ports)}>"
         )
+
+
+class KernelDefinedBlock(Block):
+    """A block whose behaviour is its :meth:`kernels`; ``output``/``update`` call the float ones.
+
+    For blocks that write their computation once, as kernels specialised for a
+    backend: the plain methods (used outside a run, e.g. in tests and analysis)
+    then cannot drift from what the scheduler runs.
+    """
+
+    @cached_property
+    def _float_kernels(self) -> tuple[OutputFn, UpdateFn]:
+        from blocks.engine.backend import SCALAR
+
+        return self.kernels(SCALAR)
+
+    def output(self, t: float, state: State, inputs: Sequence[PortValue]) -> tuple:
+        """Output port values at a hit, for Python floats (a run calls :meth:`kernels`)."""
+        return self._float_kernels[0](t, state, inputs)
+
+    def update(self, t: float, state: State, inputs: Sequence[PortValue]) -> State:
+        """The state at the next hit, for Python floats (a run calls :meth:`kernels`)."""
+        return self._float_kernels[1](t, state, inputs)
+
+    def kernels(self, backend: Backend) -> tuple[OutputFn, UpdateFn]:
+        """The output and update functions for ``backend``: every subclass defines them."""
+        raise NotImplementedError(f"{type(self).__name__} does not define kernels()")
 
 
 def _ports(spec: Mapping[str, int] | Sequence[Port]) -> tuple[Port, ...]:

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import math
-from functools import cached_property
 from typing import Any
 
 from blocks.engine.backend import SCALAR, Backend
-from blocks.engine.block import Block, Port
+from blocks.engine.block import KernelDefinedBlock, Port
 from blocks.engine.emit import EmitContext, Emitted
 from blocks.engine.members import Members, components, count_members, matrix_coefficients
 from blocks.library.arm.generated import regressor_functions
@@ -27,7 +26,7 @@ INPUTS = (
 
 
 @register("adaptive_impedance_controller")
-class AdaptiveImpedanceController(Block):
+class AdaptiveImpedanceController(KernelDefinedBlock):
     """The inner loop of the paper's adaptive impedance controller (eqs. 7, 8, 12, 13).
 
     a  = ẍ0 − Kv ė0 − Kp e0                          (m/s²)
@@ -102,18 +101,6 @@ class AdaptiveImpedanceController(Block):
 
     def initial_state(self) -> tuple:
         return self._theta0
-
-    @cached_property
-    def _scalar_kernels(self):
-        return self.kernels(SCALAR)
-
-    def output(self, t, state, inputs):
-        """Outputs at one hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._scalar_kernels[0](t, state, inputs)
-
-    def update(self, t, state, inputs):
-        """State at the next hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._scalar_kernels[1](t, state, inputs)
 
     def kernels(self, backend: Backend):
         phi_of = self.regressor(backend).cartesian_regressor

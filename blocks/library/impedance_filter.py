@@ -121,15 +121,7 @@ class ImpedanceFilter(LTI):
         if not self._decoupled or self.width != 2:
             return super().kernels(backend)
         # Two independent axes: states (xa1, xa2, ẋa1, ẋa2), each axis a 2-state filter.
-        A, Bd, C, D = (
-            np.asarray(m, dtype=float)
-            for m in (
-                self.discrete_system.A,
-                self.discrete_system.B,
-                self.discrete_system.C,
-                self.discrete_system.D,
-            )
-        )
+        A, Bd, C, D = self.discrete_matrices
         a11, a12, a13, a14 = (float(A[0, 0]), float(A[0, 2]), float(A[2, 0]), float(A[2, 2]))
         b11, b13 = float(Bd[0, 0]), float(Bd[2, 0])
         a21, a22, a23, a24 = (float(A[1, 1]), float(A[1, 3]), float(A[3, 1]), float(A[3, 3]))

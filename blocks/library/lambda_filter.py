@@ -70,15 +70,7 @@ class LambdaFilter(LTI):
     def kernels(self, backend: Backend):
         if not self._decoupled or self.width != 2:
             return super().kernels(backend)
-        A, B, C, D = (
-            np.asarray(m, dtype=float)
-            for m in (
-                self.discrete_system.A,
-                self.discrete_system.B,
-                self.discrete_system.C,
-                self.discrete_system.D,
-            )
-        )
+        A, B, C, D = self.discrete_matrices
         a1, a2 = float(A[0, 0]), float(A[1, 1])
         p1, p2, v1, v2 = float(B[0, 0]), float(B[1, 1]), float(B[0, 2]), float(B[1, 3])
         c1, c2, d1, d2 = float(C[0, 0]), float(C[1, 1]), float(D[0, 2]), float(D[1, 3])

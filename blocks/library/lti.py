@@ -80,15 +80,7 @@ class LTI(Block):
             self.discrete_system = control.sample_system(ss, dt, method=method)
         else:
             self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
-        A, B, C, D = (
-            np.asarray(m, dtype=float)
-            for m in (
-                self.discrete_system.A,
-                self.discrete_system.B,
-                self.discrete_system.C,
-                self.discrete_system.D,
-            )
-        )
+        A, B, C, D = self.discrete_matrices
         in_ports = _split(self.inputs, B.shape[1], "u", "inputs")
         out_ports = _split(self.outputs, C.shape[0], "y", "outputs")
         self._n = A.shape[0]
@@ -102,6 +94,12 @@ class LTI(Block):
             feedthrough=_feedthrough(D, in_ports, out_ports),
             sample_time=dt,
         )
+
+    @property
+    def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, C, D of the system as simulated, as float arrays."""
+        d = self.discrete_system
+        return tuple(np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
 
     @property
     def continuous_system(self) -> Any:

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from blocks.engine.backend import SCALAR, Backend
-from blocks.engine.block import Block, Port
+from blocks.engine.block import KernelDefinedBlock, Port
 from blocks.engine.emit import EmitContext, Emitted, assign
 from blocks.engine.members import Members, coefficient, components, count_members
 from blocks.errors import ParameterError, SingularConfigurationError
@@ -21,7 +20,7 @@ PAPER_X0 = (0.5, 0.0)
 
 
 @register("two_link_arm")
-class TwoLinkArm(Block):
+class TwoLinkArm(KernelDefinedBlock):
     """A two-link arm in a vertical plane touching a wall at x1 = x1e.
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) = Jᵀ(q) (Fa + F), with point masses m1, m2 at
@@ -174,18 +173,6 @@ class TwoLinkArm(Block):
 
     def initial_state(self) -> tuple:
         return self._state0
-
-    @cached_property
-    def _scalar_kernels(self):
-        return self.kernels(SCALAR)
-
-    def output(self, t, state, inputs):
-        """Outputs at one hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._scalar_kernels[0](t, state, inputs)
-
-    def update(self, t, state, inputs):
-        """State at the next hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._scalar_kernels[1](t, state, inputs)
 
     def kernels(self, backend: Backend):
         model = self.functions(backend)
