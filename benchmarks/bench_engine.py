@@ -23,7 +23,7 @@ class Passthrough(Block):
     def __init__(self) -> None:
         super().__init__(inputs={"u": 1}, outputs={"y": 1})
 
-    def output(self, t, state, inputs):  # noqa: ANN001, ANN201
+    def output(self, t, state, inputs):
         return inputs
 
 
@@ -53,7 +53,7 @@ def hand_loop(n_blocks: int, n_ticks: int) -> float:
     return time.perf_counter() - started
 
 
-def best_of(repeats: int, fn) -> float:  # noqa: ANN001
+def best_of(repeats: int, fn) -> float:
     return min(fn() for _ in range(repeats))
 
 

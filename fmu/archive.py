@@ -33,8 +33,8 @@ def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: in
     label = str(path)
     try:
         archive = zipfile.ZipFile(path)
-    except FileNotFoundError:
-        raise FMUFileError(label, "no such file") from None
+    except FileNotFoundError as exc:
+        raise FMUFileError(label, "no such file") from exc
     except (zipfile.BadZipFile, OSError) as exc:
         raise FMUFileError(label, f"is not a zip archive ({exc})") from exc
     with archive:

@@ -28,7 +28,7 @@ from blocks.diagram_file.wiring import (
     connect_all,
     record_all,
 )
-from blocks.engine.diagram import Diagram
+from blocks.engine.diagram import Diagram, jsonable
 from blocks.errors import DiagramError
 
 
@@ -58,7 +58,7 @@ class DiagramFile:
         """What a run's metadata.json should say about the file (JSON-ready)."""
         return {
             "diagram_file": self.path,
-            "parameters": _jsonable(self.parameters),
+            "parameters": jsonable(self.parameters),
             "overrides": dict(self.overrides),
             "plots": self.plots,
         }
@@ -187,22 +187,6 @@ def _seconds(
         problems.add(f"{key} must be positive and finite, got {value!r} s", path)
         return None
     return float(value)
-
-
-def _jsonable(value: Any) -> Any:
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    return repr(value)
 
 
 __all__ = ["DiagramFile", "DiagramFileError", "load_diagram", "load_text"]

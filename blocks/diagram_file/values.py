@@ -164,8 +164,8 @@ class Reader:
         for part in qualname.split("."):
             try:
                 obj = getattr(obj, part)
-            except AttributeError:
-                raise ValueProblem(f"module {module_name!r} has no {qualname!r}", path) from None
+            except AttributeError as exc:
+                raise ValueProblem(f"module {module_name!r} has no {qualname!r}", path) from exc
         if not callable(obj):
             raise ValueProblem(f"{reference} is not callable", path)
         self.imported.append(reference)

@@ -197,7 +197,7 @@ class Diagram:
             "blocks": {
                 name: {
                     "type": b.type_name or type(b).__name__,
-                    "parameters": _jsonable(b.parameters()),
+                    "parameters": jsonable(b.parameters()),
                 }
                 for name, b in self.blocks.items()
             },
@@ -225,11 +225,12 @@ class Diagram:
         return f"<Diagram {self.name!r}: {n_blocks} blocks, {n_wires} connections>"
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """``value`` as JSON-ready data: containers recursed, numpy values unwrapped, others repr'd."""
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, (np.floating, np.integer)):

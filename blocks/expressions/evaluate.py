@@ -153,12 +153,12 @@ class _Evaluator:
     def lookup(self, name: str) -> Any:
         try:
             value = self.env[name]
-        except KeyError:
+        except KeyError as exc:
             close = difflib.get_close_matches(name, [str(k) for k in self.env], n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
             raise ExpressionError(
                 f"undefined name {name!r} in {self.text!r}{hint}", text=self.text
-            ) from None
+            ) from exc
         if isinstance(value, bool):
             return float(value)
         if isinstance(value, int):

@@ -157,8 +157,8 @@ class _Converter:
         if isinstance(value, (int, float)):
             try:
                 return Num(float(value))
-            except OverflowError:
-                raise self.refuse(node, "number too large") from None
+            except OverflowError as exc:
+                raise self.refuse(node, "number too large") from exc
         kind = "strings" if isinstance(value, str) else f"{type(value).__name__} constants"
         raise self.refuse(node, f"{kind} not allowed")
 

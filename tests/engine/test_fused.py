@@ -35,18 +35,32 @@ def rich_loop() -> Diagram:
     d.add("err", Sum("+-", width=2))
     d.add("ctrl", Gain([[3.0, 0.0], [0.5, 2.0]]))
     d.add("sat", Saturation(-1.5, [1.0, 2.0], width=2))
-    d.add("plant", LTI(control.tf([[[1.0], [0.0]], [[0.2], [1.0, 1.0]]],
-                                  [[[1.0, 0.8, 2.0], [1.0]], [[1.0, 3.0], [1.0, 0.5, 1.0]]]),
-                       dt=0.01, outputs={"y": 2}))
+    d.add(
+        "plant",
+        LTI(
+            control.tf(
+                [[[1.0], [0.0]], [[0.2], [1.0, 1.0]]],
+                [[[1.0, 0.8, 2.0], [1.0]], [[1.0, 3.0], [1.0, 0.5, 1.0]]],
+            ),
+            dt=0.01,
+            outputs={"y": 2},
+        ),
+    )
     d.add("z", UnitDelay(width=2, initial=[0.1, 0.0]))
     d.add("split", Demux([1, 1]))
     d.add("join", Mux([1, 1]))
     d.add("square", FunctionBlock(lambda t, u: u[0] * u[0], inputs={"u": 1}))
-    d.add("acc", DiscreteCallable(
-        output=lambda t, x, u: ((x[0],),),
-        update=lambda t, x, u: (0.99 * x[0] + 0.01 * u[0][0],),
-        initial_state=[0.0], inputs={"u": 1}, outputs={"y": 1}, feedthrough=False,
-    ))
+    d.add(
+        "acc",
+        DiscreteCallable(
+            output=lambda t, x, u: ((x[0],),),
+            update=lambda t, x, u: (0.99 * x[0] + 0.01 * u[0][0],),
+            initial_state=[0.0],
+            inputs={"u": 1},
+            outputs={"y": 1},
+            feedthrough=False,
+        ),
+    )
     d.connect("ref.y", "inputs.u1")
     d.connect("kick.y", "inputs.u2")
     d.connect("bias.y", "inputs.u3")

@@ -136,7 +136,8 @@ def test_mimo_transfer_function_without_slycot_is_realized_channel_by_channel():
         ref = sum(
             control.forced_response(
                 control.sample_system(control.ss(control.tf(num[i][j], den[i][j])), DT),
-                T=T, U=U[j],
+                T=T,
+                U=U[j],
             ).outputs
             for j in range(2)
         )

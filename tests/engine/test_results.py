@@ -85,3 +85,13 @@ def test_signals_on_another_time_base_keep_their_own_time(tmp_path):
     r.save(tmp_path)
     back = Results.load(tmp_path)
     assert back.times["slow.c.t"].tolist() == [0.0, 0.5, 1.0]
+
+
+def test_result_files_get_the_usual_permissions(tmp_path):
+    import os
+
+    Simulator(small(), base_step=0.1).run(0.2).save(tmp_path)
+    mask = os.umask(0)
+    os.umask(mask)
+    for p in tmp_path.iterdir():
+        assert p.stat().st_mode & 0o777 == 0o666 & ~mask
