@@ -64,16 +64,21 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
 
-    sim = Simulator(chain(args.blocks), base_step=0.001)
-    n_ticks = sim.ticks_for(args.duration)
-    engine = best_of(args.repeats, lambda: _timed(sim, args.duration))
+    diagram = chain(args.blocks)
+    interpreted = Simulator(diagram, base_step=0.001, fused=False)
+    fused = Simulator(diagram, base_step=0.001)
+    n_ticks = fused.ticks_for(args.duration)
     baseline = best_of(args.repeats, lambda: hand_loop(args.blocks, n_ticks))
-    per_engine = engine / n_ticks / (args.blocks + 1) * 1e6
     per_base = baseline / n_ticks / args.blocks * 1e6
-    print(f"chain of {args.blocks} blocks, {n_ticks} ticks")
-    print(f"  engine:     {engine:.3f} s  = {per_engine:.3f} us per block per tick (goal <= 2)")
-    print(f"  bare calls: {baseline:.3f} s  = {per_base:.3f} us per call")
-    print(f"  ratio engine / bare calls: {engine / baseline:.2f}")
+    print(f"chain of {args.blocks} blocks (called through their kernels), {n_ticks} ticks")
+    print(f"  bare calls:       {baseline:.3f} s  = {per_base:.3f} us per call")
+    for label, sim in (("interpreted loop", interpreted), ("fused loop", fused)):
+        elapsed = best_of(args.repeats, lambda sim=sim: _timed(sim, args.duration))
+        per_block = elapsed / n_ticks / (args.blocks + 1) * 1e6
+        print(
+            f"  {label}: {elapsed:.3f} s  = {per_block:.3f} us per block per tick (goal <= 2), "
+            f"{elapsed / baseline:.2f} x the bare calls"
+        )
 
 
 def _timed(sim: Simulator, duration: float) -> float:
