@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from blocks import Block
+from blocks import Block, Diagram
+from blocks.library import Constant, Gain, Sum, UnitDelay
 
 
 class Counter(Block):
@@ -67,3 +68,18 @@ class Probe(Block):
 
     def update(self, t, state, inputs):
         return tuple(inputs[0])
+
+
+def growing(gain: float = 10.0) -> Diagram:
+    """z[k+1] = gain * z[k] + 1: overflows to inf after a few hundred ticks."""
+    d = Diagram()
+    d.add("one", Constant(1.0))
+    d.add("z", UnitDelay())
+    d.add("g", Gain(gain))
+    d.add("s", Sum("++"))
+    d.connect("z.y", "g.u")
+    d.connect("g.y", "s.u1")
+    d.connect("one.y", "s.u2")
+    d.connect("s.y", "z.u")
+    d.record("z.y", "g.y")
+    return d

@@ -7,22 +7,9 @@ import pytest
 
 from blocks import Diagram, Members, Simulator
 from blocks.errors import BlockFailure, NonFiniteError
-from blocks.library import Constant, FunctionBlock, Gain, Sum, UnitDelay
+from blocks.library import Constant, FunctionBlock
 
-
-def growing(gain: float = 10.0) -> Diagram:
-    """z[k+1] = gain * z[k] + 1: overflows to inf after a few hundred ticks."""
-    d = Diagram()
-    d.add("one", Constant(1.0))
-    d.add("z", UnitDelay())
-    d.add("g", Gain(gain))
-    d.add("s", Sum("++"))
-    d.connect("z.y", "g.u")
-    d.connect("g.y", "s.u1")
-    d.connect("one.y", "s.u2")
-    d.connect("s.y", "z.u")
-    d.record("z.y", "g.y")
-    return d
+from .helpers import growing
 
 
 def test_non_finite_output_stops_the_run_naming_time_block_and_port():

@@ -24,6 +24,8 @@ from blocks.library import (
     UnitDelay,
 )
 
+from .helpers import growing
+
 
 def rich_loop() -> Diagram:
     """A loop through every basic block that can be emitted, and two that are called."""
@@ -118,23 +120,10 @@ def test_the_source_holds_only_our_names_and_numbers():
 
 
 def test_non_finite_in_the_fused_path_is_reported_as_in_the_interpreted_loop():
-    def diverge() -> Diagram:
-        d = Diagram()
-        d.add("one", Constant(1.0))
-        d.add("z", UnitDelay())
-        d.add("g", Gain(10.0))
-        d.add("s", Sum("++"))
-        d.connect("z.y", "g.u")
-        d.connect("g.y", "s.u1")
-        d.connect("one.y", "s.u2")
-        d.connect("s.y", "z.u")
-        d.record("z.y")
-        return d
-
     errors = []
     for fused in (True, False):
         with pytest.raises(NonFiniteError) as info:
-            Simulator(diverge(), base_step=0.01, fused=fused).run(100.0)
+            Simulator(growing(), base_step=0.01, fused=fused).run(100.0)
         errors.append(info.value)
     assert str(errors[0]) == str(errors[1])
     assert len(errors[0].results.t) == len(errors[1].results.t)
