@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -56,3 +57,44 @@ def add_diagram_argument(parser, *, optional: bool = False) -> None:
         help="override a parameter (NAME=VALUE) or a block parameter (BLOCK.PARAM=VALUE); "
         "repeatable; VALUE is YAML: 5, [1, 2], 'k * 2'",
     )
+
+
+def output_folder(path: Path, option: str, given: Path | None = None) -> Path:
+    """``path`` as a writable folder, made if missing; UsageError naming ``option`` if not.
+
+    Checked before the work starts, so that a long run is not lost to a typo in ``--out``.
+    """
+    given = path if given is None else given
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        what = "it" if existing == given else str(existing)
+        raise UsageError(f"{option} {given}: {what} is a file, not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        message = f"cannot make the folder {path}: {exc.strerror}"
+        raise UsageError(f"{option} {given}: {message}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UsageError(f"{option} {given}: the folder {path} is not writable")
+    return path
+
+
+def output_file(path: Path, option: str) -> Path:
+    """``path`` as a file that can be written (its folder made if missing), else UsageError."""
+    if path.is_dir():
+        raise UsageError(f"{option} {path}: is a folder; give a file name")
+    output_folder(path.parent, option, given=path)
+    return path
+
+
+def write_output(path: Path, data: bytes, option: str) -> Path:
+    """Write an output file atomically; UsageError naming ``option`` if the system refuses."""
+    from blocks.engine.results import write_atomic
+
+    output_file(path, option)
+    try:
+        return write_atomic(path, data)
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot write it: {exc.strerror}") from None

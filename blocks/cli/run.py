@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import add_diagram_argument, parse_sets, shipped_diagram
+from blocks.cli.common import add_diagram_argument, output_folder, parse_sets, shipped_diagram
 from blocks.cli.main import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, UsageError
 
 
@@ -53,6 +53,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"{path} gives no duration: add `duration:` or use --duration S")
     if not loaded.recorded:
         print(f"blocks run: note: {path} records no signals", file=sys.stderr)
+    out = output_folder(Path(args.out), "--out")
     if args.profile:  # the fused fast path inlines blocks: profile the interpreted loop
         simulator = Simulator(loaded.diagram, base_step=loaded.base_step, fused=False)
     else:
@@ -68,10 +69,13 @@ def handle(args: argparse.Namespace) -> int:
     finally:
         progress.finish()
 
-    out = Path(args.out)
     if results is not None:
-        results.save(out)
-        write_atomic(out / "diagram.yaml", path.read_bytes())
+        try:
+            results.save(out)
+            write_atomic(out / "diagram.yaml", path.read_bytes())
+        except OSError as exc:
+            print(f"blocks run: cannot write the results into {out}/: {exc}", file=sys.stderr)
+            return EXIT_RUN_FAILED
         if not args.no_plots and loaded.plots:
             _draw(results, loaded.plots, out)
     rows = len(results.t) if results is not None else 0

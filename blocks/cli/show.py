@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import add_diagram_argument, parse_sets
+from blocks.cli.common import add_diagram_argument, output_file, parse_sets, write_output
 from blocks.cli.main import EXIT_OK
 
 
@@ -30,16 +30,17 @@ def handle(args: argparse.Namespace) -> int:
     from blocks.diagram_file import load_diagram
     from blocks.diagram_file.drawing import diagram_svg
     from blocks.engine.backend import SCALAR
-    from blocks.engine.results import write_atomic
     from blocks.engine.schedule import compile_plan
 
     loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
     diagram = loaded.diagram
     plan = compile_plan(diagram, SCALAR, loaded.base_step)
+    target = Path(args.svg) if args.svg else Path(f"{Path(args.diagram).stem}.svg")
+    if not args.no_svg:
+        output_file(target, "--svg")
     print(describe_diagram(diagram, plan, loaded.locations))
     if not args.no_svg:
-        target = Path(args.svg) if args.svg else Path(f"{Path(args.diagram).stem}.svg")
-        write_atomic(target, diagram_svg(diagram).encode())
+        write_output(target, diagram_svg(diagram).encode(), "--svg")
         print(f"wrote {target}")
     return EXIT_OK
 
