@@ -53,6 +53,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run_export(args: argparse.Namespace) -> int:
     """Handle ``blocks fmu export``; returns the exit code."""
+    from blocks.cli.common import output_file
+    from blocks.cli.main import UsageError
     from blocks.errors import BlocksError
     from fmu.export import export_fmu
 
@@ -60,6 +62,7 @@ def run_export(args: argparse.Namespace) -> int:
     try:
         if not Path(args.diagram).is_file():
             raise _Usage(f"{args.diagram}: no such diagram file")
+        output_file(output, "-o", make=False)
         from blocks.diagram_file import load_diagram
 
         diagram = load_diagram(args.diagram).diagram
@@ -71,7 +74,7 @@ def run_export(args: argparse.Namespace) -> int:
             path = export_python_fmu(diagram, args.block, output)
         else:
             path = export_fmu(diagram, args.block, output, args.fmi_version)
-    except (_Usage, BlocksError, OSError) as exc:
+    except (_Usage, UsageError, BlocksError, OSError) as exc:
         print(f"blocks fmu export: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     kind = "pythonfmu, needs a Python host" if args.python else "native"

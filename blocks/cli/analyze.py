@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -83,6 +84,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Handle ``blocks analyze``; returns the exit code."""
+    from blocks.cli.common import output_folder
+    from blocks.cli.main import UsageError
     from blocks.errors import BlocksError, DiagramError, SimulationError
 
     try:
@@ -92,13 +95,17 @@ def run(args: argparse.Namespace) -> int:
             raise _Usage("--closed-loop needs --at T, the time of the run to linearize at (s)")
         if args.closed_loop and args.blocks:
             raise _Usage("give either BLOCK names or --closed-loop, not both")
+        if args.at is not None and not (math.isfinite(args.at) and args.at >= 0):
+            raise _Usage(f"--at {args.at:g}: the time to linearize at must be >= 0 s")
         diagram, base_step = load_diagram(args.diagram, _overrides(args.set))
         out = None if args.no_plots else Path(args.out or f"{Path(args.diagram).stem}-analysis")
+        if out is not None:
+            output_folder(out, "--out", make=False)  # made when the first figure is written
         if args.closed_loop:
             document, text, figures = _closed_loop(diagram, base_step, args, out)
         else:
             document, text, figures = _blocks(diagram, args.blocks, out)
-    except _Usage as exc:
+    except (_Usage, UsageError) as exc:
         print(f"blocks analyze: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except SimulationError as exc:

@@ -59,10 +59,12 @@ def add_diagram_argument(parser, *, optional: bool = False) -> None:
     )
 
 
-def output_folder(path: Path, option: str, given: Path | None = None) -> Path:
+def output_folder(path: Path, option: str, given: Path | None = None, *, make: bool = True) -> Path:
     """``path`` as a writable folder, made if missing; UsageError naming ``option`` if not.
 
     Checked before the work starts, so that a long run is not lost to a typo in ``--out``.
+    With ``make=False`` nothing is made: only what exists is checked (a command that
+    writes nothing when it fails makes its folder when it writes).
     """
     given = path if given is None else given
     existing = path
@@ -71,21 +73,23 @@ def output_folder(path: Path, option: str, given: Path | None = None) -> Path:
     if existing.exists() and not existing.is_dir():
         what = "it" if existing == given else str(existing)
         raise UsageError(f"{option} {given}: {what} is a file, not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        message = f"cannot make the folder {path}: {exc.strerror}"
-        raise UsageError(f"{option} {given}: {message}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise UsageError(f"{option} {given}: the folder {path} is not writable")
+    if make:
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            message = f"cannot make the folder {path}: {exc.strerror}"
+            raise UsageError(f"{option} {given}: {message}") from None
+        existing = path
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UsageError(f"{option} {given}: the folder {existing} is not writable")
     return path
 
 
-def output_file(path: Path, option: str) -> Path:
+def output_file(path: Path, option: str, *, make: bool = True) -> Path:
     """``path`` as a file that can be written (its folder made if missing), else UsageError."""
     if path.is_dir():
         raise UsageError(f"{option} {path}: is a folder; give a file name")
-    output_folder(path.parent, option, given=path)
+    output_folder(path.parent, option, given=path, make=make)
     return path
 
 

@@ -1,0 +1,27 @@
+"""``blocks fmu export -o``: a folder, or a path inside a file, is a one-line usage error."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from blocks.cli.main import main
+
+FIGURE1 = Path(__file__).resolve().parents[2] / "diagrams" / "figure1.yaml"
+
+
+def test_output_that_is_a_folder(capsys, tmp_path):
+    code = main(["fmu", "export", str(FIGURE1), "arm", "-o", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.strip() == f"blocks fmu export: error: -o {tmp_path}: is a folder; give a file name"
+
+
+def test_output_inside_a_file(capsys, tmp_path):
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("x")
+    target = a_file / "arm.fmu"
+    code = main(["fmu", "export", str(FIGURE1), "arm", "-o", str(target)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.strip() == f"blocks fmu export: error: -o {target}: {a_file} is a file, not a folder"
+    assert a_file.read_text() == "x"
