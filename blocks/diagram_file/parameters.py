@@ -11,7 +11,7 @@ import yaml
 from blocks.diagram_file.locate import Mark, Source
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
-from blocks.expressions import CONSTANTS
+from blocks.expressions import CONSTANTS, ExpressionError, parse_expression
 
 
 def override_value(text: str) -> Any:
@@ -89,11 +89,31 @@ def evaluate_parameters(source: Source, reader: Reader, problems: Problems) -> d
         try:
             values[name] = reader.read(value, path=("parameters", name))
         except ValueProblem as exc:
+            message = exc.message
+            later = _later_names(value, name, raw) if message else []
+            if later:
+                below = ", ".join(repr(n) for n in later)
+                message += (
+                    f" ({below} {'is' if len(later) == 1 else 'are'} defined below {name!r}: "
+                    "a parameter sees only the parameters above it)"
+                )
             problems.add(
-                exc.message and f"parameter {name!r}: {exc.message}",
+                message and f"parameter {name!r}: {message}",
                 exc.path or ("parameters", name),
             )
             reader.failed.add(name)
             continue
         reader.env[name] = values[name]
     return values
+
+
+def _later_names(value: Any, name: str, raw: Mapping[str, Any]) -> list[str]:
+    """The parameters defined after ``name`` that its expression ``value`` uses."""
+    if not isinstance(value, str):
+        return []
+    try:
+        used = parse_expression(value).names
+    except ExpressionError:
+        return []
+    order = list(raw)
+    return [n for n in order[order.index(name) + 1 :] if n in used]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shlex
 from pathlib import Path
 
 from blocks.cli.main import main
@@ -26,3 +27,19 @@ def test_the_example_runs_and_its_mistake_reads_as_shown(tmp_path, capsys, monke
     assert main(["check", "mass.yaml"]) == 2
     shown = re.search(r"```text\n(mass\.yaml:.*?)\n```", text, re.S).group(1)
     assert capsys.readouterr().err.strip() == shown
+
+
+def test_the_commands_of_section_4_run_as_written(tmp_path, capsys, monkeypatch):
+    text = PAGE.read_text()
+    yaml_text = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
+    section = text.split("## 4.")[1].split("## 5.")[0]
+    commands = re.findall(r"```bash\n(.*?)```", section, re.S)[0].splitlines()
+    inline = re.findall(r'`(--set "[^`]*")`', section)
+    assert inline, "the page shows an expression given to --set"
+    monkeypatch.chdir(tmp_path)
+    Path("mass.yaml").write_text(yaml_text)
+    commands += [f"blocks run mass.yaml --out inline --no-plots {option}" for option in inline]
+    for line in commands:
+        argv = shlex.split(line.split("#")[0])
+        assert argv[0] == "blocks"
+        assert main(argv[1:]) == 0, (line, capsys.readouterr().err)
