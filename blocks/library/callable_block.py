@@ -58,6 +58,7 @@ class FunctionBlock(Block):
         )
         self._single = len(self.output_ports) == 1
         self._scalar = self._single and self.output_ports[0].width == 1
+        self._widths = tuple(p.width for p in self.output_ports)
 
     def output(self, t, state, inputs):
         value = self.function(t, *inputs)
@@ -68,8 +69,26 @@ class FunctionBlock(Block):
                 and not hasattr(value, "__len__")
             ):
                 return ((value,),)
-            return (tuple(value),)
-        return tuple(tuple(v) for v in value)
+            ports = (tuple(value),)
+        else:
+            ports = tuple(tuple(v) for v in value)
+        if tuple(map(len, ports)) != self._widths:
+            raise ValueError(self._shape_mismatch(ports))
+        return ports
+
+    def _shape_mismatch(self, ports: tuple) -> str:
+        """What the function returned against what its output ports declare."""
+        fn = self.function
+        name = f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+        if len(ports) != len(self._widths):
+            declared = ", ".join(f"{p.name} ({p.width})" for p in self.output_ports)
+            return f"function {name} returned {len(ports)} port values; its outputs are {declared}"
+        wrong = [
+            f"{len(v)} values for output {p.name} of width {p.width}"
+            for v, p in zip(ports, self.output_ports, strict=True)
+            if len(v) != p.width
+        ]
+        return f"function {name} returned {', '.join(wrong)}"
 
 
 @register("discrete_callable")

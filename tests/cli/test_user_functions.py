@@ -1,0 +1,93 @@
+"""A diagram's ``module:function`` that is missing, broken or returns the wrong shape.
+
+Each is one clear line naming the block: exit 2 when the file cannot be loaded, exit 1 when
+the function fails in the run (with the results up to there saved).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from blocks.cli.main import main
+
+DIAGRAM = """\
+base_step: 0.01
+duration: 0.05
+blocks:
+  src: {type: sine, width: 2}
+  square:
+    type: function
+    function: FUNCTION
+    inputs: {u: 2}
+    outputs: OUTPUTS
+connections:
+  - src.y -> square.u
+record: [src.y]
+"""
+
+MODELS = """\
+def square(t, u):
+    return u[0] ** 2 + u[1] ** 2
+
+def pair(t, u):
+    return (u[0], u[1])
+
+def three(t, u):
+    return (u[0],), (u[1],), (0.0,)
+"""
+
+
+@pytest.fixture(autouse=True)
+def forget_the_module():
+    yield
+    sys.modules.pop("user_function_models", None)
+
+
+def run(tmp_path: Path, capsys, function: str, outputs: str = "{y: 1}") -> tuple[int, str]:
+    (tmp_path / "user_function_models.py").write_text(MODELS)
+    text = DIAGRAM.replace("FUNCTION", function).replace("OUTPUTS", outputs)
+    (tmp_path / "d.yaml").write_text(text)
+    code = main(["run", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out"), "--no-plots"])
+    return code, capsys.readouterr().err
+
+
+def test_the_function_runs(tmp_path, capsys):
+    code, err = run(tmp_path, capsys, "user_function_models:square")
+    assert code == 0, err
+
+
+@pytest.mark.parametrize(
+    ("function", "message"),
+    [
+        ("user_function_models:squar", "module 'user_function_models' has no 'squar'"),
+        ("no_such_module:square", "cannot import module 'no_such_module'"),
+    ],
+)
+def test_a_function_that_does_not_exist(tmp_path, capsys, function, message):
+    code, err = run(tmp_path, capsys, function)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err
+    assert lines[0].startswith(f"{tmp_path / 'd.yaml'}:7:15: block 'square' parameter 'function': ")
+    assert message in lines[0]
+
+
+def test_a_function_returning_too_many_values(tmp_path, capsys):
+    code, err = run(tmp_path, capsys, "user_function_models:pair")
+    assert code == 1
+    assert err.splitlines()[0] == (
+        "blocks run: t = 0 s (tick 0): block 'square' failed in output(): ValueError: "
+        "function user_function_models:pair returned 2 values for output y of width 1"
+    )
+
+
+def test_a_function_returning_too_many_ports(tmp_path, capsys):
+    code, err = run(tmp_path, capsys, "user_function_models:three", outputs="{a: 1, b: 1}")
+    assert code == 1
+    assert err.splitlines()[0].endswith(
+        "block 'square' failed in output(): ValueError: "
+        "function user_function_models:three returned 3 port values; its outputs are a (1), b (1)"
+    )
