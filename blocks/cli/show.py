@@ -77,5 +77,8 @@ def describe_diagram(diagram: Any, plan: Any, locations: dict[str, str]) -> str:
             unit = f" {port.unit}" if port.unit else ""
             lines.append(f"  out {port.name} [{port.width}]{unit}{through}")
     lines.append("")
-    lines.append("execution order: " + " -> ".join(plan.order))
+    # at each tick: every output in this order, then the recorders (docs/engine.md)
+    outputs = [n for n in plan.order if n not in plan.recorders]
+    then = f", then {', '.join(plan.recorders)}" if plan.recorders else ""
+    lines.append("execution order: " + " -> ".join(outputs) + then)
     return "\n".join(lines)

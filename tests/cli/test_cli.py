@@ -189,7 +189,8 @@ def test_show_prints_the_schedule_and_draws_svg(tmp_path, capsys):
     svg = tmp_path / "pid.svg"
     code, out, _ = run_cli(capsys, "show", PID, "--svg", svg)
     assert code == 0
-    assert "execution order: reference -> plant -> recorder -> error -> pid -> limit" in out
+    # the recorders copy their inputs after every output of the tick
+    assert "execution order: reference -> plant -> error -> pid -> limit, then recorder\n" in out
     assert "pid: lti, every 10 ticks (0.01 s)" in out
     assert "  in  u2 [1] <- plant.y" in out
     root = ET.parse(svg).getroot()
