@@ -80,8 +80,16 @@ def load_diagram(
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
         raise DiagramError("no such diagram file", location=str(file)) from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DiagramError(f"cannot read the diagram file: {exc}", location=str(file)) from exc
+    except IsADirectoryError as exc:
+        raise DiagramError("is a folder; give a diagram file (YAML)", location=str(file)) from exc
+    except UnicodeDecodeError as exc:
+        raise DiagramError(
+            f"not a diagram file: not UTF-8 text (byte {exc.start})", location=str(file)
+        ) from exc
+    except OSError as exc:
+        raise DiagramError(
+            f"cannot read the diagram file: {exc.strerror or exc}", location=str(file)
+        ) from exc
     return load_text(text, str(file), overrides=overrides, duration=duration, folder=file.parent)
 
 
