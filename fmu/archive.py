@@ -25,6 +25,15 @@ MAX_BYTES = 1 << 30
 _CHUNK = 1 << 20
 
 
+def _no_such_file(path: Path) -> str:
+    """Where a missing FMU was looked for, and how one is made."""
+    if path.is_absolute():
+        where = " at that path"
+    else:
+        where = f" (the path is relative to the working directory, {Path.cwd()})"
+    return f"no such file{where}; `blocks fmu export DIAGRAM BLOCK -o FILE` makes one"
+
+
 def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: int = MAX_BYTES):
     """The members of the FMU zip at ``path``, after checking that it unpacks safely.
 
@@ -34,7 +43,7 @@ def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: in
     try:
         archive = zipfile.ZipFile(path)
     except FileNotFoundError as exc:
-        raise FMUFileError(label, "no such file") from exc
+        raise FMUFileError(label, _no_such_file(Path(path))) from exc
     except (zipfile.BadZipFile, OSError) as exc:
         raise FMUFileError(label, f"is not a zip archive ({exc})") from exc
     with archive:

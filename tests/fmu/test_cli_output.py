@@ -25,3 +25,19 @@ def test_output_inside_a_file(capsys, tmp_path):
     assert code == 2
     assert err.strip() == f"blocks fmu export: error: -o {target}: {a_file} is a file, not a folder"
     assert a_file.read_text() == "x"
+
+
+def test_running_figure1_fmu_before_the_export(tmp_path, capsys, monkeypatch):
+    """The first thing a new user tries: one line at the ``path`` line, saying how to make it."""
+    monkeypatch.chdir(tmp_path)
+    diagram = FIGURE1.parent / "figure1_fmu.yaml"
+    line = next(i for i, text in enumerate(diagram.read_text().splitlines(), 1) if "path:" in text)
+    code = main(["run", str(diagram), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == (
+        f"{diagram}:{line}:11: block 'arm': FMU build/arm.fmu: no such file (the path is "
+        f"relative to the working directory, {tmp_path}); "
+        "`blocks fmu export DIAGRAM BLOCK -o FILE` makes one\n"
+    )
+    assert not (tmp_path / "out").exists()
