@@ -51,6 +51,9 @@ class Gain(Block):
 
     def output(self, t, state, inputs):
         (u,) = inputs
+        if self._scalar:  # y_i = K u_i alone: a NaN in u_j must not reach y_i through 0 * NaN
+            k = self._rows[0][0]
+            return (tuple(k * x for x in u),)
         return (tuple(sum(map(operator.mul, row, u)) for row in self._rows),)
 
     def kernels(self, backend: Backend):
