@@ -142,6 +142,9 @@ def check_schedule(
             where = ("blocks", exc.block, "dt") if "dt" in blocks[exc.block] else None
             path = where or ("blocks", exc.block)
             problems.add(exc.message, path, key=where is None, block=exc.block)
+        elif exc.block == "recorder" and ("record", "dt") in problems.source.values:
+            message = exc.message.removeprefix("block 'recorder': ")
+            problems.add(f"record: {message}", ("record", "dt"))
         else:
             problems.add(exc.message, ("base_step",) if base_step else (), key=True)
         return None
