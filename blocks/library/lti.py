@@ -8,6 +8,7 @@ on exactly what the simulator runs.
 
 from __future__ import annotations
 
+import math
 import operator
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -187,6 +188,8 @@ def realize(system: Any) -> control.StateSpace:
 
 
 def _period(system: Any, dt: float | None) -> float:
+    if dt is not None:
+        dt = _seconds(dt)
     sys_dt = system.dt
     if sys_dt in (0, None) or (sys_dt is not True and float(sys_dt) == 0.0):
         if dt is None:
@@ -221,6 +224,17 @@ def _bounds(ports: list[Port]) -> list[tuple[int, int]]:
         bounds.append((lo, lo + p.width))
         lo += p.width
     return bounds
+
+
+def _seconds(dt: Any) -> float:
+    """The block's period as a positive finite float, else ParameterError naming dt."""
+    try:
+        period = float(dt)
+    except (TypeError, ValueError):
+        period = math.nan
+    if not (math.isfinite(period) and period > 0):
+        raise ParameterError(f"lti: dt must be a positive number of seconds, got {dt!r}")
+    return period
 
 
 def _feedthrough(D: np.ndarray, ins: list[Port], outs: list[Port]) -> dict[str, list[str]]:
