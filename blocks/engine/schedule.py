@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block, base_step_of
-from blocks.engine.diagram import Diagram, Endpoint
+from blocks.engine.diagram import Connection, Diagram, Endpoint
 from blocks.engine.recorder import Recorder
 from blocks.errors import AlgebraicLoopError, DiagramError, SampleTimeError
 
@@ -238,23 +238,68 @@ def _loop_error(diagram: Diagram, stuck: list[str]) -> AlgebraicLoopError:
     if cycle is None:
         # Every output of a block is computed in one call: a cycle through an
         # output that does not feed through is still a cycle between the calls.
-        text = ", ".join(stuck)
+        cycle = find_call_cycle(diagram, stuck)
+        blocks_in = _blocks_of(cycle)
         return AlgebraicLoopError(
-            f"blocks {text} depend on each other's outputs in one tick; each block computes all "
-            "its outputs in one call, so split a block whose outputs differ in feedthrough",
-            cycle=list(stuck),
+            f"blocks {', '.join(blocks_in)} depend on each other's outputs in one tick: "
+            f"{' -> '.join([*cycle, cycle[0]])}; each block computes all its outputs in one "
+            "call, so split a block whose outputs differ in feedthrough",
+            cycle=cycle,
         )
     spelled = " -> ".join([*cycle, cycle[0]])
-    blocks_in = []
-    for end in cycle:
-        b = end.split(".")[0]
-        if b not in blocks_in:
-            blocks_in.append(b)
+    blocks_in = _blocks_of(cycle)
     return AlgebraicLoopError(
         f"algebraic loop through blocks {', '.join(blocks_in)}: {spelled}; "
         "break it with a block without direct feedthrough (a unit delay, or a state)",
         cycle=cycle,
     )
+
+
+def _blocks_of(cycle: list[str]) -> list[str]:
+    blocks_in: list[str] = []
+    for end in cycle:
+        b = end.split(".")[0]
+        if b not in blocks_in:
+            blocks_in.append(b)
+    return blocks_in
+
+
+def find_call_cycle(diagram: Diagram, stuck: list[str]) -> list[str]:
+    """A cycle of blocks among ``stuck`` each needing the previous one's output, as ports.
+
+    ``stuck`` are blocks that cannot be ordered: each waits for the output of another
+    of them on a feedthrough input, so walking back from any of them along such wires
+    comes round. The cycle reads ``a.u -> a.y -> b.u -> ...`` like a port cycle, but a
+    step ``a.u -> a.y`` may be one where ``a.y`` does not depend on ``a.u`` and is merely
+    computed in the same call.
+    """
+    among = set(stuck)
+    wire_into: dict[str, Connection] = {}
+    for c in diagram.connections:
+        block = diagram.blocks[c.target.block]
+        if (
+            c.source.block in among
+            and c.target.block in among
+            and c.target.block not in wire_into
+            and any(c.target.port in deps for deps in block.feedthrough_map.values())
+        ):
+            wire_into[c.target.block] = c
+    walk: list[Connection] = []
+    seen: dict[str, int] = {}
+    name = stuck[0]
+    while name not in seen:
+        seen[name] = len(walk)
+        walk.append(wire_into[name])
+        name = wire_into[name].source.block
+    wires = walk[seen[name] :][::-1]  # in signal order
+    ports = [
+        str(end)
+        for i, w in enumerate(wires)
+        for end in (w.target, wires[i - len(wires) + 1].source)
+    ]
+    rank = {n: i for i, n in enumerate(diagram.blocks)}
+    first = min(range(0, len(ports), 2), key=lambda i: rank[ports[i].split(".")[0]])
+    return ports[first:] + ports[:first]
 
 
 def find_port_cycle(diagram: Diagram, among: set[str]) -> list[str] | None:

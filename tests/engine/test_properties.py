@@ -260,6 +260,11 @@ def leak_through_output(t, x, u):
     return (tuple(a + b for a, b in zip(x, u[0], strict=True)),)
 
 
+def split_output(t, x, u):
+    """y1 = x + u feeds u through; y2 = x does not."""
+    return (tuple(a + b for a, b in zip(x, u[0], strict=True)), tuple(x))
+
+
 def leak_update(t, x, u):
     return tuple(0.9 * a + 0.1 * b for a, b in zip(x, u[0], strict=True))
 
@@ -425,7 +430,7 @@ class Builder:
         kinds = ["gain", "gain", "sum", "saturation", "mux", "demux", "lti", "lti", "hold"]
         kinds += ["delay", "delay"]
         if self.callables:
-            kinds += ["function", "callable"]
+            kinds += ["function", "callable", "split"]
         kind = self.draw(st.sampled_from(kinds))
         getattr(self, f"add_{kind}")()
 
@@ -535,6 +540,19 @@ class Builder:
         }
         signal = self.pick(width)
         self.add("callable", params, [("u", width)], [("y", width)], [signal], breaks=not through)
+
+    def add_split(self) -> None:
+        """A callable whose outputs differ in feedthrough: y1 depends on u, y2 does not."""
+        signal, width = self.any_signal()
+        params = {
+            "output": split_output,
+            "update": leak_update,
+            "initial_state": self.numbers(width),
+            "inputs": {"u": width},
+            "outputs": {"y1": width, "y2": width},
+            "feedthrough": {"y1": ["u"]},
+        }
+        self.add("callable", params, [("u", width)], [("y1", width), ("y2", width)], [signal])
 
     def add_poison(self, kind: str) -> Node:
         """A block that makes component j of its output (or its state) NaN at a random tick."""
@@ -650,21 +668,31 @@ def test_members_run_equals_single_runs_bit_for_bit(case):
 # -- 4. algebraic loops ----------------------------------------------------------------------
 
 
-def assert_real_cycle(diagram: Diagram, cycle: list[str]) -> None:
-    """Each consecutive pair (wrapping round) is a wire or a declared feedthrough."""
+def assert_real_cycle(diagram: Diagram, err: AlgebraicLoopError) -> None:
+    """Each consecutive pair (wrapping round) is a wire or a declared feedthrough.
+
+    When no cycle of ports exists but the blocks still cannot be ordered (a block whose
+    outputs differ in feedthrough), the error says so, and a pair inside a block may
+    instead be a feedthrough input and an output computed in the same call.
+    """
+    cycle = err.cycle
+    in_one_call = "computes all its outputs in one call" in str(err)
     wires = {(str(c.source), str(c.target)) for c in diagram.connections}
     assert len(cycle) >= 2 and len(set(cycle)) == len(cycle), cycle
     for a, b in zip(cycle, cycle[1:] + cycle[:1], strict=True):
         block_a, port_a = a.split(".")
         block_b, port_b = b.split(".")
-        through = block_a == block_b and port_a in diagram.blocks[block_a].feedthrough_map.get(
-            port_b, ()
-        )
-        assert (a, b) in wires or through, (a, b, cycle)
+        deps = diagram.blocks[block_a].feedthrough_map
+        if block_a == block_b and port_b in deps:
+            reads = set().union(*deps.values()) if in_one_call else deps[port_b]
+            assert port_a in reads, (a, b, cycle)
+        else:
+            assert (a, b) in wires, (a, b, cycle)
+    assert " -> ".join([*cycle, cycle[0]]) in str(err)
 
 
 @settings(max_examples=120, **SETTINGS)
-@given(diagrams(multirate=True, late=0.5))
+@given(diagrams(multirate=True, callables=True, late=0.5))
 def test_refused_exactly_when_there_is_an_algebraic_loop(spec: Spec):
     diagram = spec.build()
     loop = reference_has_loop(diagram)
@@ -672,8 +700,7 @@ def test_refused_exactly_when_there_is_an_algebraic_loop(spec: Spec):
         sim = Simulator(diagram, base_step=spec.base_step)
     except AlgebraicLoopError as err:
         assert loop, "refused a diagram without an algebraic loop"
-        assert_real_cycle(diagram, err.cycle)
-        assert " -> ".join([*err.cycle, err.cycle[0]]) in str(err)
+        assert_real_cycle(diagram, err)
         return
     assert not loop, "accepted a diagram with an algebraic loop"
     ref = reference_run(diagram, spec.base_step, spec.ticks + 1)
@@ -708,7 +735,7 @@ def test_a_feedthrough_cycle_is_refused_naming_a_real_cycle(spec: Spec):
     assert reference_has_loop(diagram)
     with pytest.raises(AlgebraicLoopError) as info:
         Simulator(diagram, base_step=spec.base_step)
-    assert_real_cycle(diagram, info.value.cycle)
+    assert_real_cycle(diagram, info.value)
 
 
 # -- 5. a non-finite value stops the run where it appears ------------------------------------
@@ -768,3 +795,37 @@ def test_scalar_gain_output_keeps_a_nan_in_its_own_component():
     assert y[0] == 2.0 and math.isnan(y[1]) and y[2] == -math.inf
     (run_y,) = gain.kernels(SCALAR)[0](0.0, (), [(1.0, math.nan, -math.inf)])
     assert np.array_equal(y, run_y, equal_nan=True)
+
+
+def test_a_loop_between_calls_is_spelled_through_the_blocks_on_it():
+    """Blocks that wait on each other without a port cycle are refused naming that cycle only.
+
+    Before the fix (found reading the fallback while writing the loop property), ``cycle``
+    listed every block that could not be ordered (``after`` here, which only reads the
+    loop) instead of the ports of a cycle.
+    """
+    d = Diagram()
+    d.add("c", Constant(1.0))
+    split = {"output": split_output, "update": leak_update, "initial_state": [0.0]}
+    d.add(
+        "a",
+        DiscreteCallable(
+            **split, inputs={"u": 1}, outputs={"y1": 1, "y2": 1}, feedthrough={"y1": ["u"]}
+        ),
+    )
+    d.add("g", Gain(2.0))
+    d.add("s", Sum("++"))
+    d.add("after", Gain(3.0))
+    for source, target in [
+        ("a.y2", "g.u"),
+        ("g.y", "s.u1"),
+        ("c.y", "s.u2"),
+        ("s.y", "a.u"),
+        ("a.y1", "after.u"),
+    ]:
+        d.connect(source, target)
+    with pytest.raises(AlgebraicLoopError) as info:
+        Simulator(d, base_step=0.1)
+    assert info.value.cycle == ["a.u", "a.y2", "g.u", "g.y", "s.u1", "s.y"]
+    assert_real_cycle(d, info.value)
+    assert "blocks a, g, s depend on each other's outputs" in str(info.value)
