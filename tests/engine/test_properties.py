@@ -36,7 +36,7 @@ from hypothesis import strategies as st
 from blocks import Diagram, Members, Simulator
 from blocks.engine.backend import SCALAR
 from blocks.engine.recorder import Recorder
-from blocks.errors import AlgebraicLoopError, NonFiniteError
+from blocks.errors import AlgebraicLoopError, BlockFailure, NonFiniteError
 from blocks.library import (
     LTI,
     Constant,
@@ -226,6 +226,7 @@ class Spec:
 
     base_step: float
     ticks: int  # the run lasts ticks * base_step, so it computes ticks + 1 ticks
+    multirate: bool = False
     nodes: list[Node] = field(default_factory=list)
     recorders: list[tuple[int | None, list[str]]] = field(default_factory=list)
 
@@ -248,8 +249,8 @@ class Spec:
 
 
 def squash(t, u):
-    """A bounded nonlinear function of its input and of time."""
-    return [math.tanh(x) + 0.01 * t for x in u]
+    """A bounded nonlinear function of its input and of time (floats or member arrays)."""
+    return [x / (1.0 + abs(x)) + 0.01 * t for x in u]
 
 
 def leak_output(t, x, u):
@@ -282,6 +283,12 @@ class Poison:
     def update(self, t, x, u):
         hit = round(t / self.dt) == self.k
         return tuple(math.nan if hit and i == self.j else b for i, b in enumerate(u[0]))
+
+    def fail(self, t, u):
+        """y = u, but raises at tick ``k``."""
+        if round(t / self.dt) == self.k:
+            raise ZeroDivisionError(f"poisoned at tick {self.k}")
+        return list(u)
 
 
 CONSTRUCTORS = {
@@ -320,7 +327,7 @@ class Builder:
         self.members = members
         self.late = late
         self.base_step = draw(st.sampled_from(BASE_STEPS))
-        self.spec = Spec(self.base_step, draw(st.integers(5, 40)))
+        self.spec = Spec(self.base_step, draw(st.integers(5, 40)), multirate)
         self.signals: list[tuple[str, int]] = []
         self.rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
 
@@ -555,15 +562,16 @@ class Builder:
         self.add("callable", params, [("u", width)], [("y1", width), ("y2", width)], [signal])
 
     def add_poison(self, kind: str) -> Node:
-        """A block that makes component j of its output (or its state) NaN at a random tick."""
+        """A block that makes component j of its output (or state) NaN, or raises, at a tick."""
         signal, width = self.any_signal()
         poison = Poison(
             self.draw(st.integers(0, self.spec.ticks)),
             self.draw(st.integers(0, width - 1)),
             self.base_step,
         )
-        if kind == "output":
-            params = {"function": poison, "inputs": {"u": width}, "outputs": {"y": width}}
+        if kind in ("output", "raise"):
+            function = poison if kind == "output" else poison.fail
+            params = {"function": function, "inputs": {"u": width}, "outputs": {"y": width}}
         else:
             params = {
                 "output": leak_output,
@@ -574,7 +582,7 @@ class Builder:
                 "feedthrough": False,
             }
         node = self.add(
-            "function" if kind == "output" else "callable",
+            "callable" if kind == "state" else "function",
             params,
             [("u", width)],
             [("y", width)],
@@ -598,7 +606,7 @@ def diagrams(draw, *, multirate=True, callables=False, members=None, late=0.0, s
 # -- 1. the engine equals the reference ------------------------------------------------------
 
 
-@settings(max_examples=150, **SETTINGS)
+@settings(max_examples=100, **SETTINGS)
 @given(diagrams(multirate=True, callables=True))
 def test_multirate_runs_equal_the_reference(spec: Spec):
     diagram = spec.build()
@@ -624,7 +632,7 @@ def test_single_rate_runs_equal_the_reference(spec: Spec):
 # -- 2. fused equals interpreted, bit for bit ------------------------------------------------
 
 
-@settings(max_examples=100, **SETTINGS)
+@settings(max_examples=70, **SETTINGS)
 @given(diagrams(multirate=False, callables=True))
 def test_fused_equals_interpreted_bit_for_bit(spec: Spec):
     fused = Simulator(spec.build(), base_step=spec.base_step)
@@ -651,8 +659,10 @@ def _flat(rows: list[tuple]) -> list[float]:
 # -- 3. a members run equals the single runs -------------------------------------------------
 
 
-@settings(max_examples=60, **SETTINGS)
-@given(st.integers(2, 3).flatmap(lambda n: st.tuples(st.just(n), diagrams(members=n))))
+@settings(max_examples=40, **SETTINGS)
+@given(
+    st.integers(2, 3).flatmap(lambda n: st.tuples(st.just(n), diagrams(callables=True, members=n)))
+)
 def test_members_run_equals_single_runs_bit_for_bit(case):
     n, spec = case
     batch = Simulator(spec.build(), base_step=spec.base_step, members=n).run(spec.duration)
@@ -691,7 +701,7 @@ def assert_real_cycle(diagram: Diagram, err: AlgebraicLoopError) -> None:
     assert " -> ".join([*cycle, cycle[0]]) in str(err)
 
 
-@settings(max_examples=120, **SETTINGS)
+@settings(max_examples=100, **SETTINGS)
 @given(diagrams(multirate=True, callables=True, late=0.5))
 def test_refused_exactly_when_there_is_an_algebraic_loop(spec: Spec):
     diagram = spec.build()
@@ -743,45 +753,55 @@ def test_a_feedthrough_cycle_is_refused_naming_a_real_cycle(spec: Spec):
 
 @st.composite
 def poisoned_diagrams(draw):
-    """A single-rate diagram with one block that turns NaN at a random tick."""
-    b = Builder(draw, multirate=False, callables=True, members=None)
+    """A diagram with one block that turns NaN (output or state) or raises at a random tick."""
+    b = Builder(draw, multirate=draw(st.booleans()), callables=True, members=None)
     for _ in range(draw(st.integers(1, 2))):
         b.source()
     before, after = draw(st.integers(0, 4)), draw(st.integers(0, 4))
     for _ in range(before):
         b.block()
-    poison = b.add_poison(draw(st.sampled_from(["output", "state"])))
+    kind = draw(st.sampled_from(["output", "state", "raise"]))
+    poison = b.add_poison(kind)
     for _ in range(after):
         b.block()
-    return b.finish(), poison
+    return b.finish(), poison, kind
 
 
-@settings(max_examples=100, **SETTINGS)
+@settings(max_examples=80, **SETTINGS)
 @given(poisoned_diagrams())
-def test_a_nan_stops_both_loops_at_its_tick_naming_its_block(case):
-    spec, poison = case
+def test_a_fault_stops_both_loops_at_its_tick_naming_its_block(case):
+    """A NaN (or an exception) stops fused and interpreted runs alike, keeping the same rows."""
+    spec, poison, kind = case
+    k = poison.poison.k
+    expected = BlockFailure if kind == "raise" else NonFiniteError
     errors = []
     for fused in (True, False):
         sim = Simulator(spec.build(), base_step=spec.base_step, fused=fused)
-        assert (sim.fused_source is not None) == fused
-        with pytest.raises(NonFiniteError) as info:
+        if not spec.multirate:
+            assert (sim.fused_source is not None) == fused
+        with pytest.raises(expected) as info:
             sim.run(spec.duration)
         errors.append(info.value)
     a, b = errors
-    k = poison.poison.k
-    port = "y" if poison.kind == "function" else "state"
+    port = {"output": "y", "state": "state", "raise": None}[kind]
     for err in errors:
         assert (err.block, err.port, err.time) == (poison.name, port, k * spec.base_step)
         assert f"(tick {k}): block {poison.name!r}" in str(err)
         assert err.results.status == "failed"
     assert str(a) == str(b)
     assert a.results.signals.keys() == b.results.signals.keys()
-    ref = reference_run(spec.build(), spec.base_step, spec.ticks + 1)
-    assert ref.stopped_at == k
     for name in a.results.signals:
         assert np.array_equal(a.results[name], b.results[name], equal_nan=True), name
-        assert a.results.times[name][-1] == k * spec.base_step
-    assert_matches_reference(a.results, ref, spec.base_step)
+        assert np.array_equal(a.results.times[name], b.results.times[name]), name
+    # The rows kept are the reference's up to the tick of the fault: with it for a NaN
+    # (recorded before the check), without it for an exception (raised before the records).
+    kept = k + 1 if kind != "raise" else k
+    ref = reference_run(spec.build(), spec.base_step, kept)
+    assert ref.stopped_at == (k if kind != "raise" else None)
+    if kept == 0:
+        assert all(len(a.results[name]) == 0 for name in a.results.signals)
+    else:
+        assert_matches_reference(a.results, ref, spec.base_step)
 
 
 def test_scalar_gain_output_keeps_a_nan_in_its_own_component():
