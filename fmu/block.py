@@ -64,6 +64,10 @@ class FMUBlock(Block):
         integrates with a fixed step dt/substeps).
     """
 
+    #: Its state lives inside the FMU's binary, not in the engine's run state: a
+    #: linearization (which re-runs perturbed copies of the run state) cannot use it.
+    linearizable = False
+
     def __init__(
         self,
         path: str,

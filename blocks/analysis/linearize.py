@@ -40,7 +40,7 @@ from blocks.analysis.loop_linearization import LoopLinearization
 from blocks.analysis.state_vector import copy_state, layout_for
 from blocks.engine.diagram import Diagram
 from blocks.engine.simulator import RunState, Simulator
-from blocks.errors import SimulationError
+from blocks.errors import DiagramError, SimulationError
 
 #: Relative finite-difference step: the cube root of the float epsilon.
 RELATIVE_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)
@@ -62,6 +62,13 @@ def run_state_at(
     nearest tick) and ``state`` (an operating point of this diagram) is given.
     """
     sim = diagram if isinstance(diagram, Simulator) else Simulator(diagram, base_step=base_step)
+    for name, block in sim.diagram.blocks.items():
+        if not getattr(block, "linearizable", True):
+            raise DiagramError(
+                f"block {name!r} ({block.type_name or type(block).__name__}) keeps its state "
+                "outside the engine's run state and cannot be linearized",
+                block=name,
+            )
     if sim.members is not None:
         raise SimulationError("linearization needs a single run; the diagram carries members")
     if (at is None) == (state is None):

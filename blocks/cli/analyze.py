@@ -110,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     except SimulationError as exc:
         print(f"blocks analyze: the run failed: {exc}", file=sys.stderr)
-        if args.closed_loop:
+        failed_at = getattr(exc, "time", None)
+        if args.closed_loop and failed_at is not None and failed_at < args.at:
             print(
                 "blocks analyze: linearize at an earlier time, before the run fails",
                 file=sys.stderr,

@@ -44,3 +44,30 @@ def test_a_mistake_makes_no_output_folder(capsys, tmp_path):
     assert main([str(FIGURE1), "no_such_block", "--out", str(out)]) == 2
     assert "no block called 'no_such_block'" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_a_block_that_cannot_be_linearized_is_named_before_anything_runs():
+    from blocks import Block, Diagram
+    from blocks.analysis import linearize_loop
+    from blocks.errors import DiagramError
+
+    class Opaque(Block):
+        linearizable = False
+        type_name = "opaque"
+
+        def __init__(self):
+            super().__init__(outputs={"y": 1}, feedthrough=False, sample_time=0.01)
+
+        def initial_state(self):
+            return (0.0,)
+
+        def output(self, t, state, inputs):
+            raise AssertionError("must not run")
+
+        def update(self, t, state, inputs):
+            raise AssertionError("must not run")
+
+    diagram = Diagram()
+    diagram.add("model", Opaque())
+    with pytest.raises(DiagramError, match="block 'model' \\(opaque\\) keeps its state outside"):
+        linearize_loop(diagram, at=0.1)

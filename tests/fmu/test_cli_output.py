@@ -41,3 +41,16 @@ def test_running_figure1_fmu_before_the_export(tmp_path, capsys, monkeypatch):
         "`blocks fmu export DIAGRAM BLOCK -o FILE` makes one\n"
     )
     assert not (tmp_path / "out").exists()
+
+
+def test_linearizing_a_diagram_with_an_fmu_is_refused_up_front(arm_fmu2, capsys):
+    """Not a run failure at t = T with a fractional step count and advice to go earlier."""
+    diagram = FIGURE1.parent / "figure1_fmu.yaml"
+    argv = ["analyze", str(diagram), "--closed-loop", "--at", "0.01", "--no-plots"]
+    code = main([*argv, "--set", f"arm.path={arm_fmu2}"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == (
+        "blocks analyze: error: block 'arm' (fmu) keeps its state outside the engine's run "
+        "state and cannot be linearized\n"
+    )
