@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from blocks.cli.common import output_folder
 from blocks.cli.main import EXIT_OK, UsageError
 
 
@@ -23,19 +24,28 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
+    import json
+    import zipfile
+
     from blocks.engine.results import Results
     from blocks.plotting import draw_plots
 
     folder = Path(args.results)
+    hint = "give a folder written by `blocks run`"
     if not (folder / "results.npz").is_file():
-        raise UsageError(f"{folder} holds no results.npz: give a folder written by `blocks run`")
+        raise UsageError(f"{folder} holds no results.npz: {hint}")
+    if not (folder / "metadata.json").is_file():
+        raise UsageError(f"{folder} holds no metadata.json, where the plot spec is kept: {hint}")
     try:
         results = Results.load(folder)
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"cannot read the results in {folder}: {exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"{folder}/metadata.json is not valid JSON ({exc})") from exc
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise UsageError(f"{folder}/results.npz is not a results file of `blocks run`") from exc
     plots = results.metadata.get("plots")
     if not plots:
         raise UsageError(f"{folder}/metadata.json has no plots: the diagram defines none")
-    for png in draw_plots(results, plots, Path(args.out) if args.out else folder):
+    out = output_folder(Path(args.out), "--out") if args.out else folder
+    for png in draw_plots(results, plots, out):
         print(f"wrote {png}")
     return EXIT_OK
