@@ -99,6 +99,11 @@ def wants_literal_string(alternatives: Annotations) -> bool:
     return "str" in names(alternatives)
 
 
+def wants_text_only(alternatives: Annotations) -> bool:
+    """``str`` and nothing else (but None): a number given there is a mistake."""
+    return names(alternatives) - {"None"} == {"str"}
+
+
 def wants_callable(alternatives: Annotations) -> bool:
     return "Callable" in names(alternatives)
 

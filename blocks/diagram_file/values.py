@@ -33,6 +33,7 @@ from blocks.diagram_file.annotations import (
     wants_callable,
     wants_integer_only,
     wants_literal_string,
+    wants_text_only,
 )
 from blocks.diagram_file.lti_literals import build_system, is_lti_literal
 from blocks.engine.members import Members
@@ -81,6 +82,8 @@ class Reader:
         raise ValueProblem(f"cannot use a {type(raw).__name__} here (dates are not values)", path)
 
     def number(self, value: float, annotation: Annotations, path: Path) -> Any:
+        if wants_text_only(annotation):  # a number written for a text: the block judges its text
+            return str(value)
         if wants_integer_only(annotation) and isinstance(value, float):
             if not value.is_integer():
                 raise ValueProblem(f"must be a whole number, got {value!r}", path)
