@@ -60,10 +60,13 @@ def run_export(args: argparse.Namespace) -> int:
 
     output = Path(args.output or f"{args.block}.fmu")
     try:
-        if not Path(args.diagram).is_file():
-            raise _Usage(f"{args.diagram}: no such diagram file")
-        output_file(output, "-o", make=False)
         from blocks.diagram_file import load_diagram
+        from blocks.diagram_file.loader import shipped_hint
+
+        if not Path(args.diagram).is_file():
+            hint = shipped_hint(Path(args.diagram).name)
+            raise _Usage(f"{args.diagram}: no such diagram file{hint}")
+        output_file(output, "-o", make=False)
 
         diagram = load_diagram(args.diagram).diagram
         if args.python:

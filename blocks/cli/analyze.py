@@ -131,9 +131,11 @@ def run(args: argparse.Namespace) -> int:
 
 def load_diagram(path: str, overrides: dict[str, str] | None = None):
     """The diagram of the file ``path`` and its base step (s), through the YAML front end."""
-    if not Path(path).is_file():
-        raise _Usage(f"{path}: no such diagram file")
     from blocks.diagram_file import load_diagram as load_file
+    from blocks.diagram_file.loader import shipped_hint
+
+    if not Path(path).is_file():
+        raise _Usage(f"{path}: no such diagram file{shipped_hint(Path(path).name)}")
 
     loaded = load_file(path, overrides=overrides or None)
     return loaded.diagram, loaded.base_step

@@ -8,6 +8,7 @@ unconnected inputs, algebraic loops and sample times; plots.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from collections.abc import Mapping
@@ -79,7 +80,8 @@ def load_diagram(
     try:
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
-        raise DiagramError("no such diagram file", location=str(file)) from exc
+        message = "no such diagram file" + shipped_hint(file.name)
+        raise DiagramError(message, location=str(file)) from exc
     except IsADirectoryError as exc:
         raise DiagramError("is a folder; give a diagram file (YAML)", location=str(file)) from exc
     except UnicodeDecodeError as exc:
@@ -91,6 +93,21 @@ def load_diagram(
             f"cannot read the diagram file: {exc.strerror or exc}", location=str(file)
         ) from exc
     return load_text(text, str(file), overrides=overrides, duration=duration, folder=file.parent)
+
+
+def shipped_hint(name: str) -> str:
+    """Where the diagram of that name shipped with the package is, if there is one."""
+    from importlib import resources
+
+    if not name.endswith((".yaml", ".yml")):
+        return ""
+    candidates = [Path(__file__).resolve().parents[2] / "diagrams" / name]  # a source checkout
+    with contextlib.suppress(ModuleNotFoundError, TypeError):
+        candidates.insert(0, Path(str(resources.files("blocks.diagrams").joinpath(name))))
+    for shipped in candidates:
+        if shipped.is_file():
+            return f"; blocks ships one of that name: {shipped}"
+    return ""
 
 
 def load_text(
