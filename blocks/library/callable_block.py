@@ -137,6 +137,7 @@ class DiscreteCallable(Block):
         super().__init__(
             inputs=self.inputs, outputs=self.outputs, feedthrough=feedthrough, sample_time=dt
         )
+        self._widths = tuple(p.width for p in self.output_ports)
 
     def parameters(self) -> dict[str, Any]:
         return {
@@ -153,7 +154,22 @@ class DiscreteCallable(Block):
         return self._x0
 
     def output(self, t, state, inputs):
-        return self._output_fn(t, state, inputs)
+        ports = self._output_fn(t, state, inputs)
+        try:
+            fits = len(ports) == len(self._widths) and all(
+                len(v) == w for v, w in zip(ports, self._widths, strict=True)
+            )
+        except TypeError:  # a number where a port's tuple belongs
+            fits = False
+        if not fits:
+            fn = self._output_fn
+            name = f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+            declared = ", ".join(f"{p.name} ({p.width})" for p in self.output_ports) or "none"
+            raise ValueError(
+                f"output function {name} returned {ports!r}; it must return one tuple per "
+                f"output port, of the port's width: {declared}"
+            )
+        return ports
 
     def update(self, t, state, inputs):
         return tuple(self._update_fn(t, state, inputs))

@@ -37,6 +37,29 @@ def pair(t, u):
 
 def three(t, u):
     return (u[0],), (u[1],), (0.0,)
+
+def counter_output(t, state, inputs):
+    return (state[0],)  # a number where the port's tuple belongs: should be ((state[0],),)
+
+def counter_update(t, state, inputs):
+    return (state[0] + 1.0,)
+"""
+
+COUNTER = """\
+base_step: 0.01
+duration: 0.05
+blocks:
+  counter:
+    type: discrete_callable
+    output: user_function_models:counter_output
+    update: user_function_models:counter_update
+    initial_state: [0.0]
+    outputs: {n: 1}
+    feedthrough: false
+  g: {type: gain}
+connections:
+  - counter.n -> g.u
+record: [g.y]
 """
 
 
@@ -90,4 +113,18 @@ def test_a_function_returning_too_many_ports(tmp_path, capsys):
     assert err.splitlines()[0].endswith(
         "block 'square' failed in output(): ValueError: "
         "function user_function_models:three returned 3 port values; its outputs are a (1), b (1)"
+    )
+
+
+def test_a_stateful_callable_returning_a_bare_number_is_named(tmp_path, capsys):
+    """It used to fail in the block it feeds ('g': 'float' object is not iterable)."""
+    (tmp_path / "user_function_models.py").write_text(MODELS)
+    (tmp_path / "d.yaml").write_text(COUNTER)
+    code = main(["run", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out"), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert err.splitlines()[0] == (
+        "blocks run: t = 0 s (tick 0): block 'counter' failed in output(): ValueError: "
+        "output function user_function_models:counter_output returned (0.0,); it must return "
+        "one tuple per output port, of the port's width: n (1)"
     )
