@@ -234,6 +234,14 @@ class Simulator:
         name = self._block_name(index)
         t = k * self.base_step
         detail = str(exc) or type(exc).__name__
+        if index < 0:  # the fused tick failed, its interpreted replay did not
+            return BlockFailure(
+                f"t = {t:.6g} s (tick {k}): the fused loop failed with {type(exc).__name__}: "
+                f"{detail}, where the interpreted loop did not; a block probably returns "
+                "outputs that do not match its declared ports (Simulator(..., fused=False) "
+                "runs without the fused loop)",
+                time=t,
+            )
         return BlockFailure(
             f"t = {t:.6g} s (tick {k}): block {name!r} failed in {stage}(): "
             f"{type(exc).__name__}: {detail}",
