@@ -8,6 +8,7 @@ plain safe loader silently resolves to the last one, are errors here.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -92,6 +93,7 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
         problem = exc.problem or exc.context or "invalid YAML"
         if exc.context and exc.problem and exc.context_mark is not None:
             problem += f" ({exc.context} that starts at line {exc.context_mark.line + 1})"
+        problem += _component_hint(text, mark.line if mark else None)
         raise DiagramError(f"YAML syntax: {problem}", location=str(where)) from exc
     except yaml.YAMLError as exc:
         raise DiagramError(f"YAML: {exc}", location=f"{file}:1:1") from exc
@@ -102,6 +104,21 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
     walker = _Walker(source, loader, errors)
     source.data = walker.value(root, ())
     return source, errors
+
+
+#: ``block.port[i]`` written bare in a line: inside ``[...]`` YAML reads ``[i]`` as a list.
+_BARE_COMPONENT = re.compile(r"(?<![\"'\w.])(\w+\.\w+\[\d+\])")
+
+
+def _component_hint(text: str, line: int | None) -> str:
+    """A hint when the failing line holds a bare ``block.port[i]``, the usual cause."""
+    lines = text.splitlines()
+    if line is None or not 0 <= line < len(lines):
+        return ""
+    found = _BARE_COMPONENT.search(lines[line])
+    if not found:
+        return ""
+    return f'; write a component in quotes, "{found.group(1)}"'
 
 
 class _Walker:
