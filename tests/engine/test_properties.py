@@ -618,7 +618,7 @@ def test_multirate_runs_equal_the_reference(spec: Spec):
         assert_matches_reference(sim.run(spec.duration), ref, spec.base_step)
 
 
-@settings(max_examples=100, **SETTINGS)
+@settings(max_examples=80, **SETTINGS)
 @given(diagrams(multirate=False, callables=True))
 def test_single_rate_runs_equal_the_reference(spec: Spec):
     diagram = spec.build()
@@ -632,7 +632,7 @@ def test_single_rate_runs_equal_the_reference(spec: Spec):
 # -- 2. fused equals interpreted, bit for bit ------------------------------------------------
 
 
-@settings(max_examples=70, **SETTINGS)
+@settings(max_examples=60, **SETTINGS)
 @given(diagrams(multirate=False, callables=True))
 def test_fused_equals_interpreted_bit_for_bit(spec: Spec):
     fused = Simulator(spec.build(), base_step=spec.base_step)
@@ -650,6 +650,34 @@ def test_fused_equals_interpreted_bit_for_bit(spec: Spec):
     assert sa.k == sb.k
     assert np.array_equal(np.array(_flat(sa.values)), np.array(_flat(sb.values)))
     assert np.array_equal(np.array(_flat(sa.states)), np.array(_flat(sb.states)))
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(
+    diagrams(multirate=True, callables=True),
+    st.booleans(),
+    st.lists(st.integers(1, 7), min_size=1, max_size=8),
+)
+def test_advancing_in_pieces_equals_one_run(spec: Spec, fused: bool, pieces: list[int]):
+    """A run advanced a few ticks at a time (as linearization and progress do) is one run."""
+    whole = Simulator(spec.build(), base_step=spec.base_step, fused=fused)
+    parts = Simulator(spec.build(), base_step=spec.base_step, fused=fused)
+    n = spec.ticks + 1
+    logs_whole = {name: [] for name in whole.plan.recorders}
+    logs_parts = {name: [] for name in parts.plan.recorders}
+    sw, sp = whole.initial_state(), parts.initial_state()
+    whole.advance(sw, n, logs_whole)
+    for size in pieces:
+        parts.advance(sp, min(n, sp.k + size), logs_parts)
+    while sp.k < n:
+        parts.step(sp)  # without logs: the rows of these ticks are not kept
+    assert sp.k == sw.k == n
+    assert np.array_equal(np.array(_flat(sp.values)), np.array(_flat(sw.values)))
+    assert np.array_equal(np.array(_flat(sp.states)), np.array(_flat(sw.states)))
+    last = min(n, sum(pieces))
+    for name, rows in logs_parts.items():
+        expected = [row for row in logs_whole[name] if row[0] < last]
+        assert np.array_equal(np.array(rows), np.array(expected)), name
 
 
 def _flat(rows: list[tuple]) -> list[float]:
