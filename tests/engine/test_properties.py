@@ -877,3 +877,26 @@ def test_a_loop_between_calls_is_spelled_through_the_blocks_on_it():
     assert info.value.cycle == ["a.u", "a.y2", "g.u", "g.y", "s.u1", "s.y"]
     assert_real_cycle(d, info.value)
     assert "blocks a, g, s depend on each other's outputs" in str(info.value)
+
+
+def test_huge_finite_values_whose_sum_overflows_are_no_fault_in_either_loop():
+    """The per-tick finite check sums every value; an overflow of that sum alone is no fault."""
+    runs = []
+    for fused in (True, False):
+        d = Diagram()
+        d.add("a", Constant(1.5e308))
+        d.add("b", Constant(1.5e308))
+        d.add("z", UnitDelay(initial=1.5e308))
+        d.add("g", Gain(-1.0))
+        d.connect("a.y", "g.u")
+        d.connect("g.y", "z.u")
+        d.record("a.y", "b.y", "z.y")
+        sim = Simulator(d, base_step=0.1, fused=fused)
+        assert (sim.fused_source is not None) == fused
+        runs.append(sim.run(1.0))
+    fused_run, plain = runs
+    assert fused_run.status == plain.status == "completed"
+    for name in ("a.y", "b.y", "z.y"):
+        assert fused_run[name].shape == (11, 1)
+        assert np.array_equal(fused_run[name], plain[name]), name
+    assert plain["z.y"][1, 0] == -1.5e308
