@@ -35,6 +35,8 @@ def _power(a: Any, b: Any) -> Any:
     # exponents as ints; literals are floats here.
     if isinstance(b, float) and b.is_integer() and not isinstance(a, (float, int, np.ndarray)):
         return a ** int(b)
+    if isinstance(a, float) and isinstance(b, (float, int)) and b == 2.0:
+        return a * a  # as the compiled closure squares (x**2.0 can differ from x*x by an ulp)
     return a**b
 
 
