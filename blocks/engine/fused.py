@@ -125,29 +125,22 @@ def build_fused(plan: ExecutionPlan) -> FusedPlan:
         flat = ", ".join(v for slot in rec.inputs for v in slot_vars[slot])
         records_src.append(f"log{index}((k, {flat}))")
 
+    stateful = [b for b in range(len(names)) if state_vars[b]]
     checked = [v for slot in sorted(slot_vars) for v in slot_vars[slot]]
-    checked += [
-        v for b in range(len(names)) for v in new_vars[b] if diagram.blocks[names[b]].has_state
-    ]
+    checked += [v for b in stateful for v in new_vars[b]]
     check = (
         " + ".join(
             f"sum(({', '.join(checked[i : i + _CHUNK])},))" for i in range(0, len(checked), _CHUNK)
         )
         or "0.0"
     )
-    commit = [
-        f"{_tuple(state_vars[b])} = {_tuple(new_vars[b])}"
-        for b in range(len(names))
-        if diagram.blocks[names[b]].has_state and state_vars[b]
-    ]
+    commit = [f"{_tuple(state_vars[b])} = {_tuple(new_vars[b])}" for b in stateful]
 
     lines = ["def fused_run(k0, k1, states, values, logs, dt):"]
     body = []
     for index, _get in tick.records:
         body.append(f"log{index} = logs[{index}].append")
-    for b in range(len(names)):
-        if state_vars[b]:
-            body.append(f"{_tuple(state_vars[b])} = states[{b}]")
+    body += [f"{_tuple(state_vars[b])} = states[{b}]" for b in stateful]
     for slot, variables in sorted(slot_vars.items()):
         body.append(f"{_tuple(variables)} = values[{slot}]")
     body.append("k = k0")
@@ -162,9 +155,7 @@ def build_fused(plan: ExecutionPlan) -> FusedPlan:
     body.append("    stop = TickInterrupted(k, exc)")
     body.append("else:")
     body.append("    stop = None")
-    for b in range(len(names)):
-        if state_vars[b]:
-            body.append(f"states[{b}] = {_tuple(state_vars[b])}")
+    body += [f"states[{b}] = {_tuple(state_vars[b])}" for b in stateful]
     for slot, variables in sorted(slot_vars.items()):
         body.append(f"values[{slot}] = {_tuple(variables)}")
     body.append("if stop is not None:")
@@ -175,9 +166,8 @@ def build_fused(plan: ExecutionPlan) -> FusedPlan:
 
     filename = f"<blocks fused plan {next(_serial)}: {diagram.name}>"
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
-    exec(
-        compile(source, filename, "exec"), namespace
-    )  # our own generated source, see the module doc
+    compiled = compile(source, filename, "exec")
+    exec(compiled, namespace)  # the source generated above, see the module doc
     return FusedPlan(source, namespace["fused_run"], emitted, called)
 
 
