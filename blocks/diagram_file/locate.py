@@ -111,10 +111,12 @@ _BARE_COMPONENT = re.compile(r"(?<![\"'\w.])(\w+\.\w+\[\d+\])")
 
 
 def _component_hint(text: str, line: int | None) -> str:
-    """A hint when the failing line holds a bare ``block.port[i]``, the usual cause."""
+    """A hint when the failing line shows a usual cause: a tab, a bare ``block.port[i]``."""
     lines = text.splitlines()
     if line is None or not 0 <= line < len(lines):
         return ""
+    if lines[line][: len(lines[line]) - len(lines[line].lstrip())].count("\t"):
+        return "; the line is indented with a tab: YAML indents with spaces"
     found = _BARE_COMPONENT.search(lines[line])
     if not found:
         return ""

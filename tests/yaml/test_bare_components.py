@@ -1,4 +1,4 @@
-"""``[a.y[0]]`` is a YAML syntax error; the message says to quote the component."""
+"""Usual YAML syntax slips get a hint: a bare ``[a.y[0]]``, a tab in the indentation."""
 
 from __future__ import annotations
 
@@ -30,3 +30,10 @@ def test_a_bare_component_in_a_flow_list_gets_the_hint():
 def test_a_quoted_component_loads():
     loaded = load_text(FILE.replace("SIGNALS", '["src.y[0]"]'), "d.yaml")
     assert loaded.plots[0]["axes"][0]["signals"][0]["component"] == 0
+
+
+def test_a_tab_in_the_indentation_gets_the_hint():
+    with pytest.raises(DiagramFileError) as info:
+        load_text(FILE.replace("  src:", "\tsrc:"), "d.yaml")
+    assert str(info.value).endswith("; the line is indented with a tab: YAML indents with spaces")
+    assert str(info.value).startswith("d.yaml:4:1: YAML syntax: ")
