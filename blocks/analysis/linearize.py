@@ -70,7 +70,10 @@ def run_state_at(
                 block=name,
             )
     if sim.members is not None:
-        raise SimulationError("linearization needs a single run; the diagram carries members")
+        raise DiagramError(
+            f"linearization needs a single run; the diagram carries {sim.members} members "
+            "(give each parameter one value)"
+        )
     if (at is None) == (state is None):
         raise SimulationError("give exactly one of at= (a time of the run) or state=")
     if state is None:

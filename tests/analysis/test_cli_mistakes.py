@@ -71,3 +71,14 @@ def test_a_block_that_cannot_be_linearized_is_named_before_anything_runs():
     diagram.add("model", Opaque())
     with pytest.raises(DiagramError, match="block 'model' \\(opaque\\) keeps its state outside"):
         linearize_loop(diagram, at=0.1)
+
+
+def test_a_members_diagram_is_a_usage_error_not_a_run_failure(capsys):
+    argv = [str(FIGURE1), "--closed-loop", "--at", "1", "--no-plots"]
+    code = main([*argv, "--set", "ke={members: [500, 1000]}"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == (
+        "blocks analyze: error: linearization needs a single run; the diagram carries 2 members "
+        "(give each parameter one value)\n"
+    )
