@@ -11,6 +11,7 @@ import yaml
 from blocks.diagram_file.locate import Mark, Source
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
+from blocks.engine.members import Members
 from blocks.expressions import CONSTANTS, ExpressionError, parse_expression
 
 
@@ -104,7 +105,23 @@ def evaluate_parameters(source: Source, reader: Reader, problems: Problems) -> d
             reader.failed.add(name)
             continue
         reader.env[name] = values[name]
+    _check_member_counts(values, problems)
     return values
+
+
+def _check_member_counts(values: Mapping[str, Any], problems: Problems) -> None:
+    """Every ``{members: [...]}`` parameter has the same count (one run per member)."""
+    counts = {name: len(v) for name, v in values.items() if isinstance(v, Members)}
+    if len(set(counts.values())) < 2:
+        return
+    first, n = next(iter(counts.items()))
+    for name, count in counts.items():
+        if count != n:
+            problems.add(
+                f"parameter {name!r} has {count} members, but {first!r} has {n}: every "
+                "members value of a diagram has the same count",
+                ("parameters", name),
+            )
 
 
 def _later_names(value: Any, name: str, raw: Mapping[str, Any]) -> list[str]:
