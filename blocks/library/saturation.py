@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from blocks.engine.backend import Backend
 from blocks.engine.block import Block
 from blocks.engine.emit import EmitContext, Emitted
-from blocks.engine.members import components
+from blocks.engine.members import components, count_members
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -19,9 +21,9 @@ class Saturation(Block):
     Parameters
     ----------
     lower
-        Lower limit, scalar or one per component.
+        Lower limit, scalar or one per component (may be ``Members``).
     upper
-        Upper limit, scalar or one per component; must not be below ``lower``.
+        Upper limit, scalar or one per component, not below ``lower`` (may be ``Members``).
     width
         Port width.
     """
@@ -32,9 +34,13 @@ class Saturation(Block):
         self.width = width
         self._lo = components(lower, width)
         self._hi = components(upper, width)
-        if any(lo > hi for lo, hi in zip(self._lo, self._hi, strict=True)):
+        if any(np.any(lo > hi) for lo, hi in zip(self._lo, self._hi, strict=True)):
             raise ParameterError(f"saturation: lower {lower!r} exceeds upper {upper!r}")
         super().__init__(inputs={"u": width}, outputs={"y": width})
+
+    @property
+    def members(self) -> int | None:
+        return count_members(self.lower, self.upper)
 
     def output(self, t, state, inputs):
         return (
@@ -46,8 +52,6 @@ class Saturation(Block):
     def kernels(self, backend: Backend):
         if backend.members is None:
             return self.output, self.update
-        import numpy as np
-
         lo, hi = self._lo, self._hi
 
         def clip(t, state, inputs):
@@ -57,6 +61,8 @@ class Saturation(Block):
 
     def emit(self, ctx: EmitContext) -> Emitted | None:
         """min(max(u, lower), upper) per component, inlined for the fused path."""
+        if self.members is not None:
+            return None
         return Emitted(
             output=[
                 f"{y} = min(max({u}, {ctx.literal(lo)}), {ctx.literal(hi)})"

@@ -52,3 +52,20 @@ def test_member_count_can_be_asked_for_with_shared_parameters():
     batch = Simulator(loop(2.0, [1.0, 1.0], 0.0), members=4).run(0.2)
     assert batch["plant.y"].shape[0] == 4
     assert np.all(batch["plant.y"] == batch["plant.y"][0])
+
+
+def test_saturation_limits_per_member():
+    from blocks.library import Saturation, Sine
+
+    def clipped(lower, upper) -> Diagram:
+        d = Diagram()
+        d.add("s", Sine(amplitude=2.0))
+        d.add("sat", Saturation(lower, upper))
+        d.connect("s.y", "sat.u")
+        d.record("sat.y")
+        return d
+
+    batch = Simulator(clipped(Members([-1.0, -0.5]), Members([0.5, 1.5])), base_step=0.01).run(1.0)
+    for i, (lo, hi) in enumerate([(-1.0, 0.5), (-0.5, 1.5)]):
+        single = Simulator(clipped(lo, hi), base_step=0.01).run(1.0)
+        assert np.array_equal(batch["sat.y"][i], single["sat.y"])
