@@ -101,6 +101,7 @@ class Reader:
         return self.number(value, annotation, path) if isinstance(value, float) else value
 
     def expression(self, text: str, extra: dict[str, Any], path: Path) -> Any:
+        expression = None
         try:
             expression = parse_expression(text)
             self.used |= expression.names
@@ -108,7 +109,11 @@ class Reader:
                 raise ValueProblem("", path)  # already reported where the parameter is defined
             return expression.evaluate(self.env | extra)
         except ExpressionError as exc:
-            raise ValueProblem(exc.message, path) from exc
+            message = exc.message
+            variable = expression and ({"s", "z"} & expression.names) - set(self.env) - set(extra)
+            if variable:  # python-control's habit: a transfer function written as text
+                message += f'; a transfer function of {min(variable)} is written {{tf: "{text}"}}'
+            raise ValueProblem(message, path) from exc
 
     def mapping(self, raw: Mapping, annotation: Annotations, path: Path) -> Any:
         if is_lti_literal(raw):
