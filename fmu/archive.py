@@ -44,6 +44,8 @@ def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: in
         archive = zipfile.ZipFile(path)
     except FileNotFoundError as exc:
         raise FMUFileError(label, _no_such_file(Path(path))) from exc
+    except IsADirectoryError as exc:
+        raise FMUFileError(label, "is a folder; give the .fmu file") from exc
     except (zipfile.BadZipFile, OSError) as exc:
         raise FMUFileError(label, f"is not a zip archive ({exc})") from exc
     with archive:

@@ -54,3 +54,11 @@ def test_linearizing_a_diagram_with_an_fmu_is_refused_up_front(arm_fmu2, capsys)
         "blocks analyze: error: block 'arm' (fmu) keeps its state outside the engine's run "
         "state and cannot be linearized\n"
     )
+
+
+def test_an_fmu_path_that_is_a_folder(tmp_path, capsys):
+    diagram = FIGURE1.parent / "figure1_fmu.yaml"
+    code = main(["check", str(diagram), "--set", f"arm.path={tmp_path}"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.strip().endswith(f"block 'arm': FMU {tmp_path}: is a folder; give the .fmu file")
