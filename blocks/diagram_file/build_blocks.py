@@ -103,9 +103,12 @@ def _build_one(
         problems.add(f"block {name!r}: {message}", path, key=where is None, block=name)
     except Exception as exc:  # the constructor refused a value in its own way
         where = _parameter_named(str(exc), kwargs)
+        if where is None and len(kwargs) == 1:  # one parameter given: it is the one refused
+            where = next(iter(kwargs))
         path = ("blocks", name, where) if where else ("blocks", name)
+        about = f" from its parameter {where!r}" if where else ""
         problems.add(
-            f"block {name!r} ({type_name}) cannot be built: {type(exc).__name__}: {exc}",
+            f"block {name!r} ({type_name}) cannot be built{about}: {type(exc).__name__}: {exc}",
             path,
             key=where is None,
             block=name,
