@@ -27,6 +27,7 @@ from blocks.expressions.nodes import (
     Not,
     Num,
     Var,
+    children,
     free_names,
 )
 from blocks.expressions.parse import ExpressionError
@@ -115,7 +116,7 @@ class _Builder:
             fused = self.call_of_binary(node.function, node.args[0])
             if fused is not None:
                 return fused
-        parts = [self.build(c) for c in _operands(node)]
+        parts = [self.build(c) for c in children(node)]
         if all(isinstance(p, _Const) for p in parts):
             return _Const(self.fold(node, [p.value for p in parts]))  # type: ignore[union-attr]
         if isinstance(node, Neg):
@@ -228,20 +229,6 @@ def _square(a: Compiled) -> Fn:
         return y * y
 
     return square
-
-
-def _operands(node: Node) -> tuple[Node, ...]:
-    if isinstance(node, (Neg, Not)):
-        return (node.operand,)
-    if isinstance(node, Bin):
-        return (node.left, node.right)
-    if isinstance(node, Call):
-        return node.args
-    if isinstance(node, (Compare, Logic)):
-        return node.operands
-    if isinstance(node, IfElse):
-        return (node.condition, node.then, node.otherwise)
-    return ()
 
 
 def _chain(ops: Sequence[str], values: Sequence[Any]) -> bool:

@@ -9,24 +9,15 @@ from blocks.library.arm import symbolic as S
 from blocks.library.arm.programs import (
     PLANT_PARAMS,
     REGRESSOR_PARAMS,
+    ArithmeticPrinting,
     Straight,
     programs,
     shared_constants,
 )
 
 
-class PyPrinter(StrPrinter):
+class PyPrinter(ArithmeticPrinting, StrPrinter):
     """Plain arithmetic that works on floats and numpy arrays alike."""
-
-    def _print_Pow(self, expr: sp.Pow) -> str:
-        base = self.parenthesize(expr.base, 100)
-        if expr.exp == 2:
-            return f"{base}*{base}"
-        if expr.exp == -1:
-            return f"1.0/{base}"
-        if expr.exp == -2:
-            return f"1.0/({base}*{base})"
-        return super()._print_Pow(expr)
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:
         # The wall's indicator, Piecewise((1, cond), (0, True)): a boolean that multiplies.

@@ -117,3 +117,21 @@ def shared_constants(fns: list[Straight]) -> list[tuple[sp.Symbol, sp.Expr]]:
         fn.outputs = [e.xreplace(mapping) for e in fn.outputs]
         fn.constants = []
     return result
+
+
+class ArithmeticPrinting:
+    """How both emitters print powers: squares as products, reciprocals as divisions.
+
+    A mixin for sympy printers (listed before the printer class), so that the
+    Python and the C code compute the same floating-point operations.
+    """
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base = self.parenthesize(expr.base, 100)
+        if expr.exp == 2:
+            return f"{base}*{base}"
+        if expr.exp == -1:
+            return f"1.0/{base}"
+        if expr.exp == -2:
+            return f"1.0/({base}*{base})"
+        return super()._print_Pow(expr)
