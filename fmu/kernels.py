@@ -34,27 +34,33 @@ def fast_kernels(block: Block, run: FMURun):
     event, terminate, early = byref(c_bool()), byref(terminated), byref(c_bool())
     last = byref(c_double())
 
+    def flatten(inputs):
+        return inputs[0] if single else [x for u in inputs for x in u]
+
+    def send(fast, flat):
+        """Set the FMU's Real inputs to ``flat``, status checked."""
+        comp, set_real, in_vrs, in_vals, n_in = fast[:5]
+        in_vals[:] = flat
+        if fmi3:
+            status = set_real(comp, in_vrs, n_in, in_vals, n_in)
+        else:
+            status = set_real(comp, in_vrs, n_in, in_vals)
+        if status > 1:
+            run.inst.fail(set_call, status)
+        run.last_inputs = flat
+
     def output(t, state, inputs):
         if state[0] != run.n or not run.started:
             follow(t, state[0], inputs)
         fast = run.fast
         if fast is None:
             if has_inputs:
-                run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
+                run.real_in.set(flatten(inputs))
             values = run.real_out.get()
             return tuple([tuple(values[a:b]) for a, b in bounds])
-        comp, set_real, in_vrs, in_vals, n_in, get_real, out_vrs, out_vals, n_out, _ = fast
+        comp, _, _, _, n_in, get_real, out_vrs, out_vals, n_out, _ = fast
         if n_in:
-            flat = inputs[0] if single else [x for u in inputs for x in u]
-            in_vals[:] = flat
-            status = (
-                set_real(comp, in_vrs, n_in, in_vals, n_in)
-                if fmi3
-                else set_real(comp, in_vrs, n_in, in_vals)
-            )
-            if status > 1:
-                run.inst.fail(set_call, status)
-            run.last_inputs = flat
+            send(fast, flatten(inputs))
         status = (
             get_real(comp, out_vrs, n_out, out_vals, n_out)
             if fmi3
@@ -71,22 +77,14 @@ def fast_kernels(block: Block, run: FMURun):
         fast = run.fast
         if fast is None:
             if has_inputs:
-                run.real_in.set(inputs[0] if single else [x for u in inputs for x in u])
+                run.real_in.set(flatten(inputs))
             step(t, dt)
             return (run.n,)
-        comp, set_real, in_vrs, in_vals, n_in, _, _, _, _, do_step = fast
+        comp, _, _, _, n_in, _, _, _, _, do_step = fast
         if n_in:
-            flat = inputs[0] if single else [x for u in inputs for x in u]
+            flat = flatten(inputs)
             if flat != run.last_inputs:  # a non-feedthrough input changed since output()
-                in_vals[:] = flat
-                status = (
-                    set_real(comp, in_vrs, n_in, in_vals, n_in)
-                    if fmi3
-                    else set_real(comp, in_vrs, n_in, in_vals)
-                )
-                if status > 1:
-                    run.inst.fail(set_call, status)
-                run.last_inputs = flat
+                send(fast, flat)
         if fmi3:
             status = do_step(comp, t, dt, True, event, terminate, early, last)
             if terminated.value:
