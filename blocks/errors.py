@@ -95,6 +95,21 @@ class SimulationError(BlocksError, RuntimeError):
         return self.message
 
 
+class StopRequested(BlocksError):
+    """Raised by a block to end the run normally at the current tick (not a failure).
+
+    An FMU that asks to terminate the simulation (FMI 2 ``fmi2Terminated``, FMI 3
+    ``terminateSimulation``) raises it from its update: the rows up to and including
+    this tick are kept, the run's status is ``"stopped"`` and ``reason`` goes into
+    the results' metadata.
+    """
+
+    def __init__(self, reason: str, *, block: str | None = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.block = block
+
+
 class NonFiniteError(SimulationError):
     """A block produced a NaN or an infinity."""
 

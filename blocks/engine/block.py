@@ -152,6 +152,12 @@ class Block:
     #: Short type name under which the block library registers the class.
     type_name: str = ""
 
+    #: Whether calling ``output``/``update`` again with the same state and inputs gives the
+    #: same result and changes nothing outside the run state. False for blocks with outside
+    #: state (an FMU, a user function with side effects): the engine never calls such a
+    #: block twice for one tick, not even to explain a failure.
+    rewindable: bool = True
+
     def __init__(
         self,
         *,

@@ -21,7 +21,13 @@ from blocks.engine.diagram import Diagram
 from blocks.engine.fused import FusedPlan, TickInterrupted, build_fused, fusable
 from blocks.engine.results import Results, build_results
 from blocks.engine.schedule import ExecutionPlan, compile_plan
-from blocks.errors import BlockFailure, BlocksError, NonFiniteError, SimulationError
+from blocks.errors import (
+    BlockFailure,
+    BlocksError,
+    NonFiniteError,
+    SimulationError,
+    StopRequested,
+)
 
 #: Ticks between two calls of the progress callback (and two checks for Ctrl-C's effects).
 CHUNK_TICKS = 2000
@@ -145,6 +151,13 @@ class Simulator:
             raise
         except KeyboardInterrupt:
             status = "interrupted"
+        except StopRequested as stop:
+            status = "stopped"
+            metadata = (metadata or {}) | {
+                "stopped_by": stop.block,
+                "stop_reason": stop.reason,
+                "stop_time": (state.k - 1) * self.base_step,
+            }
         return self._results(logs, started, status, metadata, duration, None)
 
     def advance(self, state: RunState, k_end: int, logs: dict[str, list] | None = None) -> None:
@@ -212,6 +225,10 @@ class Simulator:
                     states[index] = update(t, states[index], get(values))
                 if not finite(sum(flat(values)) + sum(flat(states))):
                     self._raise_non_finite(k, tick, values, states)
+        except StopRequested as stop:  # a normal end after this tick's rows
+            stop.block = stop.block or self._block_name(index)
+            state.k = k + 1
+            raise
         except BlocksError as exc:
             if isinstance(exc, SimulationError) and exc.time is not None:
                 state.k = k
