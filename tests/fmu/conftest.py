@@ -1,4 +1,7 @@
-"""Fixtures of the FMU tests: FMUs built from C sources with the system's gcc, from scratch."""
+"""Fixtures of the FMU tests: FMUs built from C sources with the system's gcc, from scratch.
+
+A fixture that compiles skips its tests, with the reason, where no C compiler works.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +12,8 @@ from pathlib import Path
 
 import fmpy
 import pytest
+
+from .native_tools import compiler, require_c_compiler
 
 HERE = Path(__file__).parent
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
@@ -35,13 +40,14 @@ def build_c_fmu(
     binary: bool = True,
 ) -> Path:
     """The hand-written FMU in folder ``name`` (``name.c``, modelDescription.xml), zipped."""
+    require_c_compiler()
     source = HERE / name
     work = target.parent / (target.stem + "_build")
     lib = work / "binaries" / platform / f"{name}.so"
     lib.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run(
         [
-            "gcc",
+            compiler(),
             "-shared",
             "-fPIC",
             "-O2",
@@ -81,6 +87,7 @@ def arm_fmu(request, tmp_path_factory) -> Path:
     from blocks.library import block_class
     from fmu.export import export_fmu
 
+    require_c_compiler()
     folder = tmp_path_factory.mktemp(f"arm{request.param[0]}")
     return export_fmu(block_class("two_link_arm")(), "arm", folder / "arm.fmu", request.param)
 
@@ -91,6 +98,7 @@ def arm_fmu2(tmp_path_factory) -> Path:
     from blocks.library import block_class
     from fmu.export import export_fmu
 
+    require_c_compiler()
     folder = tmp_path_factory.mktemp("arm2only")
     return export_fmu(block_class("two_link_arm")(), "arm", folder / "arm.fmu", "2.0")
 

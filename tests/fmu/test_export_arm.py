@@ -24,6 +24,7 @@ from fmu.errors import FMUExportError
 from fmu.export import export_fmu
 
 from .arm_fmus import FA, SIGNALS, native_arm, open_loop
+from .native_tools import compiler
 
 
 def test_fmpy_validate_passes(arm_fmu):
@@ -77,7 +78,7 @@ def test_the_sources_inside_rebuild_the_binary(arm_fmu, tmp_path):
     lib = tmp_path / "rebuilt.so"
     subprocess.run(
         [
-            "gcc",
+            compiler(),
             "-shared",
             "-fPIC",
             "-std=c99",

@@ -20,6 +20,8 @@ from blocks.engine import Simulator
 from fmu import cli
 from fmu.block import FMUBlock
 
+from .native_tools import require_c_compiler
+
 DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 
@@ -35,6 +37,7 @@ def run(loaded):
 
 
 def test_the_co_simulation_equals_the_native_run(tmp_path, monkeypatch, capsys):
+    require_c_compiler()
     monkeypatch.chdir(tmp_path)
     assert (
         export_command("export", str(DIAGRAMS / "figure1.yaml"), "arm", "-o", "build/arm.fmu") == 0
@@ -51,6 +54,7 @@ def test_the_co_simulation_equals_the_native_run(tmp_path, monkeypatch, capsys):
 
 
 def test_the_fmu_path_can_be_overridden(tmp_path):
+    require_c_compiler()
     assert (
         export_command(
             "export",

@@ -3,6 +3,8 @@
 libcosimpy (libcosim, FMI 2.0), ecospy's library (FMI 2.0 and 3.0) and the
 ``ecos`` command-line host that ships with it load the native binary
 themselves. Each run, with the input held at FA, must equal the native block.
+The ecospy tests skip, saying why, when its native library cannot be loaded
+(it needs the system's libtbb12, which ``.ci/run`` installs).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 import pytest
 
 from .arm_fmus import FA, native_arm, open_loop
+from .native_tools import require_ecospy
 
 OUTPUTS = [f"{s}[{i}]" for s in ("q", "qd", "x", "x_dot", "F") for i in (1, 2)]
 CHECKPOINTS = (500, 1000, 1500, 2000)  # steps of 1 ms
@@ -62,7 +65,7 @@ def test_libcosimpy_runs_the_fmi2_arm(arm_fmu2, native):
 
 
 def test_ecospy_runs_the_fmi2_and_fmi3_arm(arm_fmu, native):
-    ecospy = pytest.importorskip("ecospy")
+    ecospy = require_ecospy()
     ecospy.EcosLib.set_log_level("err")
     structure = ecospy.EcosSimulationStructure()
     structure.add_model("arm", str(arm_fmu))
@@ -79,7 +82,7 @@ def test_ecospy_runs_the_fmi2_and_fmi3_arm(arm_fmu, native):
 
 
 def test_the_ecos_command_line_host_runs_the_arm(arm_fmu, tmp_path):
-    ecospy = pytest.importorskip("ecospy")
+    ecospy = require_ecospy()  # the host links the same native libraries
     shipped = Path(ecospy.__file__).parent / "binaries" / "ecos"
     assert shipped.is_file(), "ecospy ships its native host binaries/ecos"
     # pip installs it without the executable bit: run a copy that has it.

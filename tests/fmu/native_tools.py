@@ -1,0 +1,83 @@
+"""What some FMU tests need from the machine, found by trying it: a C compiler, ecospy's library.
+
+On a machine with Python and pip only, the tests that need one of them skip with
+the reason; every other test runs. Each probe runs once per session.
+
+CI (``.ci/run``) installs them and sets ``BLOCKS_TESTS_REQUIRE_NATIVE=1``, which
+turns a skip into a failure, so that a broken installation cannot hide tests.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+#: Set (to anything but empty or 0) to fail instead of skipping when a tool is missing.
+REQUIRE_ENV = "BLOCKS_TESTS_REQUIRE_NATIVE"
+
+
+def _missing(reason: str):
+    if os.environ.get(REQUIRE_ENV, "") not in ("", "0"):
+        pytest.fail(f"{reason} ({REQUIRE_ENV} is set: this machine must have it)")
+    pytest.skip(reason)
+
+
+def compiler() -> str:
+    """The C compiler the tests and the exporter use: ``$CC``, else ``gcc``."""
+    return os.environ.get("CC", "gcc")
+
+
+@functools.cache
+def _compiler_problem() -> str | None:
+    """None if the compiler builds a shared library here, else why not."""
+    cc = compiler()
+    if shutil.which(cc) is None:
+        return f"no C compiler: {cc!r} is not on PATH (install gcc to build the test FMUs)"
+    with tempfile.TemporaryDirectory(prefix="blocks-cc-probe-") as work:
+        source = Path(work) / "probe.c"
+        source.write_text("int blocks_probe(void) { return 1; }\n")
+        done = subprocess.run(
+            [cc, "-shared", "-fPIC", "-o", str(Path(work) / "probe.so"), str(source)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+    if done.returncode != 0:
+        return f"the C compiler {cc!r} cannot build a shared library: {done.stderr.strip()}"
+    return None
+
+
+def require_c_compiler() -> None:
+    """Skip the calling test (or fixture) unless a C compiler builds shared libraries here."""
+    problem = _compiler_problem()
+    if problem:
+        _missing(problem)
+
+
+@functools.cache
+def _ecospy() -> ModuleType | str:
+    try:
+        return importlib.import_module("ecospy")
+    except ImportError as exc:
+        return f"ecospy is not installed ({exc})"
+    except OSError as exc:  # its native library loads at import: a system library is missing
+        return (
+            f"ecospy's native library cannot be loaded: {exc} (on Debian/Ubuntu: apt-get "
+            "install libtbb12)"
+        )
+
+
+def require_ecospy() -> ModuleType:
+    """The ecospy module, imported (which loads its native library), or skip saying why not."""
+    found = _ecospy()
+    if isinstance(found, str):
+        _missing(found)
+    return found
