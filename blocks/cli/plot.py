@@ -1,4 +1,11 @@
-"""``blocks plot``: redraw the plots of saved results (the plot spec is in metadata.json)."""
+"""``blocks plot``: redraw the plots of saved results (the plot spec is in metadata.json).
+
+A results folder may come from anywhere, so nothing in it is trusted: the files
+are read within caps, the plot spec is checked for shape, and the PNGs get
+names this program makes, written only into the results folder or ``--out``.
+Redrawn into the results folder itself, the plots replace the old ones with the
+folder swapped whole, as ``blocks run`` writes it.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +15,8 @@ from typing import Any
 
 from blocks.cli.common import output_folder
 from blocks.cli.main import EXIT_OK, UsageError
+
+_HINT = "give a folder written by `blocks run`"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -24,28 +33,70 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
-    import json
-    import zipfile
-
-    from blocks.engine.results import Results
-    from blocks.plotting import draw_plots
+    from blocks.engine.results import ResultsFolderError, link_run_files, replacing, write_new
 
     folder = Path(args.results)
-    hint = "give a folder written by `blocks run`"
     if not (folder / "results.npz").is_file():
-        raise UsageError(f"{folder} holds no results.npz: {hint}")
+        raise UsageError(f"{folder} holds no results.npz: {_HINT}")
     if not (folder / "metadata.json").is_file():
-        raise UsageError(f"{folder} holds no metadata.json, where the plot spec is kept: {hint}")
-    try:
-        results = Results.load(folder)
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{folder}/metadata.json is not valid JSON ({exc})") from exc
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-        raise UsageError(f"{folder}/results.npz is not a results file of `blocks run`") from exc
-    plots = results.metadata.get("plots")
-    if not plots:
-        raise UsageError(f"{folder}/metadata.json has no plots: the diagram defines none")
-    out = output_folder(Path(args.out), "--out") if args.out else folder
-    for png in draw_plots(results, plots, out):
+        raise UsageError(f"{folder} holds no metadata.json, where the plot spec is kept: {_HINT}")
+    if args.out:
+        out = output_folder(Path(args.out), "--out")
+        written = _write(out, _render(*_read(folder, folder)))
+    else:
+        try:
+            with replacing(folder) as staging:
+                link_run_files(folder, staging)
+                results, plots = _read(staging, folder)
+                images = _render(results, plots)
+                for name, data in images:
+                    write_new(staging / name, data)
+            written = [folder / name for name, _ in images]
+        except ResultsFolderError:  # the current folder, or one holding other files
+            written = _write(folder, _render(*_read(folder, folder)))
+    for png in written:
         print(f"wrote {png}")
     return EXIT_OK
+
+
+def _read(folder: Path, shown: Path) -> tuple[Any, list[dict[str, Any]]]:
+    """The results in ``folder`` and their checked plot spec; UsageError naming ``shown``."""
+    from blocks.engine.results import Results, ResultsFileError
+    from blocks.plotting import PlotSpecError, check_plots
+
+    def named(exc: Exception) -> str:
+        return str(exc).replace(str(folder), str(shown))
+
+    try:
+        results = Results.load(folder)
+    except ResultsFileError as exc:
+        raise UsageError(named(exc)) from None
+    except OSError as exc:
+        raise UsageError(f"{shown}: cannot read the results: {exc.strerror}") from None
+    plots = results.metadata.get("plots")
+    if not plots:
+        raise UsageError(f"{shown}/metadata.json has no plots: the diagram defines none")
+    try:
+        check_plots(plots)
+    except PlotSpecError as exc:
+        raise UsageError(f"{shown}/metadata.json: {exc}") from None
+    return results, plots
+
+
+def _render(results: Any, plots: list[dict[str, Any]]) -> list[tuple[str, bytes]]:
+    from blocks.plotting import PlotError, render_plots
+
+    try:
+        return render_plots(results, plots)
+    except PlotError as exc:
+        raise UsageError(f"the plots cannot be drawn: {exc}") from None
+
+
+def _write(folder: Path, images: list[tuple[str, bytes]]) -> list[Path]:
+    """Write each PNG into ``folder`` (atomically, one by one); UsageError if the system refuses."""
+    from blocks.engine.results import write_atomic
+
+    try:
+        return [write_atomic(folder / name, data) for name, data in images]
+    except OSError as exc:
+        raise UsageError(f"cannot write the plots into {folder}/: {exc.strerror}") from None
