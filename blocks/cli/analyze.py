@@ -97,7 +97,10 @@ def run(args: argparse.Namespace) -> int:
             raise _Usage("give either BLOCK names or --closed-loop, not both")
         if args.at is not None and not (math.isfinite(args.at) and args.at >= 0):
             raise _Usage(f"--at {args.at:g}: the time to linearize at must be >= 0 s")
-        diagram, base_step = load_diagram(args.diagram, _overrides(args.set))
+        # LTI analysis runs nothing of the diagram: its code is imported only to run the loop
+        diagram, base_step = load_diagram(
+            args.diagram, _overrides(args.set), resolve_code=args.closed_loop
+        )
         out = None if args.no_plots else Path(args.out or f"{Path(args.diagram).stem}-analysis")
         if out is not None:
             output_folder(out, "--out", make=False)  # made when the first figure is written
@@ -129,15 +132,18 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def load_diagram(path: str, overrides: dict[str, str] | None = None):
-    """The diagram of the file ``path`` and its base step (s), through the YAML front end."""
+def load_diagram(path: str, overrides: dict[str, str] | None = None, *, resolve_code: bool = True):
+    """The diagram of the file ``path`` and its base step (s), through the YAML front end.
+
+    ``resolve_code=False`` imports no ``module:function`` of the file (nothing runs).
+    """
     from blocks.diagram_file import load_diagram as load_file
     from blocks.diagram_file.loader import shipped_hint
 
     if not Path(path).is_file():
         raise _Usage(f"{path}: no such diagram file{shipped_hint(Path(path).name)}")
 
-    loaded = load_file(path, overrides=overrides or None)
+    loaded = load_file(path, overrides=overrides or None, resolve_code=resolve_code)
     return loaded.diagram, loaded.base_step
 
 

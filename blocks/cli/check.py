@@ -1,4 +1,8 @@
-"""``blocks check``: load a diagram file and report every mistake, without running it."""
+"""``blocks check``: load a diagram file and report every mistake, without running it.
+
+Nothing of the diagram runs: ``module:function`` references are checked as
+text and their modules looked up, never imported (the output lists them).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ import argparse
 import sys
 from typing import Any
 
-from blocks.cli.common import add_diagram_argument, parse_sets
+from blocks.cli.common import add_diagram_argument, parse_sets, unresolved_note
 from blocks.cli.main import EXIT_OK
 
 
@@ -16,7 +20,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="validate a diagram file without running it",
         description="Check a diagram file: YAML, schema, block types and parameters, "
         "connections and widths, unconnected inputs, algebraic loops, sample times. "
-        "Every mistake is printed as FILE:LINE:COLUMN: message; the exit code is 2 if any.",
+        "Every mistake is printed as FILE:LINE:COLUMN: message; the exit code is 2 if any. "
+        "No code of the diagram runs: module:function references are checked, not imported.",
     )
     add_diagram_argument(parser)
     parser.set_defaults(handler=handle)
@@ -26,7 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def handle(args: argparse.Namespace) -> int:
     from blocks.diagram_file import load_diagram
 
-    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
+    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set), resolve_code=False)
     for warning in loaded.warnings:
         print(warning, file=sys.stderr)
     d = loaded.diagram
@@ -38,4 +43,7 @@ def handle(args: argparse.Namespace) -> int:
         f"connections, {len(loaded.recorded)} recorded signals, {len(loaded.plots)} plots; "
         f"base step {step}, duration {duration})"
     )
+    note = unresolved_note(loaded.unresolved)
+    if note:
+        print(note)
     return EXIT_OK

@@ -41,6 +41,14 @@ def parse_sets(items: list[str] | None) -> dict[str, str]:
     return result
 
 
+def unresolved_note(unresolved: list[str]) -> str:
+    """What a command that runs no code says about the ``module:function`` it did not import."""
+    if not unresolved:
+        return ""
+    lines = [f"not imported (no code was run; `blocks run` imports them): {len(unresolved)}"]
+    return "\n".join([*lines, *(f"  {u}" for u in unresolved)])
+
+
 def add_diagram_argument(parser, *, optional: bool = False) -> None:
     if optional:
         parser.add_argument(

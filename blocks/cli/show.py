@@ -6,7 +6,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import add_diagram_argument, output_file, parse_sets, write_output
+from blocks.cli.common import (
+    add_diagram_argument,
+    output_file,
+    parse_sets,
+    unresolved_note,
+    write_output,
+)
 from blocks.cli.main import EXIT_OK
 
 
@@ -15,7 +21,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "show",
         help="print a diagram's blocks, ports and schedule; draw it as SVG",
         description="Print every block with its type, ports (width, driver), sample time "
-        "and feedthrough, then the execution order; write a drawing of the diagram as SVG.",
+        "and feedthrough, then the execution order; write a drawing of the diagram as SVG. "
+        "No code of the diagram runs: module:function references are not imported.",
     )
     add_diagram_argument(parser)
     parser.add_argument(
@@ -32,13 +39,16 @@ def handle(args: argparse.Namespace) -> int:
     from blocks.engine.backend import SCALAR
     from blocks.engine.schedule import compile_plan
 
-    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set))
+    loaded = load_diagram(args.diagram, overrides=parse_sets(args.set), resolve_code=False)
     diagram = loaded.diagram
     plan = compile_plan(diagram, SCALAR, loaded.base_step)
     target = Path(args.svg) if args.svg else Path(f"{Path(args.diagram).stem}.svg")
     if not args.no_svg:
         output_file(target, "--svg")
     print(describe_diagram(diagram, plan, loaded.locations))
+    note = unresolved_note(loaded.unresolved)
+    if note:
+        print(note)
     if not args.no_svg:
         write_output(target, diagram_svg(diagram).encode(), "--svg")
         print(f"wrote {target}")

@@ -39,7 +39,10 @@ class DiagramFile:
 
     ``base_step`` and ``duration`` are in seconds (``base_step`` None: the
     engine's default); ``plots`` is the resolved plot spec saved with results;
-    ``locations`` gives each block's ``FILE:LINE:COLUMN``.
+    ``locations`` gives each block's ``FILE:LINE:COLUMN``. ``imported`` lists
+    the ``module:function`` references imported; ``unresolved`` those left
+    unimported (loaded with ``resolve_code=False``), each as
+    ``FILE:LINE:COLUMN: module:function``.
     """
 
     diagram: Diagram
@@ -51,6 +54,7 @@ class DiagramFile:
     recorded: list[str]
     locations: dict[str, str] = field(default_factory=dict)
     imported: list[str] = field(default_factory=list)
+    unresolved: list[str] = field(default_factory=list)
     overrides: dict[str, str] = field(default_factory=dict)
     #: Things that are not mistakes but look like one (``FILE:LINE:COLUMN: warning: ...``).
     warnings: list[str] = field(default_factory=list)
@@ -70,11 +74,16 @@ def load_diagram(
     *,
     overrides: Mapping[str, str] | None = None,
     duration: float | None = None,
+    resolve_code: bool = True,
 ) -> DiagramFile:
     """Load and check the diagram file at ``path``; DiagramFileError lists every mistake.
 
     ``overrides`` maps ``NAME`` (a parameter) or ``block.param`` to a value
     text, as ``--set NAME=VALUE`` does; ``duration`` (s) replaces the file's.
+    ``resolve_code`` imports the modules that ``module:function`` references
+    name (their code runs): the diagram can run. False imports nothing: each
+    reference is checked as text and its module looked up without running it,
+    and the blocks get a placeholder that refuses to be called (check, show).
     """
     file = Path(path)
     try:
@@ -92,7 +101,14 @@ def load_diagram(
         raise DiagramError(
             f"cannot read the diagram file: {exc.strerror or exc}", location=str(file)
         ) from exc
-    return load_text(text, str(file), overrides=overrides, duration=duration, folder=file.parent)
+    return load_text(
+        text,
+        str(file),
+        overrides=overrides,
+        duration=duration,
+        folder=file.parent,
+        resolve_code=resolve_code,
+    )
 
 
 def shipped_hint(name: str) -> str:
@@ -117,8 +133,9 @@ def load_text(
     overrides: Mapping[str, str] | None = None,
     duration: float | None = None,
     folder: Path | None = None,
+    resolve_code: bool = True,
 ) -> DiagramFile:
-    """Load a diagram from YAML ``text``; ``filename`` names it in messages."""
+    """Load a diagram from YAML ``text``; ``filename`` names it in messages (see load_diagram)."""
     try:
         source, errors = read_source(text, filename)
     except DiagramFileError:
@@ -134,7 +151,7 @@ def load_text(
     apply_overrides(source, overrides, problems)
     problems.raise_if_any()
 
-    reader = Reader(env={}, folder=folder)
+    reader = Reader(env={}, folder=folder, resolve_code=resolve_code)
     parameters = evaluate_parameters(source, reader, problems)
     base_step = _seconds(data, "base_step", reader, problems)
     file_duration = _seconds(data, "duration", reader, problems)
@@ -169,6 +186,7 @@ def load_text(
         recorded=recorded,
         locations={name: str(source.key_at(("blocks", name))) for name in blocks},
         imported=list(reader.imported),
+        unresolved=[f"{source.at(path)}: {ref}" for ref, path in reader.unresolved],
         overrides=overrides,
         warnings=[
             f"{source.key_at(('parameters', name))}: warning: parameter {name!r} is never used"

@@ -161,10 +161,19 @@ def _with_dt(literal: dict[str, Any], dt: Any) -> dict[str, Any]:
 
 
 def _code_reference(fn: Any) -> str:
+    from blocks.diagram_file.code_reference import UnresolvedCode
+
+    if isinstance(fn, UnresolvedCode):  # loaded without its code: written back as it was
+        return str(fn.reference)
     module, qualname = getattr(fn, "__module__", None), getattr(fn, "__qualname__", "")
     if not module or "<" in qualname:
         raise DiagramError(
             f"{fn!r} has no importable name (a lambda or a local function cannot be saved)"
+        )
+    if "." in qualname or qualname.startswith("_"):
+        raise DiagramError(
+            f"{module}:{qualname} is not a public module-level function; a diagram file "
+            "refers only to those"
         )
     try:
         obj: Any = importlib.import_module(module)

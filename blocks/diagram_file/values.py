@@ -8,8 +8,10 @@ Rules (docs/yaml-reference.md, "Values"):
 * a string is an expression over the diagram's parameters, unless the
   parameter is annotated ``str`` (then it is text, e.g. ``signs: "+-"``);
 * for a parameter annotated ``Callable``, a string ``package.module:function``
-  imports that function (the one way a diagram runs user code), and any other
-  string is an expression of ``t``;
+  names a Python function (the one way a diagram runs user code): imported
+  when the reader resolves code, else checked as text and replaced by a
+  placeholder (:mod:`blocks.diagram_file.code_reference`); any other string is
+  an expression of ``t``;
 * ``{tf: ...}``, ``{ss: ...}``, ``{zpk: ...}`` are LTI systems
   (:mod:`blocks.diagram_file.lti_literals`); ``{members: [...]}`` gives one
   value per member of a members run.
@@ -17,9 +19,6 @@ Rules (docs/yaml-reference.md, "Values"):
 
 from __future__ import annotations
 
-import importlib
-import re
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
@@ -35,14 +34,18 @@ from blocks.diagram_file.annotations import (
     wants_literal_string,
     wants_text_only,
 )
+from blocks.diagram_file.code_reference import (
+    ReferenceProblem,
+    UnresolvedCode,
+    looks_like_reference,
+    parse_reference,
+)
 from blocks.diagram_file.lti_literals import build_system, is_lti_literal
 from blocks.engine.members import Members
-from blocks.errors import BlocksError, DiagramError
+from blocks.errors import DiagramError
 from blocks.expressions import ExpressionError, parse_expression
 
 Path = tuple[Any, ...]
-
-CODE_REFERENCE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
 
 class ValueProblem(Exception):
@@ -56,11 +59,18 @@ class ValueProblem(Exception):
 
 @dataclass
 class Reader:
-    """Reads values with the parameters ``env`` in scope; imports relative to ``folder``."""
+    """Reads values with the parameters ``env`` in scope.
+
+    ``module:function`` references are imported (relative to ``folder`` first)
+    when ``resolve_code`` is true; otherwise they are only checked, listed in
+    ``unresolved`` with their paths, and read as :class:`UnresolvedCode`.
+    """
 
     env: dict[str, Any]
     folder: FilePath | None = None
+    resolve_code: bool = True
     imported: list[str] = field(default_factory=list)
+    unresolved: list[tuple[str, Path]] = field(default_factory=list)
     #: Parameters that failed to evaluate: expressions using them fail quietly (no cascade).
     failed: set[str] = field(default_factory=set)
     #: Names that some expression has used (to find parameters nothing uses).
@@ -92,8 +102,8 @@ class Reader:
 
     def string(self, text: str, annotation: Annotations, path: Path) -> Any:
         if wants_callable(annotation):
-            if CODE_REFERENCE.match(text.strip()):
-                return self.import_code(text.strip(), path)
+            if looks_like_reference(text):
+                return self.code(text, path)
             return self.function_of_time(text, path)
         if wants_literal_string(annotation):
             return text
@@ -148,33 +158,18 @@ class Reader:
                 path,
             ) from exc
 
-    def import_code(self, reference: str, path: Path) -> Any:
-        """The object ``module:qualified.name``, importing the module (user code runs here)."""
-        module_name, _, qualname = reference.partition(":")
-        added = False
-        if self.folder is not None and str(self.folder) not in sys.path:
-            sys.path.insert(0, str(self.folder))
-            added = True
+    def code(self, text: str, path: Path) -> Any:
+        """The function a ``module:function`` reference names, or its placeholder."""
         try:
-            module = importlib.import_module(module_name)
-        except ImportError as exc:
-            raise ValueProblem(f"cannot import module {module_name!r}: {exc}", path) from exc
-        except BlocksError:
-            raise
-        except Exception as exc:  # the user's module raised while it was imported
-            raise ValueProblem(
-                f"importing module {module_name!r} failed: {type(exc).__name__}: {exc}", path
-            ) from exc
-        finally:
-            if added:
-                sys.path.remove(str(self.folder))
-        obj: Any = module
-        for part in qualname.split("."):
-            try:
-                obj = getattr(obj, part)
-            except AttributeError as exc:
-                raise ValueProblem(f"module {module_name!r} has no {qualname!r}", path) from exc
-        if not callable(obj):
-            raise ValueProblem(f"{reference} is not callable", path)
-        self.imported.append(reference)
-        return obj
+            reference = parse_reference(text)
+            if self.resolve_code:
+                function = reference.resolve(self.folder)
+                self.imported.append(str(reference))
+                return function
+            missing = reference.find(self.folder)
+            if missing:
+                raise ReferenceProblem(missing)
+        except ReferenceProblem as exc:
+            raise ValueProblem(exc.message, path) from exc
+        self.unresolved.append((str(reference), path))
+        return UnresolvedCode(reference)
