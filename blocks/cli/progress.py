@@ -1,9 +1,19 @@
-"""A plain-text progress bar on stderr for runs that take more than about a second."""
+"""A run's progress on the command line: a bar on stderr, and the signals that stop it.
+
+The bar appears for runs that take more than about a second. :class:`StopSignals`
+makes SIGTERM (what ``timeout`` and batch schedulers send) stop a run as Ctrl-C
+does, at the next tick with the results so far kept, and keeps either signal
+from breaking off the save that follows.
+"""
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 import time
+from collections.abc import Callable
+from types import FrameType
 from typing import TextIO
 
 #: Seconds of wall time before the bar appears (short runs stay silent).
@@ -60,3 +70,58 @@ class ProgressBar:
         if self.shown:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class StopSignals:
+    """SIGINT and SIGTERM as requests to stop the run, in a ``with`` block.
+
+    Until the run's last tick a signal raises KeyboardInterrupt, which the
+    simulator turns into results marked ``interrupted`` at the tick it is in
+    (and which, before the run, ends the command). From the last tick on, while
+    the results are saved, a signal is only noted in :attr:`received`, so that
+    the save is not broken off. Outside the main thread (where Python delivers
+    signals) nothing is installed.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.received: int | None = None
+        self._deferring = False
+        self._previous: dict[int, object] = {}
+
+    def __enter__(self) -> StopSignals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in self.SIGNALS:
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)  # type: ignore[arg-type]
+        self._previous.clear()
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if self.received is None:
+            self.received = signum
+        if not self._deferring:
+            raise KeyboardInterrupt
+
+    def watch(self, progress: Callable[[int, int], None]) -> Callable[[int, int], None]:
+        """``progress`` wrapped to defer signals from the run's last tick on."""
+
+        def call(k: int, n: int) -> None:
+            if k >= n:
+                self._deferring = True
+            progress(k, n)
+
+        return call
+
+    def defer(self) -> None:
+        """The run has ended: from here a signal is only noted, and the save goes on."""
+        self._deferring = True
+
+    @property
+    def name(self) -> str:
+        """The signal received, as ``SIGTERM``, or ``""``."""
+        return signal.Signals(self.received).name if self.received is not None else ""

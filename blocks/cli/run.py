@@ -1,14 +1,28 @@
-"""``blocks run``: simulate a diagram file and write its results and plots."""
+"""``blocks run``: simulate a diagram file and write its results and plots.
+
+The output folder holds one run: results, the diagram's copy and the PNGs are
+written into a staging folder beside it and swapped in whole
+(:func:`blocks.engine.results.replacing`). Ctrl-C and SIGTERM stop the run at
+the next tick and save what was computed (exit 130 and 143).
+"""
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from blocks.cli.common import add_diagram_argument, output_folder, parse_sets, shipped_diagram
 from blocks.cli.main import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, UsageError
+
+if TYPE_CHECKING:
+    from blocks.cli.progress import StopSignals
+    from blocks.engine.results import Results
+
+#: Exit code of a run stopped by SIGTERM (128 + 15, as a shell reports it).
+EXIT_TERMINATED = 143
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -17,7 +31,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="simulate a diagram; write results (npz, csv, metadata.json) and plots",
         description="Simulate a diagram file and write DIR/results.npz, results.csv, "
         "metadata.json, a copy of the diagram and its plots as PNG. Without a diagram, "
-        "run the shipped Figure 1 diagram. Ctrl-C stops the run and keeps what was computed.",
+        "run the shipped Figure 1 diagram. Ctrl-C or SIGTERM stops the run and keeps what was "
+        "computed. DIR is replaced whole: it must hold nothing but an earlier run's files.",
     )
     add_diagram_argument(parser, optional=True)
     parser.add_argument(
@@ -38,10 +53,23 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
+    from blocks.cli.progress import StopSignals
+
+    with StopSignals() as stop:
+        try:
+            return _run(args, stop)
+        except KeyboardInterrupt:
+            if stop.received == signal.SIGTERM:
+                print("blocks run: terminated by SIGTERM; nothing was written", file=sys.stderr)
+                return EXIT_TERMINATED
+            raise
+
+
+def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     from blocks.cli.progress import ProgressBar
     from blocks.diagram_file import load_diagram
     from blocks.engine.profiling import attach_profiler
-    from blocks.engine.results import write_atomic
+    from blocks.engine.results import ResultsFolderError, check_replaceable
     from blocks.engine.simulator import Simulator
     from blocks.errors import SimulationError
 
@@ -54,6 +82,10 @@ def handle(args: argparse.Namespace) -> int:
     if not loaded.recorded:
         print(f"blocks run: note: {path} records no signals", file=sys.stderr)
     out = output_folder(Path(args.out), "--out")
+    try:
+        check_replaceable(out)  # before the run, so that no run is lost to the folder
+    except ResultsFolderError as exc:
+        raise UsageError(f"--out {exc}") from None
     if args.profile:  # the fused fast path inlines blocks: profile the interpreted loop
         simulator = Simulator(loaded.diagram, base_step=loaded.base_step, fused=False)
     else:
@@ -62,22 +94,27 @@ def handle(args: argparse.Namespace) -> int:
     progress = ProgressBar(loaded.duration)
     failure: SimulationError | None = None
     try:
-        results = simulator.run(loaded.duration, progress=progress, metadata=loaded.metadata())
+        results = simulator.run(
+            loaded.duration, progress=stop.watch(progress), metadata=loaded.metadata()
+        )
     except SimulationError as exc:
         failure = exc
         results = exc.results
     finally:
+        stop.defer()
         progress.finish()
 
     if results is not None:
+        plots = [] if args.no_plots else loaded.plots
         try:
-            results.save(out)
-            write_atomic(out / "diagram.yaml", path.read_bytes())
-        except OSError as exc:
+            pngs, plot_problem = _save(results, path, plots, out)
+        except (OSError, ResultsFolderError) as exc:
             print(f"blocks run: cannot write the results into {out}/: {exc}", file=sys.stderr)
             return EXIT_RUN_FAILED
-        if not args.no_plots and loaded.plots:
-            _draw(results, loaded.plots, out)
+        for png in pngs:
+            print(f"wrote {png}")
+        if plot_problem:
+            print(f"blocks run: plots not drawn: {plot_problem}", file=sys.stderr)
     rows = len(results.t) if results is not None else 0
     wall = results.metadata.get("wall_time_s", 0.0) if results is not None else 0.0
     if failure is not None:
@@ -90,19 +127,52 @@ def handle(args: argparse.Namespace) -> int:
     if profiler is not None:
         print(profiler.table(wall))
     status = results.status
-    reached = results.t[-1] if status == "interrupted" and rows else loaded.duration
+    interrupted = status == "interrupted"
+    reached = results.t[-1] if interrupted and rows else loaded.duration
+    by = f" by {stop.name}" if interrupted and stop.received == signal.SIGTERM else ""
     print(
-        f"{loaded.diagram.name}: {status}, {reached:g} s simulated in {wall:.2f} s; "
+        f"{loaded.diagram.name}: {status}{by}, {reached:g} s simulated in {wall:.2f} s; "
         f"{rows} rows of {len(results.signals)} signals in {out}/"
     )
-    return EXIT_INTERRUPTED if status == "interrupted" else EXIT_OK
+    if not interrupted:
+        return EXIT_OK
+    return EXIT_TERMINATED if stop.received == signal.SIGTERM else EXIT_INTERRUPTED
 
 
-def _draw(results: Any, plots: list, out: Path) -> None:
-    from blocks.plotting import PlotError, draw_plots
+def _save(results: Results, diagram: Path, plots: list, out: Path) -> tuple[list[Path], str | None]:
+    """Write the run into ``out`` whole: results, the diagram's copy, the plots.
 
+    The PNGs and a plot problem (drawn into the staging folder first: a plot
+    that cannot be drawn, or a disk too full for the PNGs, leaves the results
+    saved without plots).
+    """
+    from blocks.engine.results import replacing, write_new
+
+    with replacing(out) as staging:
+        results.write_into(staging)
+        write_new(staging / "diagram.yaml", diagram.read_bytes())
+        names, problem = _draw(results, plots, staging)
+    return [out / name for name in names], problem
+
+
+def _draw(results: Results, plots: list, folder: Path) -> tuple[list[str], str | None]:
+    """Draw the plots into ``folder``: the PNG names, and what kept them from being drawn."""
+    from blocks.engine.results import write_new
+    from blocks.plotting import PlotError, render_plots
+
+    if not plots:
+        return [], None
     try:
-        for png in draw_plots(results, plots, out):
-            print(f"wrote {png}")
+        images = render_plots(results, plots)
     except PlotError as exc:
-        print(f"blocks run: plots not drawn: {exc}", file=sys.stderr)
+        return [], str(exc)
+    written: list[str] = []
+    try:
+        for name, data in images:
+            write_new(folder / name, data)
+            written.append(name)
+    except OSError as exc:
+        for name in [*written, images[len(written)][0]]:
+            (folder / name).unlink(missing_ok=True)
+        return [], f"cannot write them: {exc.strerror}"
+    return written, None
