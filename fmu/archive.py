@@ -6,17 +6,22 @@ or backslash trickery, no symbolic link or other special file, at most
 :data:`MAX_FILES` members and :data:`MAX_BYTES` uncompressed bytes in all (the
 sizes the zip declares, and the sizes actually written, so that a lying header
 cannot fill the disk).
+
+Nothing here loads or runs code from the FMU: :func:`check_archive` and
+:func:`binary_member` read the zip's directory, :func:`extract_safely` writes
+files. The folders are made by :mod:`fmu.scratch`.
 """
 
 from __future__ import annotations
 
-import shutil
 import stat
-import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 
 from fmu.errors import FMUFileError
+from fmu.scratch import new_folder, remove_folder
+
+__all__ = ["binary_member", "check_archive", "extract_safely", "remove_folder"]
 
 #: Most members an FMU archive may hold.
 MAX_FILES = 10_000
@@ -85,7 +90,7 @@ def extract_safely(path: str | Path, *, max_bytes: int = MAX_BYTES) -> Path:
     error here it is removed before the error propagates.
     """
     members = check_archive(path, max_bytes=max_bytes)
-    folder = Path(tempfile.mkdtemp(prefix="blocks-fmu-"))
+    folder = new_folder()
     try:
         written = 0
         with zipfile.ZipFile(path) as archive:
@@ -107,7 +112,24 @@ def extract_safely(path: str | Path, *, max_bytes: int = MAX_BYTES) -> Path:
     return folder
 
 
-def remove_folder(folder: str | Path | None) -> None:
-    """Remove an unpacked FMU's folder; quietly does nothing if it is gone already."""
-    if folder is not None:
-        shutil.rmtree(folder, ignore_errors=True)
+#: Where FMI 2.0 and FMI 3.0 put the binary of this platform (Linux x86-64), inside the FMU.
+PLATFORM_FOLDERS = {"2": "binaries/linux64", "3": "binaries/x86_64-linux"}
+
+
+def binary_member(members, fmi_version: str, model_identifier: str, label: str) -> str:
+    """The archive path of the binary the FMU would load here; FMUFileError if it has none.
+
+    Only the zip's directory is read: the library is neither unpacked nor loaded.
+    """
+    folder = PLATFORM_FOLDERS.get(fmi_version[:1])
+    if folder is None:
+        raise FMUFileError(label, f"FMI version {fmi_version!r} is not supported (2.0 or 3.0)")
+    wanted = f"{folder}/{model_identifier}.so"
+    names = {info.filename for info in members}
+    if wanted not in names:
+        shipped = sorted(n for n in names if n.startswith("binaries/") and not n.endswith("/"))
+        has = f"; it ships {', '.join(shipped[:6])}" if shipped else "; it ships no binary"
+        raise FMUFileError(
+            label, f"cannot load its binary: {wanted} is not in the archive (Linux x86-64){has}"
+        )
+    return wanted

@@ -7,31 +7,26 @@ one step) and returns ``(n + 1,)``. The block therefore follows one run
 forwards. A run that starts again at ``n = 0`` re-instantiates the FMU; asking
 for any other state than the one the FMU is at (re-running from an old state,
 single-tick linearization from a saved state) is refused with a clear error.
+
+Making the block reads only the archive (its directory and
+``modelDescription.xml``): checking or drawing a diagram runs none of the
+FMU's code. The binary is loaded when a run starts (or by :meth:`FMUBlock.prepare`).
 """
 
 from __future__ import annotations
 
 import weakref
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
-from blocks.engine.backend import Backend
 from blocks.engine.block import Block
-from blocks.errors import DiagramError, ParameterError
+from blocks.errors import ParameterError
 from blocks.library.registry import register
-from fmu.archive import check_archive, extract_safely
-from fmu.description import (
-    feedthrough,
-    load_description,
-    map_ports,
-    resolve_start_values,
-)
-from fmu.errors import FMUFileError
-from fmu.kernels import fast_kernels
 from fmu.run import FMURun
+from fmu.spec import INTERFACES, read_spec
 
-INTERFACES = ("auto", "CoSimulation", "ModelExchange")
+#: Seconds an isolated FMU may take for one call (a step, or its start) by default.
+DEFAULT_TIMEOUT = 60.0
 
 
 @register("fmu")
@@ -49,10 +44,12 @@ class FMUBlock(Block):
         The FMU variables driven by the block's input ports: a list of variable
         names (or array base names ``x`` for ``x[1]``, ``x[2]``, ...), one port
         each named after it, or a mapping ``port: [variable, ...]``. Default:
-        every variable of causality input.
+        every variable of causality input. Integer and Boolean variables take
+        whole numbers and 0/1 from their (float) port components.
     outputs
         The FMU variables read into the output ports, as for ``inputs``
-        (causality output, local or calculatedParameter). Default: every output.
+        (causality output, local, calculatedParameter or parameter). Default:
+        every output. An FMI 3.0 array variable is a port of its element count.
     start_values
         Values set before initialization, ``variable name: value`` (parameters,
         or inputs; an array base name takes a list).
@@ -62,11 +59,24 @@ class FMUBlock(Block):
     substeps
         Model exchange only: RK4 steps per communication step (the block
         integrates with a fixed step dt/substeps).
+    isolate : bool
+        Run the FMU in a child process: a crash (segfault, abort, exit) or a
+        hang inside the FMU then stops the run with an error naming the block
+        and the time, keeping the rows so far, instead of ending the Python
+        process. Costs a round trip between processes per call (see
+        docs/fmu.md).
+    timeout
+        Isolated FMUs only: seconds one call into the FMU (a step, the start)
+        may take before the child is killed and the run stops; default 60 s.
     """
 
     #: Its state lives inside the FMU's binary, not in the engine's run state: a
     #: linearization (which re-runs perturbed copies of the run state) cannot use it.
     linearizable = False
+    #: Calling it twice for one tick would step the FMU twice: the engine must not.
+    rewindable = False
+    #: Its outputs come from the FMU's binary: the engine calls it as it is, never traces it.
+    traceable = False
 
     def __init__(
         self,
@@ -77,6 +87,8 @@ class FMUBlock(Block):
         start_values: Mapping[str, Any] | None = None,
         interface: str = "auto",
         substeps: int = 1,
+        isolate: bool = False,
+        timeout: float | None = None,
     ) -> None:
         self.path = path
         self.dt = dt
@@ -85,35 +97,35 @@ class FMUBlock(Block):
         self.start_values = dict(start_values or {})
         self.interface = interface
         self.substeps = substeps
-        label = Path(path).name
-        if interface not in INTERFACES:
-            raise ParameterError(f"fmu: interface must be one of {', '.join(INTERFACES)}")
-        if not isinstance(substeps, int) or isinstance(substeps, bool) or substeps < 1:
-            raise ParameterError(f"fmu: substeps must be a positive integer, got {substeps!r}")
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
-            raise ParameterError(f"fmu: dt (the communication step, s) must be positive: {dt!r}")
-        check_archive(path)  # before anything reads the zip
-        md = load_description(str(path), label)
-        kind = _interface(md, interface, label)
-        in_ports = map_ports(md, inputs, ("input",), label, "input")
-        out_ports = map_ports(
-            md, outputs, ("output", "local", "calculatedParameter", "parameter"), label, "output"
-        )
-        starts = resolve_start_values(md, self.start_values, label)
+        self.isolate = isolate
+        self.timeout = timeout
+        _check_parameters(interface, substeps, dt, isolate, timeout)
+        spec = read_spec(path, dt, inputs, outputs, self.start_values, interface, substeps)
         super().__init__(
-            inputs=[m.port for m in in_ports],
-            outputs=[m.port for m in out_ports],
-            feedthrough=feedthrough(md, in_ports, out_ports),
+            inputs=[m.port for m in spec.inputs],
+            outputs=[m.port for m in spec.outputs],
+            feedthrough=spec.feedthrough,
             sample_time=dt,
         )
         #: The FMU's model description (fmpy.model_description.ModelDescription).
-        self.model_description = md
+        self.model_description = spec.md
         #: The FMI interface run: ``CoSimulation`` or ``ModelExchange``.
-        self.kind = kind
-        self._run = FMURun(label, md, kind, extract_safely(path), in_ports, out_ports)
-        self._run.starts = starts
-        self._run.substeps = substeps
+        self.kind = spec.kind
+        if isolate:
+            from fmu.isolation.client import IsolatedRun
+
+            self._run = IsolatedRun(spec, self.parameters(), timeout or DEFAULT_TIMEOUT)
+        else:
+            self._run = FMURun(spec)
         self._finalizer = weakref.finalize(self, self._run.close)
+
+    def prepare(self) -> None:
+        """Unpack the FMU and load its binary now rather than at the first hit of a run.
+
+        Loading runs the FMU's code (its library constructors); an isolated
+        block starts its child process, which loads it there.
+        """
+        self._run.prepare()
 
     def close(self) -> None:
         """Free the FMU instance and remove its unpacked folder (also done when collected)."""
@@ -123,40 +135,27 @@ class FMUBlock(Block):
         return (0,)
 
     def output(self, t, state, inputs):
-        run = self._run
-        run.follow(t, state[0], inputs)
-        run.set_inputs(inputs)
-        values = run.read_outputs()
-        return tuple(tuple(values[a:b]) for a, b in run.out_bounds)
+        return self._run.output(t, state, inputs)
 
     def update(self, t, state, inputs):
-        run = self._run
-        run.follow(t, state[0], inputs)
-        run.set_inputs(inputs)
-        run.step(t, self.dt)
-        return (run.n,)
+        return self._run.update(t, state, inputs)
 
-    def kernels(self, backend: Backend):
-        if backend.members is not None:
-            raise DiagramError(
-                f"FMU {self._run.label}: an fmu block runs a single member; it cannot run "
-                f"{backend.members} members at once"
+
+def _check_parameters(
+    interface: str, substeps: int, dt: float, isolate: bool, timeout: float | None
+) -> None:
+    if interface not in INTERFACES:
+        raise ParameterError(f"fmu: interface must be one of {', '.join(INTERFACES)}")
+    if not isinstance(substeps, int) or isinstance(substeps, bool) or substeps < 1:
+        raise ParameterError(f"fmu: substeps must be a positive integer, got {substeps!r}")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
+        raise ParameterError(f"fmu: dt (the communication step, s) must be positive: {dt!r}")
+    if not isinstance(isolate, bool):
+        raise ParameterError(f"fmu: isolate must be true or false, got {isolate!r}")
+    if timeout is not None:
+        if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
+            raise ParameterError(f"fmu: timeout (s) must be a positive number, got {timeout!r}")
+        if not isolate:
+            raise ParameterError(
+                "fmu: timeout applies to an isolated FMU only; set isolate: true as well"
             )
-        return fast_kernels(self, self._run)
-
-
-def _interface(md, interface: str, label: str) -> str:
-    offered = [
-        name
-        for name, impl in (("CoSimulation", md.coSimulation), ("ModelExchange", md.modelExchange))
-        if impl is not None
-    ]
-    if interface == "auto":
-        if not offered:
-            raise FMUFileError(label, "offers neither co-simulation nor model exchange")
-        return offered[0]
-    if interface not in offered:
-        raise FMUFileError(
-            label, f"has no {interface} interface; it offers {', '.join(offered) or 'none'}"
-        )
-    return interface

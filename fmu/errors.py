@@ -60,5 +60,28 @@ class FMUError(SimulationError):
         self.log = log
 
 
+class FMUValueError(SimulationError):
+    """A port value the FMU variable behind it cannot take (2.5 for an Integer, 3 for a Boolean).
+
+    Raised during a run; the simulator adds the block's name and the time.
+    """
+
+    def __init__(self, fmu: str, message: str) -> None:
+        super().__init__(f"FMU {fmu}: {message}")
+        self.fmu = fmu
+
+
+class FMUCrashError(SimulationError):
+    """The child process of an isolated FMU (``isolate: true``) died or stopped answering.
+
+    ``call`` is the block function that was waiting (``output``, ``update``, ``start``).
+    """
+
+    def __init__(self, fmu: str, call: str, message: str) -> None:
+        super().__init__(f"FMU {fmu}: {message}")
+        self.fmu = fmu
+        self.call = call
+
+
 class FMUExportError(DiagramError):
     """A block cannot be exported as an FMU (unknown block, no native model, compiler failure)."""

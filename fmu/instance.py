@@ -1,18 +1,18 @@
 """One live FMU instance: FMPy's low-level classes, every status code checked.
 
 :class:`FMUInstance` loads the binary of an unpacked FMU (FMI 2.0 or 3.0,
-co-simulation or model exchange), instantiates and initializes it, and moves
-values in and out through preallocated ctypes arrays. Each FMI call goes
-through :meth:`FMUInstance.check`: a status above Warning (or a NULL instance)
-raises :class:`~fmu.errors.FMUError` naming the FMU file, the call and the
-status, with the FMU's last log messages.
+co-simulation or model exchange) and instantiates and initializes it; values
+move through :mod:`fmu.channels`. Loading the binary runs the FMU's code
+(its library constructors), so nothing that only checks a diagram makes one.
+Each FMI call goes through :meth:`FMUInstance.call` (or checks its status): a
+status above Warning (or a NULL instance) raises :class:`~fmu.errors.FMUError`
+naming the FMU file, the call and the status, with the FMU's last log messages.
 """
 
 from __future__ import annotations
 
-import ctypes
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from ctypes import byref
 from typing import Any
 
@@ -28,75 +28,12 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.logging import addLoggerProxy
-from fmpy.model_description import ModelDescription, ModelVariable
+from fmpy.model_description import ModelDescription
 
 from fmu.errors import FMUError, FMUFileError, status_label
 
 #: Log messages of the FMU kept for error messages.
 LOG_KEPT = 8
-
-_FMI2_TYPES = {
-    "Real": (ctypes.c_double, "Real"),
-    "Integer": (ctypes.c_int, "Integer"),
-    "Enumeration": (ctypes.c_int, "Integer"),
-    "Boolean": (ctypes.c_int, "Boolean"),
-    "String": (ctypes.c_char_p, "String"),
-}
-_FMI3_TYPES = {
-    "Float64": ctypes.c_double,
-    "Float32": ctypes.c_float,
-    "Int64": ctypes.c_int64,
-    "Int32": ctypes.c_int32,
-    "Int16": ctypes.c_int16,
-    "Int8": ctypes.c_int8,
-    "UInt64": ctypes.c_uint64,
-    "UInt32": ctypes.c_uint32,
-    "UInt16": ctypes.c_uint16,
-    "UInt8": ctypes.c_uint8,
-    "Boolean": ctypes.c_bool,
-    "String": ctypes.c_char_p,
-}
-
-
-class Channel:
-    """Variables of one FMI type, moved together: ``get()`` and ``set(values)`` lists."""
-
-    def __init__(self, instance: FMUInstance, variables: Sequence[ModelVariable]) -> None:
-        kind = variables[0].type
-        self.size = n = len(variables)
-        self.vrs = (ctypes.c_uint32 * n)(*[v.valueReference for v in variables])
-        if instance.fmi3:
-            ctype = _FMI3_TYPES[kind if kind != "Enumeration" else "Int64"]
-            name = kind if kind != "Enumeration" else "Int64"
-        else:
-            ctype, name = _FMI2_TYPES[kind]
-        self.values = (ctype * n)()
-        self.is_string = kind == "String"
-        prefix = "fmi3" if instance.fmi3 else "fmi2"
-        self.get_name, self.set_name = f"{prefix}Get{name}", f"{prefix}Set{name}"
-        self._get = instance.function(self.get_name)
-        self._set = instance.function(self.set_name)
-        self._instance = instance
-
-    def set(self, values: Sequence[Any]) -> None:
-        """Write ``values`` (one per variable) into the FMU."""
-        if self.is_string:
-            values = [str(v).encode("utf-8") for v in values]
-        self.values[:] = values
-        inst = self._instance
-        args = (inst.component, self.vrs, self.size, self.values)
-        status = self._set(*args, self.size) if inst.fmi3 else self._set(*args)
-        if status > 1:
-            inst.fail(self.set_name, status)
-
-    def get(self) -> list:
-        """The variables' current values."""
-        inst = self._instance
-        args = (inst.component, self.vrs, self.size, self.values)
-        status = self._get(*args, self.size) if inst.fmi3 else self._get(*args)
-        if status > 1:
-            inst.fail(self.get_name, status)
-        return self.values[:]
 
 
 class FMUInstance:
@@ -194,12 +131,16 @@ class FMUInstance:
                 self.fail("fmi2Instantiate", None, "returned NULL (no instance: a wrong GUID?)")
         self.component = self.fmu.component
 
-    def initialize(self, start_time: float, starts, set_inputs: Callable[[], None]) -> None:
-        """Set parameter ``starts``, enter initialization at ``start_time``, set inputs, exit."""
+    def initialize(
+        self,
+        start_time: float,
+        set_starts: Callable[[], None],
+        set_inputs: Callable[[], None],
+    ) -> None:
+        """Set the start values, enter initialization at ``start_time`` (s), set inputs, exit."""
         if not self.fmi3:
             self.call("setupExperiment", None, start_time, time=start_time)
-        for var, value in starts:
-            Channel(self, [var]).set([value])
+        set_starts()
         if self.fmi3:
             self.call("enterInitializationMode", None, start_time, time=start_time)
         else:

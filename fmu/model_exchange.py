@@ -7,12 +7,15 @@ event when the FMU asks for one, when a time event falls due (the substep is
 shortened to end on it), or when an event indicator changed sign during the
 substep. State events are handled at the end of the substep in which they
 occurred, not located within it: the error is of the order of the substep.
+An FMU that asks to terminate the simulation ends the run normally
+(:class:`blocks.errors.StopRequested`), as a co-simulation FMU does.
 """
 
 from __future__ import annotations
 
 import ctypes
 
+from blocks.errors import StopRequested
 from fmu.instance import FMUInstance
 
 
@@ -45,7 +48,7 @@ class ModelExchangeStepper:
             else:
                 needed, terminate, _, _, defined, when = inst.call("newDiscreteStates", time=t)
             if terminate:
-                inst.fail("newDiscreteStates", None, f"asked to terminate at t = {t:g} s", time=t)
+                raise _stop(inst, t, "the event update set terminateSimulation")
             if defined:
                 self.next_event = when
             if not needed:
@@ -77,7 +80,7 @@ class ModelExchangeStepper:
             inst = self.inst
             enter, terminate = inst.call("completedIntegratorStep", True, time=t)
             if terminate:
-                inst.fail("completedIntegratorStep", None, f"asked to terminate at t = {t:g} s")
+                raise _stop(inst, t, "completedIntegratorStep set terminateSimulation")
             crossed = False
             if self.nz:
                 inst.call("getEventIndicators", self.z, self.nz, time=t)
@@ -106,3 +109,10 @@ class ModelExchangeStepper:
             self.x[:] = x
             self.inst.call("setContinuousStates", self.x, self.nx, time=t)
         return t
+
+
+def _stop(inst: FMUInstance, t: float, how: str) -> StopRequested:
+    said = f"; the FMU logged: {inst.log[-1]}" if inst.log else ""
+    return StopRequested(
+        f"FMU {inst.label} asked to end the simulation at t = {t:g} s ({how}){said}"
+    )

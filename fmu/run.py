@@ -1,178 +1,216 @@
-"""The part of an FMU block's run that lives outside the engine: the instance and its folder.
+"""An FMU's run inside this process: its unpacked folder, its instance, and the hot path.
 
-:class:`FMURun` follows the engine's communication-step counter ``n``: at
-``n = 0`` it (re-)instantiates and initializes the FMU, then it advances one
-step per update. A request for a step it is not at is an error (an FMU's
+:class:`FMURun` follows the engine's communication-step counter ``n`` (the
+block's whole engine state). Nothing happens when it is made. At the first
+call of a run (``n = 0``) it unpacks the FMU, loads its binary (which runs the
+FMU's code), instantiates and initializes it, and prepares the two closures
+that the block's ``output`` and ``update`` call, :attr:`FMURun.output` and
+:attr:`FMURun.update`: set the inputs, read the outputs; set the inputs if they
+changed, ``DoStep``. A request for a step it is not at is an error (an FMU's
 state cannot be rewound).
+
+After a failure, or after the FMU asked to end the simulation, the run answers
+every later call for that step with the same error (the FMU is not called
+again) until a run starts again at ``n = 0``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from ctypes import byref, c_bool, c_double
-from pathlib import Path
+from collections.abc import Callable, Sequence
 
-from blocks.errors import SimulationError
-from fmu.archive import remove_folder
-from fmu.description import REAL_TYPES, MappedPort
-from fmu.instance import Channel, FMUInstance
+from blocks.errors import SimulationError, StopRequested
+from fmu.archive import extract_safely, remove_folder
+from fmu.channels import Channel
+from fmu.cosim import do_step_function
+from fmu.instance import FMUInstance
 from fmu.model_exchange import ModelExchangeStepper
+from fmu.spec import FMUSpec
+from fmu.transfer import make_read, make_send
+
+Kernel = Callable[[float, tuple, Sequence], tuple]
 
 
 class FMURun:
-    """An FMU's instance over one run, its unpacked folder, and the channels of its ports."""
+    """One fmu block's FMU, run in this process; ``output``/``update`` are swapped per phase."""
 
-    def __init__(
-        self,
-        label: str,
-        md,
-        kind: str,
-        folder: Path,
-        inputs: Sequence[MappedPort],
-        outputs: Sequence[MappedPort],
-    ) -> None:
-        self.label = label
-        self.md = md
-        self.kind = kind
-        self.folder: Path | None = folder
-        self.in_vars = [v for m in inputs for v in m.variables]
-        self.out_vars = [v for m in outputs for v in m.variables]
-        self.all_real = all(v.type in REAL_TYPES for v in self.in_vars + self.out_vars) and (
-            len(self.out_vars) > 0
-        )
-        self.out_bounds: list[tuple[int, int]] = []
-        lo = 0
-        for m in outputs:
-            self.out_bounds.append((lo, lo + m.port.width))
-            lo += m.port.width
-        self.starts: list = []
-        self.substeps = 1
-        self.n = 0
-        self.started = False
-        self.stepper: ModelExchangeStepper | None = None
-        #: Co-simulation with Real ports only: the raw ctypes handles of the hot path.
-        self.fast: tuple | None = None
-        self.last_inputs = None
-        self._flags = (c_bool(), c_bool(), c_bool(), c_double())
+    def __init__(self, spec: FMUSpec) -> None:
+        self.spec = spec
+        self.label = spec.label
+        self.folder = None
         self.inst: FMUInstance | None = None
-        try:
-            self.inst = FMUInstance(label, md, str(folder), kind)
-        except BaseException:
-            self.close()
-            raise
+        #: Communication steps the FMU has taken in this run.
+        self.n = 0
+        self.closed = False
+        #: The outputs of the last ``output`` call (answered again after a stop request).
+        self.last: tuple | None = None
+        self.output: Kernel = self._resync_output
+        self.update: Kernel = self._resync_update
+
+    # -- life ---------------------------------------------------------------------------------
+
+    def prepare(self) -> None:
+        """Unpack the FMU and load its binary (this runs the FMU's code); done once."""
+        if self.closed:
+            raise SimulationError(f"FMU {self.label}: the block was closed (close() was called)")
+        if self.folder is None:
+            self.folder = extract_safely(self.spec.path)
+        if self.inst is None:
+            self.inst = FMUInstance(self.label, self.spec.md, str(self.folder), self.spec.kind)
+
+    def start(self, t: float, inputs: Sequence) -> None:
+        """Instantiate and initialize afresh at time ``t`` (s), the inputs at their values there."""
+        _single_member(self.label, inputs)
+        self.output, self.update = self._resync_output, self._resync_update
+        if self.inst is not None and self.inst.component is not None:
+            self.inst.free()  # a second run: a fresh instance, as in the first
+            self.inst = None
+        self.prepare()
+        inst = self.inst
+        inst.instantiate()
+        spec = self.spec
+        send = make_send(inst, spec.inputs)
+        flat = [x for u in inputs for x in u]
+        inst.initialize(t, lambda: _set_starts(inst, spec), lambda: send(flat))
+        if inst.cs:
+            step = do_step_function(inst, spec.dt)
+        else:
+            stepper = ModelExchangeStepper(inst, spec.substeps)
+            stepper.start(t)
+
+            def step(t: float, advance=stepper.advance, h=spec.dt) -> None:
+                advance(t, h)
+
+        self.n = 0
+        self._kernels(send, make_read(inst, spec.outputs), step)
+
+    def _kernels(self, send, read, step) -> None:
+        """Install the hot-path closures for a started instance."""
+        run = self
+        ports = len(self.spec.inputs)
+        has_inputs = ports > 0
+        flatten = _first if ports == 1 else _flatten
+        sent = [None]  # the inputs last written
+
+        def output(t: float, state: tuple, inputs: Sequence) -> tuple:
+            if state[0] != run.n:
+                return run._resync_output(t, state, inputs)
+            try:
+                if has_inputs:
+                    flat = flatten(inputs)
+                    send(flat)
+                    sent[0] = flat
+                values = read()
+            except Exception as exc:
+                run._answer_with(exc, exc)
+                raise
+            run.last = values
+            return values
+
+        def update(t: float, state: tuple, inputs: Sequence) -> tuple:
+            if state[0] != run.n:
+                return run._resync_update(t, state, inputs)
+            try:
+                if has_inputs:
+                    flat = flatten(inputs)
+                    if flat != sent[0]:  # a non-feedthrough input changed since output()
+                        send(flat)
+                        sent[0] = flat
+                step(t)
+            except Exception as exc:  # a failure, or the FMU's request to end (StopRequested)
+                run._answer_with(None, exc)
+                raise
+            run.n += 1
+            return (run.n,)
+
+        self.output, self.update = output, update
 
     # -- following the engine -----------------------------------------------------------------
 
-    def follow(self, t: float, n: int, inputs: Sequence) -> None:
-        """Make sure the FMU is at communication step ``n``: start it at n = 0, else refuse."""
-        if n == 0 and (self.n != 0 or not self.started):
-            self.restart(t, inputs)
-        elif n != self.n or not self.started:
+    def _resync_output(self, t: float, state: tuple, inputs: Sequence) -> tuple:
+        self._resync(t, state[0], inputs)
+        return self.output(t, state, inputs)
+
+    def _resync_update(self, t: float, state: tuple, inputs: Sequence) -> tuple:
+        self._resync(t, state[0], inputs)
+        return self.update(t, state, inputs)
+
+    def _resync(self, t: float, n: int, inputs: Sequence) -> None:
+        """Start the FMU at n = 0; refuse any other step than the one it is at."""
+        if n == 0:
+            self.start(t, inputs)
+        else:
             raise SimulationError(
                 f"FMU {self.label}: the engine asked for communication step {n} (t = {t:g} s) "
                 f"but the FMU is at step {self.n}; an FMU block runs forwards only and cannot "
                 "be re-run from an old state (run again from t = 0)"
             )
 
-    def restart(self, t: float, inputs: Sequence) -> None:
-        """Instantiate and initialize afresh at time ``t`` with the inputs at their values there."""
-        if self.inst is None:
-            raise SimulationError(f"FMU {self.label}: the block was closed (close() was called)")
-        if self.started or self.inst.component is not None:
-            self.inst.free()
-            self.inst = None
-            self.inst = FMUInstance(self.label, self.md, str(self.folder), self.kind)
-        self.started = False
-        self.fast = None
-        self.last_inputs = None
-        inst = self.inst
-        inst.instantiate()
-        self.in_channels = _channels(inst, self.in_vars)
-        self.out_channels = _channels(inst, self.out_vars)
-        self.real_in = self.in_channels[0][1] if self.in_channels else None
-        self.real_out = self.out_channels[0][1] if self.out_channels else None
-        flat = [x for u in inputs for x in u]
-        inst.initialize(t, self.starts, lambda: self.set_inputs_flat(flat))
-        self.n = 0
-        if inst.cs:
-            self._do_step = inst.function(f"{inst.prefix}DoStep")
-            self.stepper = None
-            if self.all_real and len(self.in_channels) <= 1:
-                self.fast = _fast_handles(inst, self.real_in, self.real_out, self._do_step)
-        else:
-            self.stepper = ModelExchangeStepper(inst, self.substeps)
-            self.stepper.start(t)
-        self.started = True
+    def _answer_with(self, output_error: Exception | None, update_error: Exception) -> None:
+        """After a failure (or a stop request) at this step: never call the FMU again for it.
 
-    # -- values -------------------------------------------------------------------------------
+        ``output`` answers with ``output_error`` again, or (when the failure came
+        from ``update``) with the outputs it gave; ``update`` with ``update_error``;
+        a run that starts again at n = 0 starts the FMU afresh. Only the messages
+        are kept (not the errors, whose tracebacks would keep the diagram alive).
+        """
+        run, n, last = self, self.n, self.last
+        again_output = _again(output_error) if output_error is not None else None
+        again_update = _again(update_error)
 
-    def set_inputs(self, inputs: Sequence) -> None:
-        """Write the input ports' values into the FMU."""
-        if self.in_channels:
-            self.set_inputs_flat([x for u in inputs for x in u])
+        def output(t: float, state: tuple, inputs: Sequence) -> tuple:
+            if state[0] == n and again_output is not None:
+                raise again_output()
+            if state[0] == n and last is not None:
+                return last
+            return run._resync_output(t, state, inputs)
 
-    def set_inputs_flat(self, flat: list) -> None:
-        """Write the inputs' components, flattened in port order."""
-        for positions, channel in self.in_channels:
-            channel.set(flat if len(self.in_channels) == 1 else [flat[i] for i in positions])
+        def update(t: float, state: tuple, inputs: Sequence) -> tuple:
+            if state[0] != n:
+                return run._resync_update(t, state, inputs)
+            raise again_update()
 
-    def read_outputs(self) -> list[float]:
-        """The output ports' components, flattened in port order, as floats."""
-        values = [0.0] * len(self.out_vars)
-        for positions, channel in self.out_channels:
-            for i, v in zip(positions, channel.get(), strict=True):
-                values[i] = float(v)
-        return values
-
-    def step(self, t: float, h: float) -> None:
-        """Advance the FMU from ``t`` by one communication step ``h`` (s)."""
-        inst = self.inst
-        if self.stepper is not None:
-            self.stepper.advance(t, h)
-        elif inst.fmi3:
-            event, terminate, early, last = self._flags
-            status = self._do_step(
-                inst.component,
-                t,
-                h,
-                True,
-                byref(event),
-                byref(terminate),
-                byref(early),
-                byref(last),
-            )
-            if status > 1:
-                inst.fail("fmi3DoStep", status, time=t)
-            if terminate.value:
-                inst.fail("fmi3DoStep", status, f"asked to terminate at t = {t:g} s", time=t)
-        else:
-            status = self._do_step(inst.component, t, h, 1)
-            if status > 1:
-                inst.fail("fmi2DoStep", status, time=t)
-        self.n += 1
+        self.output, self.update = output, update
 
     def close(self) -> None:
         """Free the instance and remove the unpacked folder; safe to call twice."""
+        self.closed = True
         inst, self.inst = self.inst, None
         if inst is not None:
             inst.free()
         folder, self.folder = self.folder, None
         remove_folder(folder)
-        self.started = False
+        self.output, self.update = self._resync_output, self._resync_update
 
 
-def _channels(inst: FMUInstance, variables) -> list[tuple[list[int], Channel]]:
-    groups: dict[str, list[int]] = {}
-    for i, v in enumerate(variables):
-        groups.setdefault(v.type, []).append(i)
-    return [(pos, Channel(inst, [variables[i] for i in pos])) for pos in groups.values()]
+def _again(error: Exception) -> Callable[[], Exception]:
+    """A maker of the same error for a later call at the same step (no traceback kept)."""
+    if isinstance(error, StopRequested):
+        reason = error.reason
+        return lambda: StopRequested(reason)
+    message = f"{type(error).__name__}: {error}"
+    return lambda: SimulationError(f"{message} (an earlier call at this step failed so)")
 
 
-def _fast_handles(inst: FMUInstance, real_in: Channel | None, real_out: Channel, do_step):
-    """The raw handles: component, setReal, its vrs, values, count, getReal, ..., doStep."""
-    if real_in is None:
-        in_part = (None, None, None, 0)
-    else:
-        in_part = (inst.function(real_in.set_name), real_in.vrs, real_in.values, real_in.size)
-    out_part = (inst.function(real_out.get_name), real_out.vrs, real_out.values, real_out.size)
-    return (inst.component, *in_part, *out_part, do_step)
+def _first(inputs: Sequence) -> Sequence:
+    return inputs[0]
+
+
+def _flatten(inputs: Sequence) -> list:
+    return [x for u in inputs for x in u]
+
+
+def _set_starts(inst: FMUInstance, spec: FMUSpec) -> None:
+    for var, value in spec.starts:
+        values = value if isinstance(value, list) else [value]
+        Channel(inst, [var], [len(values)]).set(values)
+
+
+def _single_member(label: str, inputs: Sequence) -> None:
+    """Refuse a members run: the FMU is one instance, its inputs must be plain numbers."""
+    for u in inputs:
+        for x in u:
+            if not isinstance(x, (int, float)):
+                raise SimulationError(
+                    f"FMU {label}: an fmu block runs a single member; its input is "
+                    f"{type(x).__name__} (a members run gives one value per member)"
+                )

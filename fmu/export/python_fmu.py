@@ -2,7 +2,7 @@
 
 The FMU embeds a generated Python script that rebuilds the block from its type
 name and its parameters (``Block.parameters()``, which must be JSON values)
-and runs its kernels. The FMU's binary is pythonfmu's: it starts or joins a
+and runs its ``output`` and ``update``. The FMU's binary is pythonfmu's: it starts or joins a
 Python interpreter, which must have ``blocks`` (and the block's own packages)
 installed. Native hosts without that Python (most tools, libcosim, ecos) fail
 to load it or crash: for those, export natively (:func:`fmu.export.export_fmu`).
@@ -31,7 +31,6 @@ import json
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Real
 
-from blocks.engine.backend import SCALAR
 from blocks.library.registry import block_class
 
 TYPE_NAME = {type_name!r}
@@ -46,7 +45,7 @@ class {class_name}(Fmi2Slave):
         super().__init__(**kwargs)
         self.description = DESCRIPTION
         self.block = block_class(TYPE_NAME)(**PARAMETERS)
-        self._output, self._update = self.block.kernels(SCALAR)
+        self._output, self._update = self.block.output, self.block.update
         self.period = self.block.sample_time.period if self.block.sample_time else None
         self.state = tuple(self.block.initial_state())
         self.inputs = [[0.0] * p.width for p in self.block.input_ports]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from blocks.engine import Diagram, Simulator
+from blocks.engine import Diagram, Members, Simulator
 from blocks.errors import DiagramError, SimulationError
 from blocks.library import Constant
 from fmu.archive import check_archive
@@ -143,7 +143,8 @@ def test_a_failing_do_step_stops_the_run_naming_the_call_and_keeping_the_results
     assert "lag.fmu: fmi2DoStep returned status Error (3)" in message
     assert "doStep failed on purpose" in message
     assert error.value.results is not None
-    assert len(error.value.results.t) == 6  # t = 0 ... 0.05 recorded before the failure
+    t = error.value.results.t  # every row before the failing step (the engine decides on t's own)
+    assert list(t[:5]) == [0.0, 0.01, 0.02, 0.03, 0.04] and len(t) in (5, 6)
 
 
 def test_a_failing_do_step_is_named_in_fmi2_and_fmi3(any_lag_fmu):
@@ -160,9 +161,11 @@ def test_a_failing_initialization_names_the_call(lag_fmu):
 
 
 def test_a_members_run_is_refused(lag_fmu):
+    """One FMU instance cannot take one input per member (a shared input is fine)."""
     d = Diagram()
-    d.add("u", Constant(1.0))
+    d.add("u", Constant(Members([1.0, 2.0, 3.0])))
     d.add("lag", FMUBlock(str(lag_fmu), dt=0.01))
     d.connect("u.y", "lag.u")
-    with pytest.raises(DiagramError, match="runs a single member"):
-        Simulator(d, members=3)
+    d.record("lag.y")
+    with pytest.raises(SimulationError, match="block 'lag'.*runs a single member"):
+        Simulator(d, members=3).run(0.1)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -132,7 +133,13 @@ def test_nothing_is_left_in_the_temporary_folder(lag_fmu, tmp_path, monkeypatch)
     private.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(private))
     block = FMUBlock(str(lag_fmu), dt=DT)
-    assert [p.name[:11] for p in private.iterdir()] == ["blocks-fmu-"]
+    assert list(private.iterdir()) == []  # making the block unpacks nothing
+    block.prepare()
+    assert (
+        [p.name for p in private.iterdir()]
+        == [p.name for p in private.glob(f"blocks-fmu-{os.getpid()}-*")]
+        != []
+    )
     Simulator(lag_diagram(lag_fmu)).run(0.1)
     block.close()
     gc.collect()
