@@ -189,10 +189,25 @@ def _blocks(diagram, names: list[str], out: Path | None):
     return document, "\n\n".join(r.table() for r in reports), figures
 
 
+def _check_time(at: float, diagram, base_step: float | None) -> None:
+    """Refuse (usage error) a time of the run past the tick cap of the YAML front end."""
+    from blocks.diagram_file.limits import MAX_TICKS, tick_count
+    from blocks.engine.backend import SCALAR
+    from blocks.engine.schedule import compile_plan
+
+    step = compile_plan(diagram, SCALAR, base_step).base_step
+    ticks = tick_count(at, step)
+    if not ticks <= MAX_TICKS:
+        raise _Usage(
+            f"--at {at:g}: more than {MAX_TICKS:.0e} base steps of {step:g} s, the cap of a run"
+        )
+
+
 def _closed_loop(diagram, base_step, args, out: Path | None):
     from blocks.analysis import linearize_loop
     from blocks.analysis.linearize import run_state_at
 
+    _check_time(args.at, diagram, base_step)
     sim, start = run_state_at(diagram, at=args.at, base_step=base_step)
     from blocks.analysis.analysis_point import resolve_signal
 

@@ -17,10 +17,12 @@ from pathlib import Path
 from typing import Any
 
 from blocks.diagram_file.build_blocks import build_blocks
+from blocks.diagram_file.limits import MAX_BLOCKS
 from blocks.diagram_file.locate import Mark, read_source
 from blocks.diagram_file.parameters import apply_overrides, evaluate_parameters
 from blocks.diagram_file.plots import plotted_signals, resolve_plots
 from blocks.diagram_file.problems import DiagramFileError, Problems
+from blocks.diagram_file.run_size import check_run_size
 from blocks.diagram_file.schema import schema_errors
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.diagram_file.wiring import (
@@ -144,6 +146,8 @@ def load_text(
         raise DiagramFileError([exc]) from exc
     problems = Problems(source)
     problems.extend(errors)
+    _check_block_count(source, problems)
+    problems.raise_if_any()
     problems.extend(schema_errors(source))
     problems.raise_if_any()
     data: dict[str, Any] = source.data
@@ -174,6 +178,24 @@ def load_text(
         base_step = check_schedule(diagram, base_step, problems, blocks) or base_step
 
     widths = {s: _width(diagram, s) for s in recorded}
+    warnings = [
+        f"{source.key_at(('parameters', name))}: warning: parameter {name!r} is never used"
+        for name in parameters
+        if name not in reader.used
+    ]
+    run_duration = duration if duration is not None else file_duration
+    if not problems and run_duration is not None and base_step:
+        where = Mark("--duration", 0, 0) if duration is not None else source.at(("duration",))
+        warning = check_run_size(
+            run_duration,
+            base_step,
+            where,
+            problems,
+            components=sum(widths.values()),
+            record_period=period,
+            members=_members(diagram),
+        )
+        warnings += [warning] if warning else []
     resolved = resolve_plots(plots, widths, reader, problems)
     problems.raise_if_any()
     return DiagramFile(
@@ -188,12 +210,28 @@ def load_text(
         imported=list(reader.imported),
         unresolved=[f"{source.at(path)}: {ref}" for ref, path in reader.unresolved],
         overrides=overrides,
-        warnings=[
-            f"{source.key_at(('parameters', name))}: warning: parameter {name!r} is never used"
-            for name in parameters
-            if name not in reader.used
-        ],
+        warnings=warnings,
     )
+
+
+def _check_block_count(source: Any, problems: Problems) -> None:
+    """Refuse a file with more blocks than :data:`MAX_BLOCKS` before any is read."""
+    data = source.data
+    blocks = data.get("blocks") if isinstance(data, dict) else None
+    if isinstance(blocks, dict) and len(blocks) > MAX_BLOCKS:
+        problems.add(
+            f"the file has {len(blocks)} blocks, more than the cap of {MAX_BLOCKS}",
+            ("blocks",),
+            key=True,
+        )
+
+
+def _members(diagram: Diagram) -> int:
+    """How many members the run has (1 without members; the engine reports a disagreement)."""
+    try:
+        return diagram.members() or 1
+    except DiagramError:
+        return 1
 
 
 def _record_section(

@@ -14,6 +14,7 @@ from typing import Any
 
 import yaml
 
+from blocks.diagram_file.limits import MAX_DEPTH, MAX_NODES
 from blocks.errors import DiagramError
 
 Path = tuple[Any, ...]
@@ -23,8 +24,11 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 _MERGE = "tag:yaml.org,2002:merge"
 
-#: Most YAML nodes a diagram file may expand to (aliases can multiply them).
-MAX_NODES = 200_000
+__all__ = ["MAX_DEPTH", "MAX_NODES", "Mark", "Source", "TooLarge", "read_source"]
+
+
+class TooLarge(DiagramError):
+    """YAML text over a cap of :mod:`blocks.diagram_file.limits` (nodes, nesting)."""
 
 
 @dataclass(frozen=True)
@@ -80,13 +84,21 @@ class Source:
 
 
 def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
-    """The located values of ``text``, and the errors found (duplicate keys)."""
+    """The located values of ``text``, and the errors found (duplicate keys).
+
+    DiagramError for YAML syntax; :class:`TooLarge` past the node or nesting cap.
+    """
     try:
         loader = _LOADER(text)
         try:
             root = loader.get_single_node()
         finally:
             loader.dispose()
+    except RecursionError as exc:  # the pure-Python composer recurses along the nesting
+        raise TooLarge(
+            f"YAML nested too deeply (a diagram file nests at most {MAX_DEPTH} levels)",
+            location=f"{file}:1:1",
+        ) from exc
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = Mark(file, mark.line + 1, mark.column + 1) if mark else Mark(file, 1, 1)
@@ -101,7 +113,7 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
     errors: list[DiagramError] = []
     if root is None:
         return source, errors
-    walker = _Walker(source, loader, errors)
+    walker = _Walker(source, loader, errors, node_cap(text))
     source.data = walker.value(root, ())
     return source, errors
 
@@ -123,24 +135,45 @@ def _component_hint(text: str, line: int | None) -> str:
     return f'; write a component in quotes, "{found.group(1)}"'
 
 
+def node_cap(text: str) -> int:
+    """Most nodes ``text`` may expand to: :data:`MAX_NODES` plus one per character.
+
+    A written node takes at least a character or two, so an honest file stays
+    under its cap whatever its size; only aliases expand a text past it, and
+    then the work stays proportional to the text.
+    """
+    return MAX_NODES + len(text)
+
+
 class _Walker:
-    def __init__(self, source: Source, loader: Any, errors: list[DiagramError]):
+    def __init__(self, source: Source, loader: Any, errors: list[DiagramError], cap: int):
         self.source = source
         self.loader = loader
         self.errors = errors
         self.count = 0
+        self.cap = cap
 
     def mark(self, node: yaml.Node) -> Mark:
         m = node.start_mark
         return Mark(self.source.file, m.line + 1, m.column + 1)
 
-    def value(self, node: yaml.Node, path: Path) -> Any:
+    def visit(self, node: yaml.Node, depth: int) -> None:
+        """Count one more node reached at ``depth``; TooLarge past the caps."""
         self.count += 1
-        if self.count > MAX_NODES:
-            raise DiagramError(
-                f"the file expands to more than {MAX_NODES} YAML nodes (aliases?)",
+        if self.count > self.cap:
+            raise TooLarge(
+                f"the YAML expands to more than {self.cap} nodes (aliases?), the cap "
+                f"({MAX_NODES} and one per character)",
                 location=str(self.mark(node)),
             )
+        if depth > MAX_DEPTH:
+            raise TooLarge(
+                f"the YAML nests lists and mappings more than {MAX_DEPTH} levels deep, the cap",
+                location=str(self.mark(node)),
+            )
+
+    def value(self, node: yaml.Node, path: Path) -> Any:
+        self.visit(node, len(path))
         self.source.values[path] = self.mark(node)
         if isinstance(node, yaml.MappingNode):
             return self.mapping(node, path)
@@ -203,8 +236,13 @@ class _Walker:
             result[key] = self.value(value_node, (*path, key))
         return result
 
-    def merge_sources(self, node: yaml.Node) -> list[tuple[yaml.Node, yaml.Node]]:
-        """The key/value pairs a merge key (``<<: *defaults`` or a list of them) brings in."""
+    def merge_sources(self, node: yaml.Node, depth: int = 1) -> list[tuple[yaml.Node, yaml.Node]]:
+        """The key/value pairs a merge key (``<<: *defaults`` or a list of them) brings in.
+
+        Merges of merges count as nesting, and every pair brought in as a node,
+        so that chains of merges stay within the caps.
+        """
+        self.visit(node, depth)
         sources = node.value if isinstance(node, yaml.SequenceNode) else [node]
         pairs: list[tuple[yaml.Node, yaml.Node]] = []
         for source in sources:
@@ -215,8 +253,9 @@ class _Walker:
                 )
             for key_node, value_node in source.value:
                 if key_node.tag == _MERGE:
-                    pairs.extend(self.merge_sources(value_node))
+                    pairs.extend(self.merge_sources(value_node, depth + 1))
                 else:
+                    self.visit(key_node, depth)
                     pairs.append((key_node, value_node))
         return pairs
 

@@ -9,14 +9,23 @@ Each literal is a mapping with one of the keys below and an optional ``dt``
     {ss: {A: [[0, 1], [-2, -3]], B: [[0], [1]], C: [[1, 0]], D: [[0]]}}
     {zpk: {zeros: [], poles: [-1, -2], gain: 2}}
     {tf: {num: [1, -0.5], den: [1, -0.9]}, dt: 0.01}
+
+The order of a literal (degree of a transfer function, states of a state
+space, poles and zeros) is capped at :data:`~blocks.diagram_file.limits.MAX_LTI_ORDER`:
+an expression such as ``(s + 1)**100000`` is refused before python-control
+computes it (each operation on ``s`` is weighed first), and whatever
+python-control raises for a literal becomes a ParameterError at its line.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from blocks.diagram_file.limits import MAX_LTI_ORDER
 from blocks.errors import ParameterError
+from blocks.expressions import ExpressionError, Guard
 
 FORMS = ("tf", "ss", "zpk")
 _FIELDS = {
@@ -37,14 +46,47 @@ def is_lti_literal(value: Any) -> bool:
 def build_system(
     value: Mapping[str, Any],
     number: Callable[[Any, tuple], Any],
-    expression: Callable[[str, dict[str, Any], tuple], Any],
+    expression: Callable[[str, dict[str, Any], tuple, Guard], Any],
 ) -> Any:
     """The python-control system of an LTI literal.
 
     ``number(raw, path)`` turns a YAML value (numbers, expressions, lists) into
-    numbers; ``expression(text, extra_names, path)`` evaluates an expression
-    with extra names (``s`` or ``z``). Paths are relative to the literal.
+    numbers; ``expression(text, extra_names, path, guard)`` evaluates an
+    expression with extra names (``s`` or ``z``), calling ``guard`` before each
+    operation. Paths are relative to the literal.
     """
+    system = _build(value, number, expression)
+    order = order_of(system)
+    if order > MAX_LTI_ORDER:
+        raise ParameterError(f"the system has order {order}, past the cap of {MAX_LTI_ORDER}")
+    return system
+
+
+def _library_errors() -> tuple[type[BaseException], ...]:
+    """What python-control (and numpy under it) raise for systems it cannot build."""
+    import control
+    import numpy as np
+
+    return (
+        ValueError,
+        TypeError,
+        IndexError,
+        ArithmeticError,
+        RecursionError,
+        MemoryError,
+        NotImplementedError,
+        np.linalg.LinAlgError,
+        control.ControlArgument,
+        control.ControlDimension,
+        control.ControlMIMONotImplemented,
+    )
+
+
+def _build(
+    value: Mapping[str, Any],
+    number: Callable[[Any, tuple], Any],
+    expression: Callable[[str, dict[str, Any], tuple, Guard], Any],
+) -> Any:
     import control  # here, not at module level: a file without LTI blocks need not load it
 
     (form,) = (k for k in value if k in FORMS)
@@ -54,8 +96,10 @@ def build_system(
         var = "z" if dt else "s"
         unit = control.tf([1.0, 0.0], [1.0], dt)  # s, or z at period dt
         try:
-            system = expression(body, {var: unit}, (form,))
-        except (TypeError, ValueError, ArithmeticError, control.ControlArgument) as exc:
+            system = expression(body, {var: unit}, (form,), degree_guard)
+        except ExpressionError:
+            raise
+        except _library_errors() as exc:
             raise ParameterError(
                 f"tf: {body!r} is not a transfer function of {var}: {exc}"
             ) from exc
@@ -76,11 +120,58 @@ def build_system(
     if missing:
         raise ParameterError(f"{form}: missing field {missing[0]!r}")
     args = [number(body[f], (form, f)) for f in fields]
+    if form == "zpk":
+        for f, roots in zip(fields[:2], args[:2], strict=True):
+            if isinstance(roots, list) and len(roots) > MAX_LTI_ORDER:
+                raise ParameterError(
+                    f"zpk: {len(roots)} {f}, past the cap of {MAX_LTI_ORDER} (the order)"
+                )
     try:
         if form == "tf":
             return control.tf(*args, dt)
         if form == "ss":
             return control.ss(*args, dt)
         return control.zpk(*args, dt=dt)
-    except (ValueError, TypeError, IndexError, ArithmeticError, control.ControlArgument) as exc:
-        raise ParameterError(f"{form}: python-control refused the system: {exc}") from exc
+    except ParameterError:
+        raise
+    except _library_errors() as exc:
+        reason = str(exc) or type(exc).__name__
+        raise ParameterError(f"{form}: python-control refused the system: {reason}") from exc
+
+
+def degree(value: Any) -> int:
+    """The degree of a transfer function (highest of its numerators and denominators); 0 else."""
+    import control
+
+    if not isinstance(value, control.TransferFunction):
+        return 0
+    polys = [p for rows in (value.num, value.den) for row in rows for p in row]
+    return max((len(p) - 1 for p in polys), default=0)
+
+
+def order_of(system: Any) -> int:
+    """The order of a python-control system: its states, or its transfer function's degree."""
+    import control
+
+    if isinstance(system, control.StateSpace):
+        return int(system.nstates)
+    return degree(system)
+
+
+def degree_guard(op: str, left: Any, right: Any) -> None:
+    """Refuse an operation on transfer functions whose result would pass the order cap.
+
+    The degrees of a product, a quotient, a sum (over a common denominator)
+    add; a power multiplies the degree by its exponent.
+    """
+    if op == "**":
+        n = right if isinstance(right, (int, float)) else math.inf
+        exponent = abs(n) if math.isfinite(n) else math.inf
+        predicted = degree(left) * exponent if degree(left) else 0
+    else:
+        predicted = degree(left) + degree(right)
+    if predicted > MAX_LTI_ORDER:
+        shown = str(int(predicted)) if math.isfinite(predicted) else "infinite"
+        raise ExpressionError(
+            f"the transfer function would have degree {shown}, past the cap of {MAX_LTI_ORDER}"
+        )

@@ -6,21 +6,29 @@ import difflib
 from collections.abc import Mapping
 from typing import Any
 
-import yaml
-
-from blocks.diagram_file.locate import Mark, Source
+from blocks.diagram_file.locate import Mark, Source, TooLarge, read_source
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.engine.members import Members
+from blocks.errors import DiagramError
 from blocks.expressions import CONSTANTS, ExpressionError, parse_expression
 
 
-def override_value(text: str) -> Any:
-    """A ``--set`` value: read as YAML (``5``, ``[1, 2]``, ``k * 2``), text if it is not."""
+def override_value(text: str, where: str = "--set") -> Any:
+    """A ``--set`` value: read as YAML (``5``, ``[1, 2]``, ``k * 2``), text if it is not.
+
+    It is read as a diagram file is, with the same caps (nodes, nesting):
+    TooLarge past them.
+    """
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
+        source, errors = read_source(text, where)
+    except TooLarge:
+        raise
+    except DiagramError:
         return text
+    if errors:  # a duplicate key
+        raise errors[0]
+    return source.data
 
 
 def apply_overrides(source: Source, overrides: Mapping[str, str], problems: Problems) -> None:
@@ -29,8 +37,12 @@ def apply_overrides(source: Source, overrides: Mapping[str, str], problems: Prob
     parameters = data.get("parameters") or {}
     blocks = data.get("blocks") or {}
     for name, text in overrides.items():
-        mark = Mark(f"--set {name}={text}", 0, 0)
-        value = override_value(text)
+        mark = Mark(f"--set {name}={_short(text)}", 0, 0)
+        try:
+            value = override_value(text)
+        except DiagramError as exc:
+            problems.add(exc.message, mark)
+            continue
         if "." in name:
             block, _, param = name.partition(".")
             if block not in blocks:
@@ -67,6 +79,11 @@ def _relocate(source: Source, path: tuple, value: Any, mark: Mark) -> None:
             stack.extend(((*p, i), x) for i, x in enumerate(v))
         elif isinstance(v, dict):
             stack.extend(((*p, k), x) for k, x in v.items())
+
+
+def _short(text: str) -> str:
+    """An option's value as shown in a message: at most 60 characters."""
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _close(name: str, known: Mapping[str, Any]) -> str:

@@ -43,7 +43,7 @@ from blocks.diagram_file.code_reference import (
 from blocks.diagram_file.lti_literals import build_system, is_lti_literal
 from blocks.engine.members import Members
 from blocks.errors import DiagramError
-from blocks.expressions import ExpressionError, parse_expression
+from blocks.expressions import ExpressionError, Guard, parse_expression
 
 Path = tuple[Any, ...]
 
@@ -110,14 +110,16 @@ class Reader:
         value = self.expression(text, {}, path)
         return self.number(value, annotation, path) if isinstance(value, float) else value
 
-    def expression(self, text: str, extra: dict[str, Any], path: Path) -> Any:
+    def expression(
+        self, text: str, extra: dict[str, Any], path: Path, guard: Guard | None = None
+    ) -> Any:
         expression = None
         try:
             expression = parse_expression(text)
             self.used |= expression.names
             if expression.names & self.failed:
                 raise ValueProblem("", path)  # already reported where the parameter is defined
-            return expression.evaluate(self.env | extra)
+            return expression.evaluate(self.env | extra, guard)
         except ExpressionError as exc:
             message = exc.message
             variable = expression and ({"s", "z"} & expression.names) - set(self.env) - set(extra)
@@ -131,7 +133,7 @@ class Reader:
                 return build_system(
                     raw,
                     lambda v, p: self.read(v, ANY, (*path, *p)),
-                    lambda text, extra, p: self.expression(text, extra, (*path, *p)),
+                    lambda text, extra, p, guard: self.expression(text, extra, (*path, *p), guard),
                 )
             except DiagramError as exc:
                 raise ValueProblem(exc.message, path) from exc

@@ -11,6 +11,7 @@ the base step.
 from __future__ import annotations
 
 import difflib
+import math
 from typing import Any
 
 from blocks.diagram_file.locate import Mark
@@ -132,6 +133,8 @@ def check_schedule(
     diagram: Diagram, base_step: float | None, problems: Problems, blocks: dict[str, Any]
 ) -> float | None:
     """Compile the schedule; report loops and sample-time faults. Returns the base step."""
+    if not _sample_times_finite(diagram, problems, blocks):
+        return None
     try:
         plan = compile_plan(diagram, SCALAR, base_step)
     except AlgebraicLoopError as exc:
@@ -152,7 +155,29 @@ def check_schedule(
         path = ("blocks", exc.block) if exc.block in blocks else ()
         problems.add(exc.message, path, key=True, block=exc.block, port=exc.port)
         return None
+    except (ArithmeticError, ValueError) as exc:  # sample times the arithmetic cannot take
+        problems.add(f"the sample times cannot be scheduled: {exc}", ("base_step",), key=True)
+        return None
     return plan.base_step
+
+
+def _sample_times_finite(diagram: Diagram, problems: Problems, blocks: dict[str, Any]) -> bool:
+    """Whether every block's sample period and offset is finite; reports those that are not."""
+    ok = True
+    for name, block in diagram.blocks.items():
+        sample = block.sample_time
+        if sample is None or (math.isfinite(sample.period) and math.isfinite(sample.offset)):
+            continue
+        ok = False
+        given = name in blocks and "dt" in blocks[name]
+        path = ("blocks", name, "dt") if given else ("blocks", name)
+        problems.add(
+            f"block {name!r}: the sample period must be finite, got {sample.period!r} s",
+            path,
+            key=not given,
+            block=name,
+        )
+    return ok
 
 
 def _report_loop(exc: AlgebraicLoopError, problems: Problems) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import difflib
 import operator
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -90,11 +90,17 @@ def _reduce(fn: Any, args: tuple) -> Any:
     return result
 
 
-def evaluate(node: Node, env: Mapping[str, Any], text: str) -> Any:
+#: Called before each binary operation with the operator and both operands: raises
+#: ExpressionError to refuse an operation too costly for its operands (a huge power of a
+#: transfer function), before it is computed.
+Guard = Callable[[str, Any, Any], None]
+
+
+def evaluate(node: Node, env: Mapping[str, Any], text: str, guard: Guard | None = None) -> Any:
     """The value of ``node`` with names from ``env``; ExpressionError for any failure."""
     try:
         with np.errstate(all="raise"):
-            return _Evaluator(env, text).value(node)
+            return _Evaluator(env, text, guard).value(node)
     except ExpressionError:
         raise
     except (ArithmeticError, ValueError, TypeError, FloatingPointError) as exc:
@@ -117,9 +123,10 @@ _NOT_VALUES = (
 
 
 class _Evaluator:
-    def __init__(self, env: Mapping[str, Any], text: str) -> None:
+    def __init__(self, env: Mapping[str, Any], text: str, guard: Guard | None = None) -> None:
         self.env = env
         self.text = text
+        self.guard = guard
 
     def value(self, node: Node) -> Any:
         if isinstance(node, Num):
@@ -129,7 +136,10 @@ class _Evaluator:
         if isinstance(node, Neg):
             return -self.value(node.operand)
         if isinstance(node, Bin):
-            return BINARY[node.op](self.value(node.left), self.value(node.right))
+            left, right = self.value(node.left), self.value(node.right)
+            if self.guard is not None:
+                self.guard(node.op, left, right)
+            return BINARY[node.op](left, right)
         if isinstance(node, Call):
             args = [self.value(a) for a in node.args]
             if any(isinstance(a, np.ndarray) for a in args):

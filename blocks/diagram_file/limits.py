@@ -1,0 +1,55 @@
+"""The caps of the YAML front end: how big a diagram file, a run, a system may be.
+
+A short text can ask for a huge amount of work (aliases that multiply nodes,
+a duration of 1e308 s, a transfer function of degree 10^6). Each cap here is
+far beyond any real diagram and is named in the message that refuses a file
+over it, so that a small input never costs hours or the machine's memory.
+"""
+
+from __future__ import annotations
+
+import os
+
+#: Most YAML nodes a diagram file (or a ``--set`` value) may expand to beyond one per
+#: character of its text (aliases multiply nodes; see ``locate.node_cap``).
+MAX_NODES = 200_000
+#: Deepest nesting of lists and mappings in a diagram file (no value needs more than a few).
+MAX_DEPTH = 50
+#: Most blocks in one diagram file.
+MAX_BLOCKS = 100_000
+#: Most base ticks of a run (10^15: years of computing at any speed).
+MAX_TICKS = 10**15
+#: Highest order of an LTI literal (degree of a transfer function, states of a state space).
+MAX_LTI_ORDER = 200
+#: Bytes of a recorded value (float64).
+BYTES_PER_VALUE = 8
+
+
+def tick_count(duration: float, base_step: float) -> float:
+    """About how many base ticks a run of ``duration`` s takes (a float: it may be huge)."""
+    return duration / base_step + 1
+
+
+def total_memory() -> int | None:
+    """The machine's physical memory in bytes, or None where the system does not say."""
+    try:
+        pages, page_size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+    if pages <= 0 or page_size <= 0:
+        return None
+    return pages * page_size
+
+
+def recorded_bytes(rows: float, components: int, members: int = 1) -> float:
+    """The memory the recorded rows take: rows × (components + the time) × 8 bytes × members."""
+    return rows * (components + 1) * BYTES_PER_VALUE * max(members, 1)
+
+
+def size_text(n_bytes: float) -> str:
+    """``n_bytes`` as a short text in powers of 1024: ``3.2 GiB``."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n_bytes < 1024 or unit == "PiB":
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1024
+    return f"{n_bytes:.3g} PiB"  # pragma: no cover

@@ -1,0 +1,170 @@
+"""Small inputs that asked for huge work or ended in a traceback: each is one located line.
+
+Deep nesting, non-finite sample times, durations past the tick cap, runs whose
+records outgrow the memory, transfer functions of huge degree, ``--set`` alias
+bombs, too many blocks, ``analyze --at 1e308``.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from blocks.cli.main import main
+from blocks.diagram_file import DiagramFileError, load_text
+from blocks.diagram_file.limits import MAX_LTI_ORDER, MAX_TICKS
+
+BASE = """\
+base_step: 0.01
+duration: 1
+blocks:
+  c: {type: constant, value: 1}
+  g: {type: gain}
+connections: [c.y -> g.u]
+record: [g.y]
+"""
+
+#: 7 levels of 9 aliases each: 9**7 (4.8 million) numbers from under 300 characters.
+BOMB = "[&a [1, 2, 3, 4, 5, 6, 7, 8, 9], " + ", ".join(
+    f"&{name} [{', '.join([f'*{prev}'] * 9)}]" for prev, name in zip("abcde", "bcdef", strict=True)
+)
+BOMB += ", [" + ", ".join(["*f"] * 9) + "]]"
+ONES = ", ".join(["1"] * 300)
+POLES = ", ".join(["-1"] * 300)
+
+
+def one_error(text: str, **kwargs) -> str:
+    """The single located message loading ``text`` gives."""
+    with pytest.raises(DiagramFileError) as caught:
+        load_text(text, "d.yaml", **kwargs)
+    lines = str(caught.value).splitlines()
+    assert len(lines) == 1, lines
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        "[" * 5000 + "]" * 5000,  # libyaml's own nesting limit
+        "[" * 60 + "]" * 60,
+        "{x: " * 60 + "1" + "}" * 60,
+        "&a [*a]",  # a list that contains itself
+    ],
+)
+def test_deep_nesting_is_refused_at_its_line(value):
+    message = one_error(BASE.replace("value: 1", f"value: {value}"))
+    assert message.startswith("d.yaml:4:")
+    assert "nest" in message
+
+
+def test_deep_block_style_nesting():
+    deep = "".join("  " * (i + 3) + "-\n" for i in range(900))
+    message = one_error(
+        BASE.replace("  c: {type: constant, value: 1}\n", f"  c:\n    value:\n{deep}")
+    )
+    assert message.startswith("d.yaml:") and "more than 50 levels deep" in message
+
+
+def test_chains_of_merge_keys_stay_within_the_caps():
+    chain = "".join(f"  a{k}: &a{k} {{<<: [*a{k - 1}, *a{k - 1}]}}\n" for k in range(1, 40))
+    text = f"parameters:\n  a0: &a0 {{x: 1}}\n{chain}" + BASE
+    start = time.perf_counter()
+    assert "nodes (aliases?)" in one_error(text)
+    assert time.perf_counter() - start < 10
+
+
+@pytest.mark.parametrize("dt", [".inf", "-.inf", ".nan", "-1", "0"])
+def test_sample_times_that_are_not_positive_and_finite(dt):
+    message = one_error(BASE.replace("g: {type: gain}", f"g: {{type: unit_delay, dt: {dt}}}"))
+    assert message.startswith("d.yaml:5:")
+    assert "block 'g'" in message
+
+
+@pytest.mark.parametrize("duration", ["1e308", "1e17", "1e300 * 1e3"])
+def test_a_duration_past_the_tick_cap(duration):
+    message = one_error(BASE.replace("duration: 1", f"duration: {duration}"))
+    assert message.startswith("d.yaml:2:11: duration")
+    assert f"more than {MAX_TICKS:.0e} base steps of 0.01 s, the cap of a run" in message
+
+
+def test_a_duration_option_past_the_tick_cap():
+    message = one_error(BASE, duration=1e300)
+    assert message.startswith("--duration: duration 1e+300 s: more than")
+
+
+def test_records_larger_than_the_memory_are_a_warning(monkeypatch):
+    monkeypatch.setattr("blocks.diagram_file.run_size.total_memory", lambda: 2**30)
+    loaded = load_text(BASE.replace("duration: 1", "duration: 1e11"), "d.yaml")
+    (warning,) = loaded.warnings
+    assert warning.startswith("d.yaml:2:11: warning: the run records 1e+13 rows of 1 values")
+    assert "(about 146 TiB), more than this machine's memory (1 GiB)" in warning
+    decimated = BASE.replace("duration: 1", "duration: 1e7").replace(
+        "record: [g.y]", "record: {signals: [g.y], dt: 1}"
+    )
+    assert load_text(decimated, "d.yaml").warnings == []  # 1e7 rows of 16 bytes
+
+
+@pytest.mark.parametrize(
+    ("system", "message"),
+    [
+        ('{tf: "1/(s + 1)**100000"}', "degree 100000, past the cap of"),
+        ('{tf: "((s + 1)**20)**20"}', "degree 400, past the cap of"),
+        ('{tf: "s**1e300"}', "degree 1000000000000000052504760255204420248704468581"),
+        ('{tf: "s**n"}', "degree 1000, past the cap"),
+        ('{tf: "1/s**-300"}', "degree 300, past the cap"),
+        ("{tf: {num: [1], den: [" + ONES + "]}}", "order 299, past the cap"),
+        ("{zpk: {zeros: [], poles: [" + POLES + "], gain: 1}}", "300 poles"),
+        ('{tf: "s**0.5"}', "Exponent must be an integer"),
+    ],
+)
+def test_huge_transfer_functions_are_refused(system, message):
+    text = BASE.replace("g: {type: gain}", f"g: {{type: lti, dt: 0.01, system: {system}}}")
+    error = one_error(f"parameters: {{n: 1000}}\n{text}")
+    assert error.startswith("d.yaml:6:") and "block 'g' parameter 'system'" in error
+    assert message in error
+
+
+def test_the_largest_transfer_function_allowed_is_read():
+    from blocks.diagram_file.lti_literals import degree
+    from blocks.diagram_file.values import Reader
+
+    system = Reader(env={}).read({"tf": f"1/(s + 1)**{MAX_LTI_ORDER}"})
+    assert degree(system) == MAX_LTI_ORDER
+
+
+def test_a_set_alias_bomb_is_capped(tmp_path, capsys):
+    assert len(BOMB) < 300
+    path = tmp_path / "d.yaml"
+    path.write_text(BASE)
+    start = time.perf_counter()
+    assert main(["check", str(path), "--set", f"c.value={BOMB}"]) == 2
+    assert time.perf_counter() - start < 10
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("--set c.value=[&a [1, 2")
+    assert "nodes (aliases?), the cap" in err[0]
+
+
+def test_a_set_value_nested_too_deeply(tmp_path, capsys):
+    path = tmp_path / "d.yaml"
+    path.write_text(BASE)
+    assert main(["check", str(path), "--set", "c.value=" + "[" * 80 + "]" * 80]) == 2
+    assert "more than 50 levels deep, the cap" in capsys.readouterr().err
+
+
+def test_too_many_blocks(monkeypatch):
+    monkeypatch.setattr("blocks.diagram_file.loader.MAX_BLOCKS", 1)
+    assert one_error(BASE) == "d.yaml:3:1: the file has 2 blocks, more than the cap of 1"
+
+
+def test_analyze_at_a_time_past_the_tick_cap(tmp_path: Path, capsys):
+    path = tmp_path / "d.yaml"
+    path.write_text(BASE)
+    code = main(["analyze", str(path), "--closed-loop", "--at", "1e308", "--no-plots"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"blocks analyze: error: --at 1e+308: more than {MAX_TICKS:.0e} base steps of 0.01 s, "
+        "the cap of a run\n"
+    )
