@@ -1,0 +1,150 @@
+"""``blocks plot`` on results from anywhere: one located line, exit 2, no path from a file."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from blocks.cli.main import main
+
+PID = Path(__file__).resolve().parents[2] / "diagrams" / "pid_multirate.yaml"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("pid") / "results"
+    assert main(["run", str(PID), "--out", str(folder), "--duration", "0.2", "--no-plots"]) == 0
+    return folder
+
+
+@pytest.fixture
+def copy(results, tmp_path) -> Path:
+    """A copy of the results, three levels down in a sandbox, for a test to spoil."""
+    folder = tmp_path / "sandbox" / "a" / "results"
+    shutil.copytree(results, folder)
+    return folder
+
+
+def every_file(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+def plot(capsys, *argv) -> tuple[int, str]:
+    code = main(["plot", *map(str, argv)])
+    return code, capsys.readouterr().err
+
+
+def spoil(folder: Path, change) -> None:
+    meta = json.loads((folder / "metadata.json").read_text())
+    change(meta)
+    (folder / "metadata.json").write_text(json.dumps(meta))
+
+
+@pytest.mark.parametrize("file", ["../../escaped", "/tmp/blocks-escaped", "..", "a/../../b"])
+def test_plot_file_names_in_metadata_are_never_paths(copy, capsys, tmp_path, file):
+    def change(meta):
+        meta["plots"][0]["file"] = file
+
+    spoil(copy, change)
+    before = every_file(tmp_path)
+    code, err = plot(capsys, copy)
+    assert code == 0, err
+    written = every_file(tmp_path) - before
+    assert written and all(w.startswith("sandbox/a/results/") for w in written), written
+    assert not Path("/tmp/blocks-escaped.png").exists()
+    assert all("/" not in name[len("sandbox/a/results/") :] for name in written)
+
+
+def test_out_gets_only_made_up_names(copy, capsys, tmp_path):
+    spoil(copy, lambda meta: meta["plots"][0].update(file="../../../out-escape"))
+    code, err = plot(capsys, copy, "--out", tmp_path / "png")
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["png", "sandbox"]
+    assert [p.name for p in (tmp_path / "png").iterdir()] == ["out-escape.png"]
+
+
+def test_redrawing_in_place_leaves_one_run_and_nothing_beside_it(copy, capsys):
+    (copy / "stale_plot_of_another_diagram.png").write_bytes(b"old")
+    code, err = plot(capsys, copy)
+    assert code == 0, err
+    assert sorted(p.name for p in copy.parent.iterdir()) == ["results"]
+    assert sorted(p.name for p in copy.iterdir()) == [
+        "diagram.yaml",
+        "metadata.json",
+        "results.csv",
+        "results.npz",
+        "step_response.png",
+    ]
+
+
+def set_path(path: tuple, value):
+    def change(meta):
+        target = meta
+        for key in path[:-1]:
+            target = target[key]
+        target[path[-1]] = value
+
+    return change
+
+
+AXES = ("plots", 0, "axes", 0)
+
+MALFORMED = [
+    (set_path(("plots",), 5), "plots: expected a list, got the number 5"),
+    (set_path(("plots",), [5]), "plots[0]: expected an object, got the number 5"),
+    (set_path(("plots", 0, "axes"), None), "plots[0].axes: expected a list, got null"),
+    (set_path(("plots", 0, "axes"), []), "plots[0].axes: is empty"),
+    (set_path(("plots", 0, "file"), 3), "plots[0].file: expected a string, got the number 3"),
+    (set_path(("plots", 0, "title"), {"a": 1}), "plots[0].title: expected a string, got an"),
+    (set_path((*AXES, "signals"), "plant.y"), "plots[0].axes[0].signals: expected a list"),
+    (set_path((*AXES, "signals", 0), ["x"]), "plots[0].axes[0].signals[0]: expected an object"),
+    (set_path((*AXES, "signals", 0, "name"), 3), "signals[0].name: expected a signal name"),
+    (set_path((*AXES, "signals", 0, "component"), -1), "signals[0].component: expected null"),
+    (set_path((*AXES, "signals", 0, "component"), True), "signals[0].component: expected null"),
+    (set_path((*AXES, "hlines", 0, "value"), "1"), "hlines[0].value: expected a number"),
+    (set_path((*AXES, "ylabel"), "y" * 5000), "ylabel: is 5000 characters long, more than"),
+    (set_path((*AXES, "x"), {"name": "plant.y", "component": "0"}), "x.component: expected"),
+    (set_path(("plots",), [{"axes": [{"signals": []}]}] * 1000), "plots: has 1000 entries"),
+    (set_path((*AXES, "signals", 0, "name"), "nothing.y"), "'nothing.y', which was not recorded"),
+    (set_path((*AXES, "signals", 0, "component"), 7), "component [7] does not exist"),
+    (set_path(("members",), "two"), "members: expected a positive integer or null"),
+    (set_path(("status",), ["done"]), "status: expected a string, got a list"),
+    (set_path((*AXES, "ylabel"), r"$\frac{$"), "matplotlib cannot draw it"),
+]
+
+
+@pytest.mark.parametrize(("change", "message"), MALFORMED, ids=[m for _, m in MALFORMED])
+def test_malformed_metadata_is_one_located_line_and_exit_2(copy, capsys, change, message):
+    spoil(copy, change)
+    before = every_file(copy.parent)
+    code, err = plot(capsys, copy)
+    assert code == 2
+    assert err.startswith("blocks plot: error: ") and err.count("\n") == 1, err
+    assert message in err
+    assert str(copy) in err or "plot 1 (" in err
+    assert every_file(copy.parent) == before  # nothing drawn, nothing left beside
+
+
+def test_a_deeply_nested_or_huge_metadata_is_refused(copy, capsys):
+    (copy / "metadata.json").write_text("[" * 200_000 + "]" * 200_000)
+    code, err = plot(capsys, copy)
+    assert (code, err) == (2, f"blocks plot: error: {copy}/metadata.json: is nested too deeply\n")
+    (copy / "metadata.json").write_bytes(b" " * (17 << 20))
+    code, err = plot(capsys, copy)
+    assert code == 2
+    assert err.endswith("metadata.json: is 17 MiB, more than the cap of 16 MiB\n")
+
+
+def test_a_zip_bomb_is_refused_before_it_inflates(copy, capsys):
+    from tests.engine.test_results_reading import bomb_npz
+
+    bomb_npz(copy / "results.npz", declared=int(4.5 * 2**30), payload=b"\0" * 100)
+    code, err = plot(capsys, copy)
+    assert (code, err) == (
+        2,
+        f"blocks plot: error: {copy}/results.npz: array 'c.y.npy' inflates to 4.5 GiB, "
+        "more than the cap of 1 GiB per array\n",
+    )
