@@ -16,10 +16,12 @@ single run, or a 1-D numpy array with one entry per member in a members run
 (see :mod:`blocks.engine.backend`); blocks written with plain arithmetic and the
 backend's math functions work in both.
 
-The scheduler calls the functions returned by :meth:`Block.kernels` for a
-backend; by default these are :meth:`output` and :meth:`update` themselves.
-A block overrides :meth:`kernels` to hand the scheduler fast closures
-specialised for a backend (floats, member arrays, or a compiled path).
+``output`` and ``update`` are a block's one definition: written with plain
+arithmetic and the functions of :mod:`blocks.engine.ops`, they run on floats,
+on members arrays and on traced values, from which the engine generates Python
+and numba-compiled code (:mod:`blocks.engine.trace`). A block that calls other
+Python code (a user function, an FMU) sets ``traceable = False`` and is called
+as it is.
 
 The units of time are seconds throughout; ``t`` is the time of the hit.
 """
@@ -30,13 +32,9 @@ import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from blocks.errors import DiagramError, ParameterError, SampleTimeError
-
-if TYPE_CHECKING:
-    from blocks.engine.backend import Backend
 
 Component = Any  # a float, or a numpy array with one entry per member
 PortValue = Sequence[Component]
@@ -158,6 +156,10 @@ class Block:
     #: block twice for one tick, not even to explain a failure.
     rewindable: bool = True
 
+    #: Whether ``output``/``update`` may be run on traced values to generate code. False for
+    #: blocks that run code the engine cannot see into (user functions, FMUs).
+    traceable: bool = True
+
     def __init__(
         self,
         *,
@@ -244,10 +246,6 @@ class Block:
         """The state at the next hit. Stateless blocks keep the default."""
         return state
 
-    def kernels(self, backend: Backend) -> tuple[OutputFn, UpdateFn]:
-        """The output and update functions the scheduler calls, specialised for ``backend``."""
-        return self.output, self.update
-
     # -- helpers ------------------------------------------------------------------------------
 
     def _feedthrough(self, spec: bool | Mapping[str, Iterable[str]]) -> dict[str, frozenset[str]]:
@@ -272,33 +270,6 @@ class Block:
         return (
             f"<{type(self).__name__} in={_names(self.input_ports)} out={_names(self.output_ports)}>"
         )
-
-
-class KernelDefinedBlock(Block):
-    """A block whose behaviour is its :meth:`kernels`; ``output``/``update`` call the float ones.
-
-    For blocks that write their computation once, as kernels specialised for a
-    backend: the plain methods (used outside a run, e.g. in tests and analysis)
-    then cannot drift from what the scheduler runs.
-    """
-
-    @cached_property
-    def _float_kernels(self) -> tuple[OutputFn, UpdateFn]:
-        from blocks.engine.backend import SCALAR
-
-        return self.kernels(SCALAR)
-
-    def output(self, t: float, state: State, inputs: Sequence[PortValue]) -> tuple:
-        """Output port values at a hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._float_kernels[0](t, state, inputs)
-
-    def update(self, t: float, state: State, inputs: Sequence[PortValue]) -> State:
-        """The state at the next hit, for Python floats (a run calls :meth:`kernels`)."""
-        return self._float_kernels[1](t, state, inputs)
-
-    def kernels(self, backend: Backend) -> tuple[OutputFn, UpdateFn]:
-        """The output and update functions for ``backend``: every subclass defines them."""
-        raise NotImplementedError(f"{type(self).__name__} does not define kernels()")
 
 
 def _ports(spec: Mapping[str, int] | Sequence[Port]) -> tuple[Port, ...]:

@@ -213,6 +213,8 @@ def package_versions() -> dict[str, str]:
 
 def _columns(log: list[tuple], members: int | None, n_components: int) -> np.ndarray:
     """Recorder rows ``(k, c0, c1, ...)`` as an array (T, 1 + n) or (N, T, 1 + n)."""
+    if hasattr(log, "to_array"):  # a RecordLog of the engine: rows and whole blocks of rows
+        return log.to_array(members, n_components)
     if members is None:
         if not log:
             return np.zeros((0, 1 + n_components))

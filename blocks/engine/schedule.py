@@ -147,7 +147,7 @@ def compile_plan(
             )
     startup_len = max((s.offset for s in slots.values()), default=0)
 
-    kernels = {name: diagram.blocks[name].kernels(backend) for name in order}
+    kernels = {name: (diagram.blocks[name].output, diagram.blocks[name].update) for name in order}
     cache: dict[tuple[str, ...], TickPlan] = {}
 
     def plan_for(active: tuple[str, ...]) -> TickPlan:

@@ -18,7 +18,8 @@ import numpy as np
 
 from blocks.engine.backend import SCALAR, Backend, member_backend
 from blocks.engine.diagram import Diagram
-from blocks.engine.fused import FusedPlan, TickInterrupted, build_fused, fusable
+from blocks.engine.engines import ENGINES, EngineChoice, EngineError, choose_engine
+from blocks.engine.record_log import RecordLog
 from blocks.engine.results import Results, build_results
 from blocks.engine.schedule import ExecutionPlan, compile_plan
 from blocks.errors import (
@@ -57,10 +58,12 @@ class Simulator:
     members
         The number of parameter sets run at once; by default the number the
         blocks' ``Members`` parameters carry, or a single run.
+    engine
+        ``auto`` (default), ``compiled``, ``python`` or ``interpreted``: see
+        :mod:`blocks.engine.engines`. All give the same results.
     fused
-        Run a single-rate single run through the fused fast path
-        (:mod:`blocks.engine.fused`); False keeps the interpreted loop. Both
-        give the same results.
+        The former switch of the generated Python loop: True means
+        ``engine="python"``, False ``engine="interpreted"``.
     """
 
     def __init__(
@@ -69,8 +72,13 @@ class Simulator:
         *,
         base_step: float | None = None,
         members: int | None = None,
-        fused: bool = True,
+        engine: str = "auto",
+        fused: bool | None = None,
     ) -> None:
+        if fused is not None:
+            engine = "python" if fused else "interpreted"
+        if engine not in ENGINES:
+            raise EngineError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
         declared = diagram.members()
         if members is not None and declared is not None and members != declared:
             raise SimulationError(
@@ -80,9 +88,10 @@ class Simulator:
         self.backend: Backend = SCALAR if count is None else member_backend(count)
         self.diagram = diagram
         self.plan: ExecutionPlan = compile_plan(diagram, self.backend, base_step)
-        self._fused: FusedPlan | None = (
-            build_fused(self.plan) if fused and fusable(self.plan) else None
-        )
+        self.engine_requested = engine
+        self._choice: EngineChoice | None = None
+        self._runner = None
+        self._names = list(diagram.blocks)
 
     @property
     def base_step(self) -> float:
@@ -90,9 +99,26 @@ class Simulator:
         return self.plan.base_step
 
     @property
-    def fused_source(self) -> str | None:
-        """The Python source of the fused loop, or None when the interpreted loop runs."""
-        return self._fused.source if self._fused else None
+    def engine(self) -> EngineChoice:
+        """The engine runs use (chosen at the first run or advance)."""
+        if self._choice is None:
+            self.prepare(None)
+        assert self._choice is not None
+        return self._choice
+
+    def prepare(self, n_ticks: int | None) -> EngineChoice:
+        """Choose and build the engine for a run of ``n_ticks`` (None: not known)."""
+        if self._choice is None:
+            self._choice, self._runner = choose_engine(self, self.engine_requested, n_ticks)
+        return self._choice
+
+    @property
+    def generated_source(self) -> str | None:
+        """The source of the generated tick loop, or None when the interpreted loop runs."""
+        self.engine  # noqa: B018 - chooses the engine
+        return self._runner.source if self._runner is not None else None
+
+    fused_source = generated_source
 
     @property
     def members(self) -> int | None:
@@ -137,8 +163,10 @@ class Simulator:
         """
         state = self.initial_state()
         n_ticks = self.ticks_for(duration)
-        logs = {name: [] for name in self.plan.recorders}
+        logs = {name: RecordLog() for name in self.plan.recorders}
         started = _time.perf_counter()
+        choice = self.prepare(n_ticks)
+        metadata = (metadata or {}) | choice.metadata()
         status = "completed"
         try:
             while state.k < n_ticks:
@@ -160,37 +188,50 @@ class Simulator:
             }
         return self._results(logs, started, status, metadata, duration, None)
 
-    def advance(self, state: RunState, k_end: int, logs: dict[str, list] | None = None) -> None:
+    def advance(self, state: RunState, k_end: int, logs: dict | None = None) -> None:
         """Advance ``state`` in place from its tick to tick ``k_end`` (exclusive).
 
-        ``logs`` maps recorder names to the lists their rows go to: ``(k, c0, c1, ...)``,
-        the tick and the recorded components, signals in order.
+        ``logs`` maps recorder names to :class:`RecordLog` (or lists) that their rows
+        go to: ``(k, c0, c1, ...)``, the tick and the recorded components, signals in order.
         """
-        if self._fused is None:
+        self.engine  # noqa: B018 - chooses the engine
+        if self._runner is None:
             self._advance_interpreted(state, k_end, logs)
             return
-        sinks: list = [_DISCARD] * len(self.diagram.blocks)
+        self._runner.advance(state, k_end, logs)
+
+    def sinks(self, logs: dict | None) -> list:
+        """Per block index: where its recorder rows go (a log's append, or nowhere)."""
+        sinks: list = [_DISCARD] * len(self._names)
         for name in self.plan.recorders:
             if logs is not None and name in logs:
                 sinks[self.plan.slots[name].index] = logs[name]
-        dt = self.plan.base_step
-        while state.k < k_end:
-            try:
-                k = self._fused.run(state.k, k_end, state.states, state.values, sinks, dt)
-            except TickInterrupted as stop:
-                state.k = stop.k
-                if not isinstance(stop.cause, Exception):
-                    raise stop.cause from stop  # KeyboardInterrupt, SystemExit: as they are
-                # Replay the tick on the interpreted loop, which names the block.
-                _drop_rows(logs, stop.k)
-                self._advance_interpreted(state, stop.k + 1, logs)
-                raise self._block_failure(stop.k, "a fused tick", -1, stop.cause) from stop.cause
-            state.k = k
-            if k < k_end:
-                # A non-finite value at tick k: the interpreted replay of the tick reports it
-                # (or, if only the check's sum overflowed, carries on).
-                _drop_rows(logs, k)
-                self._advance_interpreted(state, k + 1, logs)
+        return sinks
+
+    def replay_tick(self, state: RunState, logs: dict | None) -> None:
+        """Run tick ``state.k`` again on the interpreted loop (every block can be rewound).
+
+        It raises the tick's fault as the interpreted loop names it; if the tick
+        passes (a fault of the generated code that Python does not have, such as a
+        finite check whose sum overflowed), the run goes on after it.
+        """
+        _drop_rows(logs, state.k)
+        self._advance_interpreted(state, state.k + 1, logs)
+
+    def explain_guard(self, state: RunState, block: int, stage: str) -> None:
+        """Run one traced block's stage of tick ``state.k`` again, so that it raises its error."""
+        name = self._names[block]
+        blk = self.diagram.blocks[name]
+        slot = self.plan.slots[name]
+        inputs = [state.values[i] for i in slot.inputs]
+        t = state.k * self.base_step
+        try:
+            getattr(blk, stage)(t, state.states[block], inputs)
+        except Exception as exc:
+            raise self.block_failure(state.k, stage, block, exc) from exc
+        raise self.block_failure(
+            state.k, stage, block, RuntimeError("a fault condition of the block held")
+        )
 
     def _advance_interpreted(
         self, state: RunState, k_end: int, logs: dict[str, list] | None = None
@@ -224,18 +265,18 @@ class Simulator:
                 for index, update, get in tick.updates:
                     states[index] = update(t, states[index], get(values))
                 if not finite(sum(flat(values)) + sum(flat(states))):
-                    self._raise_non_finite(k, tick, values, states)
+                    self.raise_non_finite(k, tick, values, states)
         except StopRequested as stop:  # a normal end after this tick's rows
-            stop.block = stop.block or self._block_name(index)
+            stop.block = stop.block or self.block_name(index)
             state.k = k + 1
             raise
         except BlocksError as exc:
             if isinstance(exc, SimulationError) and exc.time is not None:
                 state.k = k
                 raise
-            raise self._block_failure(k, stage, index, exc) from exc
+            raise self.block_failure(k, stage, index, exc) from exc
         except Exception as exc:  # a block's own code failed: name it, keep the cause
-            raise self._block_failure(k, stage, index, exc) from exc
+            raise self.block_failure(k, stage, index, exc) from exc
         state.k = k_end
 
     def step(self, state: RunState) -> None:
@@ -244,19 +285,21 @@ class Simulator:
 
     # -- faults -------------------------------------------------------------------------------
 
-    def _block_name(self, index: int) -> str:
-        return list(self.diagram.blocks)[index] if index >= 0 else "?"
+    def block_name(self, index: int) -> str:
+        """The name of the block with state index ``index`` ("?" for -1)."""
+        return self._names[index] if index >= 0 else "?"
 
-    def _block_failure(self, k: int, stage: str, index: int, exc: Exception) -> BlockFailure:
-        name = self._block_name(index)
+    def block_failure(self, k: int, stage: str, index: int, exc: Exception) -> BlockFailure:
+        """The error of block ``index`` failing in ``stage`` at tick ``k``."""
+        name = self.block_name(index)
         t = k * self.base_step
         detail = str(exc) or type(exc).__name__
-        if index < 0:  # the fused tick failed, its interpreted replay did not
+        if index < 0:  # the generated tick failed, its interpreted replay did not
             return BlockFailure(
-                f"t = {t:.6g} s (tick {k}): the fused loop failed with {type(exc).__name__}: "
-                f"{detail}, where the interpreted loop did not; a block probably returns "
-                "outputs that do not match its declared ports (Simulator(..., fused=False) "
-                "runs without the fused loop)",
+                f"t = {t:.6g} s (tick {k}): the generated loop failed with "
+                f"{type(exc).__name__}: {detail}, where the interpreted loop did not; a block "
+                "probably returns outputs that do not match its declared ports "
+                "(Simulator(..., engine='interpreted') runs without generated code)",
                 time=t,
             )
         return BlockFailure(
@@ -266,7 +309,7 @@ class Simulator:
             block=name,
         )
 
-    def _raise_non_finite(self, k: int, tick, values: list, states: list) -> None:
+    def raise_non_finite(self, k: int, tick, values: list, states: list) -> None:
         """Name the first output port (in execution order), else state, that is not finite."""
         t = k * self.base_step
         names = list(self.diagram.blocks)

@@ -38,6 +38,8 @@ class FunctionBlock(Block):
         Sample period, s; None runs at every base step.
     """
 
+    traceable = False  # runs the user's Python as it is
+
     def __init__(
         self,
         function: Callable[..., Any],
@@ -113,6 +115,8 @@ class DiscreteCallable(Block):
     dt
         Sample period, s; None runs at every base step.
     """
+
+    traceable = False  # runs the user's Python as it is
 
     def __init__(
         self,

@@ -7,7 +7,6 @@ from typing import Any
 import numpy as np
 
 from blocks.engine.block import Block, Port
-from blocks.engine.emit import EmitContext, Emitted
 from blocks.engine.members import Members, components, count_members
 from blocks.library.registry import register
 
@@ -41,13 +40,3 @@ class Constant(Block):
 
     def output(self, t, state, inputs):
         return (self._y,)
-
-    def emit(self, ctx: EmitContext) -> Emitted | None:
-        """y = value, inlined for the fused path."""
-        if self.members is not None:
-            return None
-        return Emitted(
-            output=[
-                f"{y} = {ctx.literal(v)}" for y, v in zip(ctx.outputs["y"], self._y, strict=True)
-            ]
-        )

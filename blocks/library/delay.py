@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted, assign
 from blocks.engine.members import Members, components, count_members
 from blocks.library.registry import register
 
@@ -47,10 +46,3 @@ class UnitDelay(Block):
 
     def update(self, t, state, inputs):
         return tuple(inputs[0])
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """y = state; next state = u, for the fused path."""
-        return Emitted(
-            output=assign(ctx.outputs["y"], ctx.state),
-            update=assign(ctx.new_state, ctx.inputs["u"]),
-        )

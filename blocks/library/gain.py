@@ -7,9 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from blocks.engine.backend import Backend
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted, linear_combination
 from blocks.engine.members import Members, count_members, matrix_coefficients
 from blocks.errors import ParameterError
 from blocks.library.registry import register
@@ -55,28 +53,3 @@ class Gain(Block):
             k = self._rows[0][0]
             return (tuple(k * x for x in u),)
         return (tuple(sum(map(operator.mul, row, u)) for row in self._rows),)
-
-    def kernels(self, backend: Backend):
-        if self._scalar:
-            k = self._rows[0][0]
-
-            def scaled(t, state, inputs):
-                return (tuple([k * x for x in inputs[0]]),)
-
-            return scaled, self.update
-        return self.output, self.update
-
-    def emit(self, ctx: EmitContext) -> Emitted | None:
-        """y = K u, inlined for the fused path (every term kept, as the kernel computes it)."""
-        if self.members is not None:
-            return None
-        u, y = ctx.inputs["u"], ctx.outputs["y"]
-        if self._scalar:
-            k = ctx.literal(self._rows[0][0])
-            return Emitted(output=[f"{yi} = {k} * {ui}" for yi, ui in zip(y, u, strict=True)])
-        return Emitted(
-            output=[
-                f"{yi} = {linear_combination(zip(row, u, strict=True), keep_zeros=True)}"
-                for yi, row in zip(y, self._rows, strict=True)
-            ]
-        )

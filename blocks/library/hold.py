@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted, assign
 from blocks.library.registry import register
 
 
@@ -36,7 +35,3 @@ class ZeroOrderHold(Block):
 
     def output(self, t, state, inputs):
         return (tuple(inputs[0]),)
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """y = u at every hit, for the fused path."""
-        return Emitted(output=assign(ctx.outputs["y"], ctx.inputs["u"]))

@@ -7,9 +7,8 @@ from typing import Any
 import control
 import numpy as np
 
-from blocks.engine.backend import Backend
 from blocks.errors import ParameterError
-from blocks.library.impedance_filter import decoupled_axes, positive_definite
+from blocks.library.impedance_filter import positive_definite
 from blocks.library.lti import LTI
 from blocks.library.registry import register
 
@@ -65,33 +64,3 @@ class LambdaFilter(LTI):
         super().__init__(
             system, dt=dt, method=method, inputs={"e0": n, "e0_dot": n}, outputs={"v": n}
         )
-        self._decoupled = all(np.count_nonzero(m - np.diag(np.diag(m))) == 0 for m in (Kpm, Kvm))
-
-    def kernels(self, backend: Backend):
-        if not self._decoupled or self.width != 2:
-            return super().kernels(backend)
-        A, B, C, D = self.discrete_matrices
-        a1, a2 = float(A[0, 0]), float(A[1, 1])
-        p1, p2, v1, v2 = float(B[0, 0]), float(B[1, 1]), float(B[0, 2]), float(B[1, 3])
-        c1, c2, d1, d2 = float(C[0, 0]), float(C[1, 1]), float(D[0, 2]), float(D[1, 3])
-        states, inputs = (0, 1), (0, 1, 0, 1)
-        if not (
-            decoupled_axes(A, states, states)
-            and decoupled_axes(B, states, inputs)
-            and decoupled_axes(C, states, states)
-            and decoupled_axes(D, states, inputs)
-            and not np.any(D[:, :2])
-        ):  # e.g. a Tustin sampling feeds e0 through: the general kernel
-            return super().kernels(backend)
-
-        def output(t, state, inputs):
-            w1, w2 = state
-            ed1, ed2 = inputs[1]
-            return ((c1 * w1 + d1 * ed1, c2 * w2 + d2 * ed2),)
-
-        def update(t, state, inputs):
-            w1, w2 = state
-            (e1, e2), (ed1, ed2) = inputs
-            return (a1 * w1 + p1 * e1 + v1 * ed1, a2 * w2 + p2 * e2 + v2 * ed2)
-
-        return output, update

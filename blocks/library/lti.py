@@ -9,16 +9,13 @@ on exactly what the simulator runs.
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import control
 import numpy as np
 
-from blocks.engine.backend import Backend
 from blocks.engine.block import Block, Port
-from blocks.engine.emit import EmitContext, Emitted, assign, linear_combination
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -118,42 +115,6 @@ class LTI(Block):
     def update(self, t, state, inputs):
         z = state + tuple(x for u in inputs for x in u)
         return tuple([_dot(row, z) for row in self._state_rows])
-
-    def kernels(self, backend: Backend):
-        out_rows, state_rows, bounds = self._output_rows, self._state_rows, self._out_bounds
-        single_input = len(self.input_ports) == 1
-        mul = operator.mul
-
-        def gather(state, inputs):
-            if single_input:
-                return state + tuple(inputs[0])
-            return state + tuple(x for u in inputs for x in u)
-
-        def output(t, state, inputs):
-            z = gather(state, inputs)
-            get = z.__getitem__
-            y = [sum(map(mul, coefs, map(get, idx))) for idx, coefs in out_rows]
-            return tuple([tuple(y[a:b]) for a, b in bounds])
-
-        def update(t, state, inputs):
-            z = gather(state, inputs)
-            get = z.__getitem__
-            return tuple([sum(map(mul, coefs, map(get, idx))) for idx, coefs in state_rows])
-
-        return output, update
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """y = C x + D u and x' = A x + B u as straight-line sums of their non-zero terms."""
-        z = ctx.state + ctx.all_inputs()
-
-        def row_source(row: tuple[tuple[int, ...], tuple[float, ...]]) -> str:
-            idx, coefs = row
-            return linear_combination((c, z[j]) for j, c in zip(idx, coefs, strict=True))
-
-        return Emitted(
-            output=assign(ctx.all_outputs(), [row_source(r) for r in self._output_rows]),
-            update=assign(ctx.new_state, [row_source(r) for r in self._state_rows]),
-        )
 
 
 def realize(system: Any) -> control.StateSpace:

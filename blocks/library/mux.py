@@ -6,7 +6,6 @@ from collections.abc import Sequence
 from itertools import chain, pairwise
 
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted, assign
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -38,10 +37,6 @@ class Mux(Block):
     def output(self, t, state, inputs):
         return (tuple(chain.from_iterable(inputs)),)
 
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """y = (u1, u2, ...), for the fused path."""
-        return Emitted(output=assign(ctx.outputs["y"], ctx.all_inputs()))
-
 
 @register("demux")
 class Demux(Block):
@@ -67,7 +62,3 @@ class Demux(Block):
     def output(self, t, state, inputs):
         u = tuple(inputs[0])
         return tuple(u[s] for s in self._slices)
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """(y1, y2, ...) = u, for the fused path."""
-        return Emitted(output=assign(ctx.all_outputs(), ctx.inputs["u"]))

@@ -6,9 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from blocks.engine.backend import Backend
+from blocks.engine import ops
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted
 from blocks.engine.members import components, count_members
 from blocks.errors import ParameterError
 from blocks.library.registry import register
@@ -45,29 +44,6 @@ class Saturation(Block):
     def output(self, t, state, inputs):
         return (
             tuple(
-                min(max(u, lo), hi) for u, lo, hi in zip(inputs[0], self._lo, self._hi, strict=True)
+                ops.clip(u, lo, hi) for u, lo, hi in zip(inputs[0], self._lo, self._hi, strict=True)
             ),
-        )
-
-    def kernels(self, backend: Backend):
-        if backend.members is None:
-            return self.output, self.update
-        lo, hi = self._lo, self._hi
-
-        def clip(t, state, inputs):
-            return (tuple(np.clip(u, a, b) for u, a, b in zip(inputs[0], lo, hi, strict=True)),)
-
-        return clip, self.update
-
-    def emit(self, ctx: EmitContext) -> Emitted | None:
-        """min(max(u, lower), upper) per component, inlined for the fused path."""
-        if self.members is not None:
-            return None
-        return Emitted(
-            output=[
-                f"{y} = min(max({u}, {ctx.literal(lo)}), {ctx.literal(hi)})"
-                for y, u, lo, hi in zip(
-                    ctx.outputs["y"], ctx.inputs["u"], self._lo, self._hi, strict=True
-                )
-            ]
         )

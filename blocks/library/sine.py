@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
+from blocks.engine import ops
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted
 from blocks.library.registry import register
 
 
@@ -43,16 +43,5 @@ class Sine(Block):
         super().__init__(outputs={"y": width}, feedthrough=False)
 
     def output(self, t, state, inputs):
-        value = self.amplitude * math.sin(2 * math.pi * self.frequency * t + self.phase) + self.bias
+        value = self.amplitude * ops.sin(2 * math.pi * self.frequency * t + self.phase) + self.bias
         return ((value,) * self.width,)
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """The wave, computed once and copied to every component, for the fused path."""
-        sin = ctx.bind(math.sin, "sin")
-        w = ctx.literal(2 * math.pi * self.frequency)
-        first, *rest = ctx.outputs["y"]
-        wave = (
-            f"{first} = {ctx.literal(self.amplitude)} * {sin}({w} * t + {ctx.literal(self.phase)})"
-            f" + {ctx.literal(self.bias)}"
-        )
-        return Emitted(output=[wave, *(f"{y} = {first}" for y in rest)])

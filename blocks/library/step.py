@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from blocks.engine import ops
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted
 from blocks.engine.members import components
 from blocks.library.registry import register
 
@@ -39,14 +39,7 @@ class Step(Block):
 
     def output(self, t, state, inputs):
         # A tolerance of a nanosecond makes a step at a tick time land on that tick.
-        return (self._after if t >= self.step_time - 1e-9 else self._before,)
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """The step as a conditional expression, inlined for the fused path."""
-        threshold = ctx.literal(self.step_time - 1e-9)
-        return Emitted(
-            output=[
-                f"{y} = {ctx.literal(a)} if t >= {threshold} else {ctx.literal(b)}"
-                for y, a, b in zip(ctx.outputs["y"], self._after, self._before, strict=True)
-            ]
+        after = t >= self.step_time - 1e-9
+        return (
+            tuple(ops.where(after, a, b) for a, b in zip(self._after, self._before, strict=True)),
         )

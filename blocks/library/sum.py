@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from blocks.engine.backend import Backend
 from blocks.engine.block import Block
-from blocks.engine.emit import EmitContext, Emitted, assign, linear_combination
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -34,35 +32,12 @@ class Sum(Block):
         )
 
     def output(self, t, state, inputs):
-        coefs = [1.0 if c == "+" else -1.0 for c in self.signs]
-        return (
-            tuple(
-                sum(c * u[i] for c, u in zip(coefs, inputs, strict=True)) for i in range(self.width)
-            ),
-        )
+        return (tuple(self._component(inputs, i) for i in range(self.width)),)
 
-    def kernels(self, backend: Backend):
-        if self.signs == "++":
-
-            def add(t, state, inputs):
-                a, b = inputs
-                return (tuple([x + y for x, y in zip(a, b)]),)  # noqa: B905 - widths are checked
-
-            return add, self.update
-        if self.signs == "+-":
-
-            def subtract(t, state, inputs):
-                a, b = inputs
-                return (tuple([x - y for x, y in zip(a, b)]),)  # noqa: B905 - widths are checked
-
-            return subtract, self.update
-        return self.output, self.update
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """y[i] = ±u1[i] ± u2[i] ..., inlined for the fused path."""
-        ports = list(ctx.inputs.values())
-        coefs = [1.0 if c == "+" else -1.0 for c in self.signs]
-        rows = [
-            [(c, port[i]) for c, port in zip(coefs, ports, strict=True)] for i in range(self.width)
-        ]
-        return Emitted(output=assign(ctx.outputs["y"], [linear_combination(r) for r in rows]))
+    def _component(self, inputs, i):
+        """±u1[i] ± u2[i] ± ..., left to right: additions and subtractions only."""
+        first, *rest = zip(self.signs, inputs, strict=True)
+        total = first[1][i] if first[0] == "+" else -first[1][i]
+        for sign, u in rest:
+            total = total + u[i] if sign == "+" else total - u[i]
+        return total

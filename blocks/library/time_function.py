@@ -25,6 +25,8 @@ class TimeFunction(Block):
         Unit of the signal.
     """
 
+    traceable = False  # runs the user's Python as it is
+
     def __init__(
         self, function: Callable[[float], Sequence[float] | float], width: int = 1, unit: str = ""
     ) -> None:

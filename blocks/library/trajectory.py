@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from blocks.engine.backend import Backend
 from blocks.engine.block import Block, Port
-from blocks.engine.emit import EmitContext, Emitted
 from blocks.errors import ParameterError
 from blocks.expressions import ExpressionError, parse_expression
+from blocks.library.expression_values import expression_value
 from blocks.library.registry import register
 
 #: The default scenario's xd(t) (model.md), m.
@@ -50,7 +49,8 @@ class Trajectory(Block):
         self.constants = dict(constants) if constants else None
         self.dt = dt
         consts = {k: float(v) for k, v in (self.constants or {}).items()}
-        self._functions = []
+        self._env = consts
+        self._trees = []
         for axis, text in enumerate(self.xd):
             try:
                 position = parse_expression(str(text))
@@ -62,9 +62,9 @@ class Trajectory(Block):
                     )
                 velocity = position.derivative("t")
                 acceleration = velocity.derivative("t")
-                self._functions.append(
-                    tuple(e.compile(["t"], consts) for e in (position, velocity, acceleration))
-                )
+                for e in (position, velocity, acceleration):
+                    e.compile(["t"], consts)  # refuses constant parts that cannot be evaluated
+                self._trees.append(tuple(e.tree for e in (position, velocity, acceleration)))
             except ExpressionError as exc:
                 raise ParameterError(f"trajectory: xd[{axis}] = {text!r}: {exc}") from exc
         n = len(self.xd)
@@ -79,24 +79,5 @@ class Trajectory(Block):
         )
 
     def output(self, t, state, inputs):
-        fns = self._functions
-        return tuple(tuple(f[i](t) for f in fns) for i in range(3))
-
-    def kernels(self, backend: Backend):
-        if len(self._functions) != 2:
-            return self.output, self.update
-        (x1, v1, a1), (x2, v2, a2) = self._functions
-
-        def output(t, state, inputs):
-            return ((x1(t), x2(t)), (v1(t), v2(t)), (a1(t), a2(t)))
-
-        return output, self.update
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """The fused path's source: each compiled expression called with t."""
-        lines = []
-        for i, port in enumerate(("xd", "xd_dot", "xd_ddot")):
-            for axis, name in enumerate(ctx.outputs[port]):
-                fn = ctx.bind(self._functions[axis][i], port)
-                lines.append(f"{name} = {fn}(t)")
-        return Emitted(output=lines)
+        env = {**self._env, "t": t}
+        return tuple(tuple(expression_value(f[i], env) for f in self._trees) for i in range(3))

@@ -1,4 +1,4 @@
-"""When only the fused loop fails, the message says so instead of blaming block '?'."""
+"""When only the generated loop fails, the message names the block instead of '?'."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ class TooWide(Block):
         return ((1.0, 2.0),)
 
 
-def test_a_fused_only_failure_is_explained():
+def test_a_failure_of_the_generated_loop_names_the_block():
     diagram = Diagram()
     diagram.add("wide", TooWide())
     diagram.add("g", Gain(2.0))
@@ -29,6 +29,5 @@ def test_a_fused_only_failure_is_explained():
         Simulator(diagram, base_step=0.01).run(0.05)
     message = str(info.value)
     assert "'?'" not in message
-    assert message.startswith("t = 0 s (tick 0): the fused loop failed with ValueError: ")
-    assert "where the interpreted loop did not" in message
+    assert message.startswith("t = 0 s (tick 0): block 'wide' failed in output(): ValueError: ")
     assert info.value.time == 0.0

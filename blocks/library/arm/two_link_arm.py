@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import math
+from functools import cached_property
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from blocks.engine.backend import SCALAR, Backend
-from blocks.engine.block import KernelDefinedBlock, Port
-from blocks.engine.emit import EmitContext, Emitted, assign
+from blocks.engine import ops
+from blocks.engine.block import Block, Port
 from blocks.engine.members import Members, coefficient, components, count_members
 from blocks.errors import ParameterError, SingularConfigurationError
 from blocks.library.arm.generated import plant_functions
@@ -20,7 +20,7 @@ PAPER_X0 = (0.5, 0.0)
 
 
 @register("two_link_arm")
-class TwoLinkArm(KernelDefinedBlock):
+class TwoLinkArm(Block):
     """A two-link arm in a vertical plane touching a wall at x1 = x1e.
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) = Jᵀ(q) (Fa + F), with point masses m1, m2 at
@@ -163,64 +163,34 @@ class TwoLinkArm(KernelDefinedBlock):
         q1 = np.arctan2(x2, x1) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
         return _component(q1), _component(q2)
 
-    def functions(self, backend: Backend = SCALAR):
-        """The generated kinematics and dynamics with this block's parameters."""
-        if backend.members is None:
-            return plant_functions(math.cos, math.sin, math.fabs, bool, **self._params)
-        return plant_functions(
-            backend.cos, backend.sin, backend.fabs, backend.any_true, **self._params
-        )
+    def functions(self) -> SimpleNamespace:
+        """The generated kinematics and dynamics with this block's parameters.
+
+        Written with :mod:`blocks.engine.ops`, so they compute on floats, members
+        arrays and traced values alike.
+        """
+        return plant_functions(ops.cos, ops.sin, ops.fabs, ops.any_true, **self._params)
+
+    @cached_property
+    def _model(self) -> SimpleNamespace:
+        return self.functions()
 
     def initial_state(self) -> tuple:
         return self._state0
 
-    def kernels(self, backend: Backend):
-        model = self.functions(backend)
-        outputs, advance = model.outputs, model.advance
-        h, substeps, min_det = float(self.dt), self.substeps, float(self.min_det)
+    def output(self, t, state, inputs):
+        q1, q2, qd1, qd2 = state
+        x1, x2, v1, v2, F1, F2 = self._model.outputs(q1, q2, qd1, qd2)
+        return ((q1, q2), (qd1, qd2), (x1, x2), (v1, v2), (F1, F2))
 
-        def output(t, state, inputs):
-            q1, q2, qd1, qd2 = state
-            x1, x2, v1, v2, F1, F2 = outputs(q1, q2, qd1, qd2)
-            return ((q1, q2), (qd1, qd2), (x1, x2), (v1, v2), (F1, F2))
-
-        singular = self._singular
-
-        def update(t, state, inputs):
-            Fa1, Fa2 = inputs[0]
-            new = advance(*state, Fa1, Fa2, h, substeps, min_det)
-            if new is None:
-                singular(t, state[0], state[1], Fa1, Fa2)
-            return new
-
-        return output, update
-
-    def emit(self, ctx: EmitContext) -> Emitted:
-        """The fused path's source: the generated outputs and RK4 advance, called directly."""
-        model = self.functions(SCALAR)
-        outputs = ctx.bind(model.outputs, "outputs")
-        advance = ctx.bind(model.advance, "advance")
-        singular = ctx.bind(self._singular, "singular")
-        q1, q2, qd1, qd2 = ctx.state
-        o = ctx.outputs
-        Fa1, Fa2 = ctx.inputs["Fa"]
-        new = ctx.temporary("new")
-        steps = str(int(self.substeps))
-        h, min_det = ctx.literal(self.dt), ctx.literal(self.min_det)
-        return Emitted(
-            output=[
-                *assign([*o["q"], *o["qd"]], [q1, q2, qd1, qd2]),
-                f"{', '.join([*o['x'], *o['x_dot'], *o['F']])} = "
-                f"{outputs}({q1}, {q2}, {qd1}, {qd2})",
-            ],
-            update=[
-                f"{new} = {advance}({q1}, {q2}, {qd1}, {qd2}, {Fa1}, {Fa2}, {h}, {steps}, "
-                f"{min_det})",
-                f"if {new} is None:",
-                f"    {singular}(t, {q1}, {q2}, {Fa1}, {Fa2})",
-                f"{', '.join(ctx.new_state)} = {new}",
-            ],
+    def update(self, t, state, inputs):
+        Fa1, Fa2 = inputs[0]
+        new = self._model.advance(
+            *state, Fa1, Fa2, float(self.dt), self.substeps, float(self.min_det)
         )
+        if new is None:
+            self._singular(t, state[0], state[1], Fa1, Fa2)
+        return new
 
     def _singular(self, t: float, q1: Any, q2: Any, Fa1: Any, Fa2: Any) -> None:
         """Raise the error of an advance that met a singular configuration."""

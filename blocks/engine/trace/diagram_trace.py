@@ -1,0 +1,290 @@
+"""Tracing a whole execution plan: one program per distinct set of blocks that hit.
+
+Each tick plan of the hyperperiod (and of the start-up ticks) is traced by
+running, in schedule order, every hitting block's ``output`` on traced values,
+then the recorders, then every ``update`` — the semantics of the interpreted
+loop, recorded instead of computed. Signals flow through the trace: a block's
+inputs are the traced (or constant) values its drivers produced earlier in the
+same tick, or the held values of drivers that did not hit.
+
+A block that cannot be traced — it declares ``traceable = False`` (user code,
+FMUs) or cannot be rewound, or it fails on traced values — becomes an opaque
+call: the generated Python calls its ``output``/``update`` as they are, and the
+compiled engine is not available for the diagram (:attr:`DiagramTrace.opaque`
+says which block kept it from compiling, and why).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import count
+from typing import Any
+
+from blocks.engine.block import Block
+from blocks.engine.recorder import Recorder
+from blocks.engine.schedule import ExecutionPlan
+from blocks.engine.trace.ir import Program
+from blocks.engine.trace.tracer import Recording, Traced, TracingError
+
+
+@dataclass
+class TickProgram:
+    """The program of the blocks ``active`` at a tick, and where its values go.
+
+    ``writes`` pairs each output component (its flat index in the value vector)
+    with the node that computes it; ``records`` gives each recorder hit as
+    (recorder index, nodes of its components); ``new_states`` each updated
+    block as (block index, nodes of its new state) and ``state_writes`` the same as
+    (flat state index, node); ``checked`` the nodes whose
+    finiteness is checked at the end of the tick (the interpreted loop checks
+    every value and state).
+    """
+
+    active: tuple[str, ...]
+    program: Program
+    writes: list[tuple[int, int]] = field(default_factory=list)
+    records: list[tuple[int, list[int]]] = field(default_factory=list)
+    new_states: list[tuple[int, list[int]]] = field(default_factory=list)
+    state_writes: list[tuple[int, int]] = field(default_factory=list)
+    checked: list[int] = field(default_factory=list)
+
+
+@dataclass
+class DiagramTrace:
+    """Every tick program of a plan, with the layout of the flat value and state vectors.
+
+    ``value_offset[slot]`` is the first flat index of an output slot's components;
+    ``state_offset[b]`` that of block b's state; ``phase_programs[p]`` and
+    ``startup_programs[k]`` index :attr:`programs`. ``opaque`` maps each block
+    that runs as an opaque call to the reason it could not be traced.
+    """
+
+    plan: ExecutionPlan
+    programs: list[TickProgram]
+    phase_programs: list[int]
+    startup_programs: list[int]
+    value_offset: list[int]
+    value_count: int
+    state_offset: list[int]
+    state_count: int
+    opaque: dict[str, str]
+
+    @property
+    def compilable(self) -> bool:
+        """Whether every block was traced (no opaque call): the compiled engine can run it."""
+        return not self.opaque
+
+
+def traceable(block: Block) -> str | None:
+    """None if ``block`` may be traced, else why not (it runs user code or outside state)."""
+    if not block.rewindable:
+        return f"{type(block).__name__} keeps state outside the run (it cannot be rewound)"
+    if not getattr(block, "traceable", True):
+        return f"{type(block).__name__} runs Python code that is not traced"
+    return None
+
+
+def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
+    """Trace every distinct tick plan of ``plan``."""
+    diagram = plan.diagram
+    names = list(diagram.blocks)
+    blocks = [diagram.blocks[n] for n in names]
+    value_offset, width = [], 0
+    for name in names:
+        for port in diagram.blocks[name].output_ports:
+            value_offset.append(width)
+            width += port.width
+    state_offset, n_state = [], 0
+    for block in blocks:
+        state_offset.append(n_state)
+        n_state += len(block.initial_state())
+    opaque = {n: why for n, b in zip(names, blocks, strict=True) if (why := traceable(b))}
+    layout = _Layout(plan, value_offset, state_offset)
+
+    # A block found opaque in a later tick makes earlier traces stale: trace until stable.
+    while True:
+        known = len(opaque)
+        programs, phases, startup = _trace_ticks(plan, layout, opaque)
+        if len(opaque) == known:
+            break
+    return DiagramTrace(
+        plan=plan,
+        programs=programs,
+        phase_programs=phases,
+        startup_programs=startup,
+        value_offset=value_offset,
+        value_count=width,
+        state_offset=state_offset,
+        state_count=n_state,
+        opaque=opaque,
+    )
+
+
+def _trace_ticks(
+    plan: ExecutionPlan, layout: _Layout, opaque: dict[str, str]
+) -> tuple[list[TickProgram], list[int], list[int]]:
+    """One program per distinct active set; which program each phase and start-up tick runs."""
+    programs: list[TickProgram] = []
+    by_active: dict[tuple[str, ...], int] = {}
+
+    def program_for(active: tuple[str, ...]) -> int:
+        if active not in by_active:
+            by_active[active] = len(programs)
+            programs.append(_trace_tick(active, layout, opaque))
+        return by_active[active]
+
+    phases = [program_for(_active(tick, plan)) for tick in plan.phases]
+    startup = [program_for(_active(tick, plan)) for tick in plan.startup]
+    return programs, phases, startup
+
+
+def _active(tick: Any, plan: ExecutionPlan) -> tuple[str, ...]:
+    """The blocks a tick plan runs, in schedule order (recorders included)."""
+    hit = {row[0] for row in tick.outputs} | {row[0] for row in tick.updates}
+    hit |= {row[0] for row in tick.records}
+    return tuple(n for n in plan.order if plan.slots[n].index in hit)
+
+
+class _Layout:
+    """Where each block's values and state live in the flat vectors."""
+
+    def __init__(self, plan: ExecutionPlan, value_offset: list[int], state_offset: list[int]):
+        self.plan = plan
+        self.value_offset = value_offset
+        self.state_offset = state_offset
+
+    def input_components(self, name: str) -> list[list[int]]:
+        """For each input port of block ``name``, the flat indices of its driver's components."""
+        block = self.plan.diagram.blocks[name]
+        slot = self.plan.slots[name]
+        return [
+            list(range(self.value_offset[s], self.value_offset[s] + p.width))
+            for s, p in zip(slot.inputs, block.input_ports, strict=True)
+        ]
+
+    def output_components(self, name: str) -> list[list[int]]:
+        block = self.plan.diagram.blocks[name]
+        slot = self.plan.slots[name]
+        return [
+            list(range(self.value_offset[s], self.value_offset[s] + p.width))
+            for s, p in zip(slot.outputs, block.output_ports, strict=True)
+        ]
+
+
+_serial = count()
+
+
+def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]) -> TickProgram:
+    plan = layout.plan
+    diagram = plan.diagram
+    rec = Recording()
+    t = rec.leaf("time", None)
+    current: dict[int, Any] = {}
+
+    def value(j: int) -> Any:
+        if j not in current:
+            current[j] = rec.leaf("held", j)
+        return current[j]
+
+    def node(v: Any) -> int:
+        if isinstance(v, Traced):
+            return v.index if v.dtype == "f" else _as_float(rec, v)
+        return rec.constant(v)
+
+    tick = TickProgram(active=active, program=rec.program)
+    states: dict[str, tuple] = {}
+    stateful: list[str] = []
+    for name in active:
+        block = diagram.blocks[name]
+        index = plan.slots[name].index
+        off = layout.state_offset[index]
+        n = len(block.initial_state())
+        states[name] = tuple(rec.leaf("state", off + i) for i in range(n))
+        if isinstance(block, Recorder):
+            continue
+        if n:
+            stateful.append(name)
+        if not block.output_ports:
+            continue
+        rec.block, rec.stage = index, "output"
+        ins = _inputs(layout.input_components(name), value)
+        out = _call(
+            rec,
+            block,
+            name,
+            "output",
+            t,
+            states[name],
+            ins,
+            opaque,
+            [p.width for p in block.output_ports],
+        )
+        for comps, values in zip(layout.output_components(name), out, strict=True):
+            for j, v in zip(comps, values, strict=True):
+                current[j] = v
+                tick.writes.append((j, node(v)))
+    for name in active:
+        block = diagram.blocks[name]
+        if isinstance(block, Recorder):
+            comps = [j for port in layout.input_components(name) for j in port]
+            tick.records.append((plan.slots[name].index, [node(value(j)) for j in comps]))
+    for name in stateful:
+        block = diagram.blocks[name]
+        index = plan.slots[name].index
+        rec.block, rec.stage = index, "update"
+        ins = _inputs(layout.input_components(name), value)
+        new = _call(rec, block, name, "update", t, states[name], ins, opaque, [len(states[name])])
+        new_nodes = [node(v) for v in new[0]]
+        tick.new_states.append((index, new_nodes))
+        off = layout.state_offset[index]
+        tick.state_writes += [(off + i, n) for i, n in enumerate(new_nodes)]
+    tick.checked = [n for _, n in tick.writes] + [n for _, ns in tick.new_states for n in ns]
+    return tick
+
+
+def _as_float(rec: Recording, v: Traced) -> int:
+    return rec.add("b2f", (v.index,), None, "f")
+
+
+def _inputs(ports: list[list[int]], value: Any) -> tuple:
+    return tuple(tuple(value(j) for j in port) for port in ports)
+
+
+def _call(
+    rec: Recording,
+    block: Block,
+    name: str,
+    stage: str,
+    t: Traced,
+    state: tuple,
+    inputs: tuple,
+    opaque: dict[str, str],
+    widths: list[int],
+) -> list[tuple]:
+    """The traced result of ``block.<stage>``: per port (or, for update, one) tuple of values."""
+    if name not in opaque:
+        n_guards = len(rec.program.guards)
+        try:
+            result = getattr(block, stage)(t, state, inputs)
+            shaped = [tuple(result)] if stage == "update" else [tuple(p) for p in result]
+            if [len(p) for p in shaped] != widths:
+                raise TracingError(
+                    f"{stage}() returned widths {[len(p) for p in shaped]}, not {widths}"
+                )
+            return shaped
+        except Exception as exc:  # any failure on traced values: the block runs opaque
+            del rec.program.guards[n_guards:]  # its nodes stay; nothing reads them
+            opaque[name] = f"{type(exc).__name__}: {exc}"
+    flat = [v for port in inputs for v in port]
+    args = tuple(
+        (v.index if v.dtype == "f" else _as_float(rec, v))
+        if isinstance(v, Traced)
+        else rec.constant(v)
+        for v in (*state, *flat)
+    )
+    call = rec.add("opaque", args, (rec.block, stage, next(_serial)), "f")
+    parts = iter(range(sum(widths)))
+    return [
+        tuple(Traced(rec, rec.add("part", (call,), next(parts), "f")) for _ in range(w))
+        for w in widths
+    ]

@@ -1,0 +1,193 @@
+"""The body of one tick program as lines of source, shared by the Python and numba generators.
+
+Names are made up here and nowhere else: ``t`` the time, ``x<i>`` the flat
+state, ``v<j>`` the held values, ``c<i>``/``p<i>`` a shared/per-member
+constant, ``n<p>_<i>`` the value of node i of program p. No text of a
+diagram file reaches a generated line: constants are passed in tables
+(:class:`ConstantTable`) and functions are named from the fixed list of
+:mod:`blocks.engine.ops`.
+
+A tick runs its nodes, logs its recorder rows, evaluates its guards, then
+checks that every output and new state is finite. On a fault it writes this
+tick's outputs back (so the fault can be named from them) but keeps the states
+of the start of the tick; otherwise it writes the outputs and commits the states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from blocks.engine.trace.diagram_trace import DiagramTrace, TickProgram
+from blocks.engine.trace.ir import ARITHMETIC, COMPARISONS, Node, is_member_constant
+
+_INFIX = {
+    "add": "+",
+    "sub": "-",
+    "mul": "*",
+    "div": "/",
+    "pow": "**",
+    "mod": "%",
+    "floordiv": "//",
+    "lt": "<",
+    "le": "<=",
+    "gt": ">",
+    "ge": ">=",
+    "eq": "==",
+    "ne": "!=",
+    "and": "&",
+    "or": "|",
+}
+
+
+@dataclass
+class ConstantTable:
+    """Every constant of a trace, numbered: shared ones (floats) and per-member ones (arrays).
+
+    The generated code reads ``shared[i]`` and ``member[m, i]``; two traces with
+    the same structure and other values share generated code.
+    """
+
+    shared: list[float] = field(default_factory=list)
+    member: list[Any] = field(default_factory=list)
+    names: dict[tuple[int, int], str] = field(default_factory=dict)  # (program, node) -> name
+
+    @classmethod
+    def of(cls, trace: DiagramTrace) -> ConstantTable:
+        table = cls()
+        for p, tick in enumerate(trace.programs):
+            for i, node in enumerate(tick.program.nodes):
+                if node.op != "const":
+                    continue
+                if is_member_constant(node.attr):
+                    table.names[(p, i)] = f"p{len(table.member)}"
+                    table.member.append(node.attr)
+                else:
+                    table.names[(p, i)] = f"c{len(table.shared)}"
+                    table.shared.append(float(node.attr))
+        return table
+
+
+@dataclass
+class Dialect:
+    """What differs between the generated Python and the numba source."""
+
+    call: Callable[[str, list[str]], str]  # ops function name, argument names -> expression
+    record: Callable[[int, list[str]], list[str]]  # recorder index, component names -> lines
+    divide_guards: bool  # whether division by zero is a guard (numba: Python would raise)
+    track_block: bool  # whether to keep ``at`` = the block computing (Python: names exceptions)
+    indent: str = "    "
+
+
+def live_nodes(tick: TickProgram, divide_guards: bool) -> list[bool]:
+    """Which nodes the tick needs: those its writes, records, states and guards read."""
+    nodes = tick.program.nodes
+    live = [False] * len(nodes)
+    roots = [n for _, n in tick.writes] + [n for _, ns in tick.records for n in ns]
+    roots += [n for _, ns in tick.new_states for n in ns]
+    roots += [g.node for g in tick.program.guards if divide_guards or g.kind != "divide"]
+    roots += [i for i, node in enumerate(nodes) if node.op in ("opaque", "part")]
+    stack = list(roots)
+    while stack:
+        i = stack.pop()
+        if live[i]:
+            continue
+        live[i] = True
+        stack.extend(nodes[i].args)
+    return live
+
+
+@dataclass
+class TickSource:
+    """One tick program as source: its body, the names of its guard conditions and of
+    the values its finite check sums, and the assignments that write its outputs and
+    commit its new states."""
+
+    body: list[str]
+    guards: list[str]
+    checked: list[str]
+    writes: list[str]
+    commits: list[tuple[int, str]]  # (flat state index, name of its new value)
+
+
+def tick_lines(
+    tick: TickProgram, index: int, constants: ConstantTable, dialect: Dialect, opaque_call: Any
+) -> TickSource:
+    """Program ``index`` of a trace as :class:`TickSource`.
+
+    ``opaque_call(node_index, node, argument names)`` gives the lines of an opaque
+    block call (Python only).
+    """
+    nodes = tick.program.nodes
+    live = live_nodes(tick, dialect.divide_guards)
+    prefix = f"n{index}_"
+    names: dict[int, str] = {}
+    body: list[str] = []
+    at = None
+    for i, node in enumerate(nodes):
+        if not live[i]:
+            continue
+        if node.op == "const":
+            names[i] = constants.names[(index, i)]
+            continue
+        if node.op == "time":
+            names[i] = "t"
+            continue
+        if node.op == "state":
+            names[i] = f"x{node.attr}"
+            continue
+        if node.op == "held":
+            names[i] = f"v{node.attr}"
+            continue
+        if dialect.track_block:
+            where = (tick.program.block_of[i], tick.program.stage_of[i])
+            if where != at:
+                at = where
+                body.append(f"at = {2 * where[0] + (where[1] == 'update')}")
+        names[i] = f"{prefix}{i}"
+        if node.op == "part":
+            continue  # assigned by its opaque call's unpacking
+        args = [names[a] for a in node.args]
+        if node.op == "opaque":
+            body += opaque_call(i, node, args, names)
+            continue
+        body.append(f"{prefix}{i} = {_expression(node, args, dialect)}")
+    for recorder, comps in tick.records:
+        body += dialect.record(recorder, [names[n] for n in comps])
+    faults = [
+        names[g.node] for g in tick.program.guards if dialect.divide_guards or g.kind != "divide"
+    ]
+    checked = [names[n] for n in tick.checked]
+    # One simultaneous assignment each: a new value may be another's old one (x1 = x0).
+    writes = _simultaneous([f"v{j}" for j, _ in tick.writes], [names[n] for _, n in tick.writes])
+    commits = [(i, names[n]) for i, n in tick.state_writes]
+    return TickSource(body, faults, checked, writes, commits)
+
+
+def _simultaneous(targets: list[str], values: list[str]) -> list[str]:
+    if not targets:
+        return []
+    return [f"{', '.join(targets)}, = {', '.join(values)},"]
+
+
+def simultaneous_commit(commits: list[tuple[int, str]]) -> list[str]:
+    """The new states assigned all at once (``x<i>`` targets)."""
+    return _simultaneous([f"x{i}" for i, _ in commits], [name for _, name in commits])
+
+
+def _expression(node: Node, args: list[str], dialect: Dialect) -> str:
+    op = node.op
+    if op in ARITHMETIC or op in COMPARISONS or op in ("and", "or"):
+        return f"{args[0]} {_INFIX[op]} {args[1]}"
+    if op == "neg":
+        return f"-{args[0]}"
+    if op == "not":
+        return f"not {args[0]}"
+    if op == "b2f":
+        return f"1.0 if {args[0]} else 0.0"
+    if op == "select":
+        return f"{args[1]} if {args[0]} else {args[2]}"
+    if op == "call":
+        return dialect.call(node.attr, args)
+    raise ValueError(f"no source for the op {op!r}")

@@ -1,0 +1,285 @@
+"""The traced tick programs as one numba function: the ``compiled`` engine.
+
+The whole tick loop runs inside one ``@njit`` function: states and held values
+are local float64 variables, recorder rows go into preallocated arrays, and
+members are an outer ``prange`` loop, one independent run per member, with the
+per-member constants in a table row. Constants are arguments, so runs that
+differ only in parameter values share one compiled program. No fastmath: each
+node is the IEEE operation the block wrote, in its order.
+
+The source is written to a file in the cache folder, named by the SHA-256 of
+its text (which is the structure of the traced programs) and the versions of
+numba and blocks; numba caches the machine code beside it, so a second run of
+the same diagram, other parameter values included, loads it without compiling.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.trace.diagram_trace import DiagramTrace
+from blocks.engine.trace.lines import (
+    ConstantTable,
+    Dialect,
+    TickSource,
+    simultaneous_commit,
+    tick_lines,
+)
+
+#: Values added per line of the finite check.
+_CHUNK = 50
+
+_NUMBA_FUNCTIONS = {"fabs": "math.fabs", "floor": "np.floor", "ceil": "np.ceil"}
+
+
+def _numba_call(name: str, args: list[str]) -> str:
+    return f"{_NUMBA_FUNCTIONS.get(name, 'math.' + name)}({', '.join(args)})"
+
+
+@dataclass
+class CompiledLoop:
+    """A compiled tick loop and the tables it is called with.
+
+    ``run(k0, k1, dt, X, V, N, records, counts, stop)``: X (members × states),
+    V (members × values) and N (members × states, the new states of a faulty
+    tick) are float64 arrays advanced in place; ``records[r]`` (members × rows ×
+    width) receives recorder r's rows from k0 on, ``counts`` (members ×
+    recorders) how many; ``stop`` (members × 2) the tick each member stopped at
+    and its fault (0 none, -1 non-finite, g > 0 guard ``guards[g - 1]``).
+    """
+
+    source: str
+    key: str
+    function: Any
+    shared: np.ndarray
+    member: np.ndarray
+    guards: list[tuple[int, Any]]
+    recorders: list[int]
+    cache_hit: bool
+
+    def run(self, k0, k1, dt, X, V, N, records, counts, stop) -> None:
+        """Advance every member from tick k0 towards k1 (see the class doc)."""
+        self.function(k0, k1, dt, self.shared, self.member, X, V, N, *records, counts, stop)
+
+
+def numba_available() -> str | None:
+    """None when numba can be imported, else why not."""
+    try:
+        import numba  # noqa: F401
+    except Exception as exc:  # an ImportError, or a broken install
+        return f"numba cannot be imported ({type(exc).__name__}: {exc})"
+    return None
+
+
+def cache_folder() -> Path:
+    """Where compiled programs are kept: $BLOCKS_CACHE_DIR, else the user's cache folder."""
+    configured = os.environ.get("BLOCKS_CACHE_DIR")
+    if configured:
+        return Path(configured)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "blocks" / "compiled"
+
+
+def is_cached(trace: DiagramTrace, *, parallel: bool) -> bool:
+    """Whether the compiled program of ``trace`` is in the cache already (no compiling)."""
+    try:
+        source, _c, _g, _r = _source(trace, parallel)
+        key = _key(source)
+    except Exception:  # numba missing or broken: nothing is cached for it
+        return False
+    folder = cache_folder()
+    path = folder / f"tick_loop_{key}.py"
+    return path.exists() and _has_machine_code(folder, path.stem)
+
+
+def _key(source: str) -> str:
+    import numba
+
+    from blocks import __version__
+
+    text = f"{source}\nnumba {numba.__version__}\nblocks {__version__}"
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _source(trace: DiagramTrace, parallel: bool) -> tuple[str, ConstantTable, list, list[int]]:
+    constants = ConstantTable.of(trace)
+    dialect = Dialect(
+        call=_numba_call,
+        record=lambda r, comps: [
+            *(f"R{r}[m, r{r}, {i}] = {c}" for i, c in enumerate(comps)),
+            f"r{r} += 1",
+        ],
+        divide_guards=True,
+        track_block=False,
+    )
+    sources = [
+        tick_lines(tick, p, constants, dialect, _no_opaque) for p, tick in enumerate(trace.programs)
+    ]
+    guards = [(p, g) for p, tick in enumerate(trace.programs) for g in tick.program.guards]
+    recorders = sorted({r for tick in trace.programs for r, _ in tick.records})
+    source = _module(trace, constants, sources, guards, recorders, parallel)
+    return source, constants, guards, recorders
+
+
+def build_compiled_loop(trace: DiagramTrace, *, parallel: bool) -> CompiledLoop:
+    """Write (or find in the cache) and load the numba tick loop of ``trace``."""
+    source, constants, guards, recorders = _source(trace, parallel)
+    members = trace.plan.backend.members or 1
+    key = _key(source)
+    module, hit = _load(source, key)
+    shared = np.asarray(constants.shared, dtype=np.float64)
+    if constants.member:
+        member = np.ascontiguousarray(np.stack(constants.member, axis=1), dtype=np.float64)
+    else:
+        member = np.zeros((members, 0))
+    loop = CompiledLoop(
+        source=source,
+        key=key,
+        function=module.tick_loop,
+        shared=shared,
+        member=member,
+        guards=guards,
+        recorders=recorders,
+        cache_hit=hit,
+    )
+    _compile_now(loop, trace, members)
+    return loop
+
+
+def _compile_now(loop: CompiledLoop, trace: DiagramTrace, members: int) -> None:
+    """Call the loop over no ticks, so that numba compiles (or loads) it here and not later."""
+    X = np.zeros((members, trace.state_count))
+    V = np.zeros((members, trace.value_count))
+    records = [np.zeros((members, 0, 1)) for _ in loop.recorders]
+    counts = np.zeros((members, len(loop.recorders)), dtype=np.int64)
+    stop = np.zeros((members, 2), dtype=np.int64)
+    loop.run(0, 0, 1.0, X, V, X.copy(), records, counts, stop)
+
+
+def _no_opaque(*args: Any) -> list[str]:
+    raise ValueError("a compiled program has no opaque blocks")
+
+
+def _module(
+    trace: DiagramTrace,
+    constants: ConstantTable,
+    sources: list[TickSource],
+    guards: list[tuple[int, Any]],
+    recorders: list[int],
+    parallel: bool,
+) -> str:
+    n_x, n_v = trace.state_count, trace.value_count
+    rec_args = "".join(f"R{r}, " for r in recorders)
+    lines = [
+        '"""A tick loop generated by blocks from a traced diagram (see blocks.engine.trace)."""',
+        "import math",
+        "import numpy as np",
+        "from numba import njit, prange",
+        "",
+        "",
+        f"@njit(cache=True, nogil=True, parallel={parallel}, error_model='numpy')",
+        f"def tick_loop(k0, k1, dt, C, P, X, V, N, {rec_args}CNT, STOP):",
+        f"    for m in {'prange' if parallel else 'range'}(X.shape[0]):",
+    ]
+    body = [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
+    body += [f"p{i} = P[m, {i}]" for i in range(len(constants.member))]
+    body += [f"x{i} = X[m, {i}]" for i in range(n_x)]
+    body += [f"v{j} = V[m, {j}]" for j in range(n_v)]
+    body += [f"r{r} = 0" for r in recorders]
+    body += ["k = k0", "fault = 0", "while k < k1:", "    t = k * dt"]
+    gid = {(p, id(g)): n + 1 for n, (p, g) in enumerate(guards)}
+    single = len(sources) == 1
+    if not single:
+        startup, phases = trace.startup_programs, trace.phase_programs
+        lo = f"{tuple(startup)!r}[k]" if startup else "0"
+        body.append(f"    p = {lo} if k < {len(startup)} else {tuple(phases)!r}[k % {len(phases)}]")
+    for p, src in enumerate(sources):
+        ind = "    " if single else "        "
+        if not single:
+            body.append(f"    {'if' if p == 0 else 'elif'} p == {p}:")
+        tick = list(src.body)
+        ids = [gid[(p, id(g))] for g in trace.programs[p].program.guards]
+        for g, name in reversed(list(zip(ids, src.guards, strict=True))):
+            tick += [f"if {name}:", f"    fault = {g}"]
+        tick.append("acc = 0.0")
+        for i in range(0, len(src.checked), _CHUNK):
+            tick.append(f"acc += {' + '.join(src.checked[i : i + _CHUNK])}")
+        tick.append("if fault != 0 or not math.isfinite(acc):")
+        tick += ["    " + w for w in src.writes]
+        tick += [f"    N[m, {i}] = {name}" for i, name in src.commits]
+        tick += ["    if fault == 0:", "        fault = -1", "    break"]
+        tick += src.writes + simultaneous_commit(src.commits)
+        body += [ind + line for line in tick]
+    body.append("    k += 1")
+    body += [f"X[m, {i}] = x{i}" for i in range(n_x)]
+    body += [f"V[m, {j}] = v{j}" for j in range(n_v)]
+    body += [f"CNT[m, {n}] = r{r}" for n, r in enumerate(recorders)]
+    body += ["STOP[m, 0] = k", "STOP[m, 1] = fault"]
+    lines += ["        " + line for line in body]
+    return "\n".join(lines) + "\n"
+
+
+def _load(source: str, key: str) -> tuple[ModuleType, bool]:
+    """Import the module of ``source`` from the cache folder; whether numba's cache had it."""
+    folder = cache_folder()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"tick_loop_{key}.py"
+    if not path.exists() or path.read_text() != source:  # missing, or corrupt: write anew
+        _write_atomic(path, source)
+    hit = _has_machine_code(folder, path.stem)
+    name = f"blocks_compiled_{key}"
+    try:
+        return _import(name, path), hit
+    except Exception:  # a corrupt numba cache entry: drop it and compile again
+        _drop_machine_code(folder, path.stem)
+        sys.modules.pop(name, None)
+        return _import(name, path), False
+
+
+def _import(name: str, path: Path) -> ModuleType:
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot import the compiled program {path}")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sys.modules[name] = module
+    return module
+
+
+def _has_machine_code(folder: Path, stem: str) -> bool:
+    return any((folder / "__pycache__").glob(f"{stem}.tick_loop-*.nbc"))
+
+
+def _drop_machine_code(folder: Path, stem: str) -> None:
+    for path in (folder / "__pycache__").glob(f"{stem}.*"):
+        path.unlink(missing_ok=True)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def clear_cache() -> None:
+    """Remove every compiled program from the cache folder."""
+    shutil.rmtree(cache_folder(), ignore_errors=True)
