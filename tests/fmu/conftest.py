@@ -107,3 +107,15 @@ def arm_fmu2(tmp_path_factory) -> Path:
 def ball_fmu(tmp_path_factory) -> Path:
     """The hand-written bouncing-ball FMU (FMI 2.0 model exchange, state and time events)."""
     return build_c_fmu("ball", "linux64", tmp_path_factory.mktemp("ball") / "ball.fmu")
+
+
+@pytest.fixture(scope="session")
+def counter_fmu(tmp_path_factory) -> Path:
+    """The hand-written counter FMU: FMI 2.0 Integer/Boolean/Enumeration ports, stop, crashes."""
+    return build_c_fmu("counter", "linux64", tmp_path_factory.mktemp("counter") / "counter.fmu")
+
+
+@pytest.fixture(scope="session")
+def vec3_fmu(tmp_path_factory) -> Path:
+    """The hand-written FMI 3.0 vector FMU: array variables, Int32 and Boolean ports, stop."""
+    return build_c_fmu("vec3", "x86_64-linux", tmp_path_factory.mktemp("vec3") / "vec3.fmu")

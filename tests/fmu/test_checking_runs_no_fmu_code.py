@@ -1,0 +1,74 @@
+"""Checking, drawing or compiling a diagram with an FMU never loads the FMU's binary.
+
+The counter FMU's library has a constructor that, when ``BLOCKS_TEST_LOADED`` names a
+file, appends a line to it: loading the library is running the FMU's code. Making the
+block reads the archive only; the binary is loaded when a run starts.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from blocks.cli.main import main
+from blocks.engine import Simulator
+from fmu.block import FMUBlock
+from fmu.errors import FMUFileError
+
+from .conftest import build_c_fmu
+
+DIAGRAM = """\
+name: counting
+base_step: 0.01
+duration: 0.05
+blocks:
+  u: {{type: constant, value: 1.0}}
+  counter:
+    type: fmu
+    path: {path}
+    dt: 0.01
+    inputs: [u]
+    outputs: [steps]
+connections:
+  - u.y -> counter.u
+record: [counter.steps]
+"""
+
+
+@pytest.fixture
+def tattle(tmp_path, monkeypatch):
+    """The file the counter's library constructor writes to when it is loaded."""
+    marker = tmp_path / "loaded.txt"
+    monkeypatch.setenv("BLOCKS_TEST_LOADED", str(marker))
+    return marker
+
+
+def test_check_and_show_do_not_load_the_binary_and_run_does(counter_fmu, tattle, tmp_path):
+    diagram = tmp_path / "counting.yaml"
+    diagram.write_text(DIAGRAM.format(path=counter_fmu))
+    assert main(["check", str(diagram)]) == 0
+    assert main(["show", str(diagram), "--svg", str(tmp_path / "counting.svg")]) == 0
+    assert not tattle.exists()
+    assert main(["run", str(diagram), "--out", str(tmp_path / "out"), "--no-plots"]) == 0
+    assert tattle.read_text() == f"loaded by pid {os.getpid()}\n"
+
+
+def test_making_and_compiling_the_block_loads_nothing_prepare_does(counter_fmu, tattle):
+    block = FMUBlock(str(counter_fmu), dt=0.01, inputs=[])
+    from blocks.engine import Diagram
+
+    d = Diagram()
+    d.add("counter", block)
+    d.record("counter.steps")
+    Simulator(d)
+    assert not tattle.exists()
+    block.prepare()
+    assert tattle.exists()
+    block.close()
+
+
+def test_a_missing_binary_is_named_without_loading_anything(tmp_path):
+    bad = build_c_fmu("counter", "linux64", tmp_path / "nobinary.fmu", binary=False)
+    with pytest.raises(FMUFileError, match=r"binaries/linux64/counter\.so is not in the archive"):
+        FMUBlock(str(bad), dt=0.01)
