@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import difflib
 import re
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-from blocks.diagram_file.annotations import constructor_annotations
+from blocks.diagram_file.annotations import Annotations, constructor_annotations
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.engine.block import Block
 from blocks.engine.diagram import Diagram
 from blocks.errors import BlocksError, DiagramError, SampleTimeError
+
+if TYPE_CHECKING:
+    from blocks.library.registry import BlockTypeInfo, ParameterInfo
 
 
 def build_blocks(
@@ -26,8 +30,9 @@ def build_blocks(
     from blocks.library.registry import block_types  # loads the library (and python-control)
 
     known_types = list(block_types())
+    types: dict[str, _BlockType] = {}  # each type described once, not once per block
     for name, spec in blocks.items():
-        block = _build_one(name, spec, reader, problems, known_types)
+        block = _build_one(name, spec, reader, problems, known_types, types)
         if block is not None:
             try:
                 diagram.add(name, block)
@@ -35,8 +40,32 @@ def build_blocks(
                 problems.add(exc.message, ("blocks", name), key=True, block=name)
 
 
+@dataclass(frozen=True)
+class _BlockType:
+    """What building a block of one type needs from the registry, read once per load."""
+
+    info: BlockTypeInfo
+    params: dict[str, ParameterInfo]
+    annotations: dict[str, Annotations]
+
+
+def _block_type(type_name: str, types: dict[str, _BlockType]) -> _BlockType:
+    if type_name not in types:
+        from blocks.library.registry import describe
+
+        info = describe(type_name)
+        params = {p.name: p for p in info.parameters}
+        types[type_name] = _BlockType(info, params, constructor_annotations(info.cls))
+    return types[type_name]
+
+
 def _build_one(
-    name: str, spec: dict[str, Any], reader: Reader, problems: Problems, known_types: list[str]
+    name: str,
+    spec: dict[str, Any],
+    reader: Reader,
+    problems: Problems,
+    known_types: list[str],
+    types: dict[str, _BlockType],
 ) -> Block | None:
     type_name = spec["type"]
     if type_name not in known_types:
@@ -48,11 +77,8 @@ def _build_one(
             block=name,
         )
         return None
-    from blocks.library.registry import describe
-
-    info = describe(type_name)
-    params = {p.name: p for p in info.parameters}
-    annotations = constructor_annotations(info.cls)
+    described = _block_type(type_name, types)
+    info, params, annotations = described.info, described.params, described.annotations
     ok = True
     kwargs: dict[str, Any] = {}
     for key, raw in spec.items():

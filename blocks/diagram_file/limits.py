@@ -21,6 +21,8 @@ MAX_BLOCKS = 100_000
 MAX_TICKS = 10**15
 #: Highest order of an LTI literal (degree of a transfer function, states of a state space).
 MAX_LTI_ORDER = 200
+#: Name comparisons a file's "did you mean" suggestions may cost in all (see ``hints``).
+HINT_BUDGET = 500_000
 #: Bytes of a recorded value (float64).
 BYTES_PER_VALUE = 8
 

@@ -144,7 +144,7 @@ def load_text(
         raise
     except DiagramError as exc:
         raise DiagramFileError([exc]) from exc
-    problems = Problems(source)
+    problems = Problems(source)  # its hints are shared with the reader's: one budget
     problems.extend(errors)
     _check_block_count(source, problems)
     problems.raise_if_any()
@@ -155,7 +155,7 @@ def load_text(
     apply_overrides(source, overrides, problems)
     problems.raise_if_any()
 
-    reader = Reader(env={}, folder=folder, resolve_code=resolve_code)
+    reader = Reader(env={}, folder=folder, resolve_code=resolve_code, hints=problems.hints)
     parameters = evaluate_parameters(source, reader, problems)
     base_step = _seconds(data, "base_step", reader, problems)
     file_duration = _seconds(data, "duration", reader, problems)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from blocks.diagram_file.hints import Hints
 from blocks.diagram_file.locate import Mark, Source
 from blocks.errors import DiagramError
 
@@ -22,11 +23,12 @@ class DiagramFileError(DiagramError):
 
 
 class Problems:
-    """The mistakes found so far in one file."""
+    """The mistakes found so far in one file, and the budget of its suggestions (``hints``)."""
 
-    def __init__(self, source: Source) -> None:
+    def __init__(self, source: Source, hints: Hints | None = None) -> None:
         self.source = source
         self.errors: list[DiagramError] = []
+        self.hints = hints or Hints()
 
     def add(
         self,

@@ -40,6 +40,7 @@ from blocks.diagram_file.code_reference import (
     looks_like_reference,
     parse_reference,
 )
+from blocks.diagram_file.hints import Hints
 from blocks.diagram_file.lti_literals import build_system, is_lti_literal
 from blocks.engine.members import Members
 from blocks.errors import DiagramError
@@ -71,6 +72,8 @@ class Reader:
     resolve_code: bool = True
     imported: list[str] = field(default_factory=list)
     unresolved: list[tuple[str, Path]] = field(default_factory=list)
+    #: The "did you mean" suggestions of undefined names, within the file's budget.
+    hints: Hints = field(default_factory=Hints)
     #: Parameters that failed to evaluate: expressions using them fail quietly (no cascade).
     failed: set[str] = field(default_factory=set)
     #: Names that some expression has used (to find parameters nothing uses).
@@ -119,7 +122,8 @@ class Reader:
             self.used |= expression.names
             if expression.names & self.failed:
                 raise ValueProblem("", path)  # already reported where the parameter is defined
-            return expression.evaluate(self.env | extra, guard)
+            env = self.env | extra if extra else self.env  # no copy per expression
+            return expression.evaluate(env, guard, self.hints.close)
         except ExpressionError as exc:
             message = exc.message
             variable = expression and ({"s", "z"} & expression.names) - set(self.env) - set(extra)
@@ -151,7 +155,11 @@ class Reader:
         try:
             expression = parse_expression(text)
             self.used |= expression.names
-            constants = {k: v for k, v in self.env.items() if isinstance(v, (int, float))}
+            constants = {
+                k: self.env[k]
+                for k in expression.names
+                if isinstance(self.env.get(k), (int, float))
+            }
             return expression.compile(["t"], constants)
         except ExpressionError as exc:
             raise ValueProblem(

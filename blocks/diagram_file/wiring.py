@@ -64,7 +64,7 @@ def _endpoint_ok(
     """Whether ``block.port`` names an existing port; records the mistake otherwise."""
     block_name, _, port = text.partition(".")
     if block_name not in declared:
-        close = difflib.get_close_matches(block_name, sorted(declared), n=3)
+        close = problems.hints.close(block_name, declared, n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         problems.add(f"{text}: no block called {block_name!r}{hint}", path, block=block_name)
         return False
@@ -98,13 +98,13 @@ def record_all(
     problems: Problems,
 ) -> list[str]:
     """Record ``(signal, path)`` pairs; returns the signals recorded."""
-    recorded: list[str] = []
+    recorded: dict[str, None] = {}  # in order, and found in constant time
     for signal, path in signals:
         if signal.strip() in recorded:
             continue
         where = problems.source.within(path, len(signal) - len(signal.lstrip()))
         if _endpoint_ok(signal.strip(), diagram, declared, problems, where, output=True):
-            recorded.append(signal.strip())
+            recorded[signal.strip()] = None
     if recorded:
         if "recorder" in diagram.blocks:
             problems.add(
@@ -114,7 +114,7 @@ def record_all(
             )
             return []
         diagram.record(*recorded, period=period)
-    return recorded
+    return list(recorded)
 
 
 def check_unconnected(diagram: Diagram, problems: Problems) -> None:

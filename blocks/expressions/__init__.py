@@ -23,7 +23,7 @@ from typing import Any
 
 from blocks.expressions.compile import compile_tree
 from blocks.expressions.derivative import derivative as _derivative
-from blocks.expressions.evaluate import Guard
+from blocks.expressions.evaluate import Guard, Suggest
 from blocks.expressions.evaluate import evaluate as _evaluate
 from blocks.expressions.nodes import CONSTANTS, FUNCTIONS, Node, free_names, to_text
 from blocks.expressions.parse import ExpressionError, parse
@@ -49,16 +49,19 @@ class Expression:
         """The text the expression was parsed from (or its printed form)."""
         return self._text
 
-    def evaluate(self, env: Mapping[str, Any], guard: Guard | None = None) -> Any:
+    def evaluate(
+        self, env: Mapping[str, Any], guard: Guard | None = None, suggest: Suggest | None = None
+    ) -> Any:
         """The value with names from ``env``: a float, or a numpy array elementwise.
 
         Lists in ``env`` become arrays. ExpressionError for an undefined name
         (with the closest names) and for arithmetic that fails (log(-1), 1/0).
         ``guard(op, left, right)`` runs before each binary operation and may
         refuse it (ExpressionError): objects with their own arithmetic can cost
-        much more than numbers.
+        much more than numbers. ``suggest(name, known)`` gives the close names
+        of an undefined one (default: difflib's closest three).
         """
-        return _evaluate(self.tree, env, self._text, guard)
+        return _evaluate(self.tree, env, self._text, guard, suggest)
 
     def compile(
         self, variables: Sequence[str], constants: Mapping[str, float] | None = None
@@ -99,5 +102,6 @@ __all__ = [
     "Expression",
     "ExpressionError",
     "Guard",
+    "Suggest",
     "parse_expression",
 ]

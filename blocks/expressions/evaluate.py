@@ -9,7 +9,7 @@ from __future__ import annotations
 import difflib
 import operator
 import types
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
 import numpy as np
@@ -94,13 +94,25 @@ def _reduce(fn: Any, args: tuple) -> Any:
 #: ExpressionError to refuse an operation too costly for its operands (a huge power of a
 #: transfer function), before it is computed.
 Guard = Callable[[str, Any, Any], None]
+#: ``suggest(name, known_names)``: the known names close to an undefined one (for the message).
+Suggest = Callable[[str, Collection[str]], list[str]]
 
 
-def evaluate(node: Node, env: Mapping[str, Any], text: str, guard: Guard | None = None) -> Any:
+def _close_names(name: str, known: Collection[str]) -> list[str]:
+    return difflib.get_close_matches(name, [str(k) for k in known], n=3)
+
+
+def evaluate(
+    node: Node,
+    env: Mapping[str, Any],
+    text: str,
+    guard: Guard | None = None,
+    suggest: Suggest | None = None,
+) -> Any:
     """The value of ``node`` with names from ``env``; ExpressionError for any failure."""
     try:
         with np.errstate(all="raise"):
-            return _Evaluator(env, text, guard).value(node)
+            return _Evaluator(env, text, guard, suggest or _close_names).value(node)
     except ExpressionError:
         raise
     except (ArithmeticError, ValueError, TypeError, FloatingPointError) as exc:
@@ -123,10 +135,13 @@ _NOT_VALUES = (
 
 
 class _Evaluator:
-    def __init__(self, env: Mapping[str, Any], text: str, guard: Guard | None = None) -> None:
+    def __init__(
+        self, env: Mapping[str, Any], text: str, guard: Guard | None, suggest: Suggest
+    ) -> None:
         self.env = env
         self.text = text
         self.guard = guard
+        self.suggest = suggest
 
     def value(self, node: Node) -> Any:
         if isinstance(node, Num):
@@ -166,7 +181,7 @@ class _Evaluator:
         try:
             value = self.env[name]
         except KeyError as exc:
-            close = difflib.get_close_matches(name, [str(k) for k in self.env], n=3)
+            close = self.suggest(name, self.env.keys())
             hint = f"; did you mean {', '.join(close)}?" if close else ""
             raise ExpressionError(
                 f"undefined name {name!r} in {self.text!r}{hint}", text=self.text

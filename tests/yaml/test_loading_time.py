@@ -1,0 +1,41 @@
+"""Loading time grows linearly with the number of blocks (it used to grow quadratically).
+
+Measured as a ratio, not an absolute time: four times the blocks must take
+well under the sixteen times a quadratic loader would (linear is four).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+
+from blocks.diagram_file import DiagramFileError, load_text
+
+
+def pairs(n: int, source: str = "c") -> str:
+    """``n`` constants each wired to a gain: 2n trivial blocks, n connections."""
+    lines = ["base_step: 0.01", "duration: 1", "blocks:"]
+    lines += [f"  c{i}: {{type: constant, value: 1}}\n  g{i}: {{type: gain}}" for i in range(n)]
+    lines += ["connections:"] + [f"  - {source}{i}.y -> g{i}.u" for i in range(n)]
+    return "\n".join([*lines, "record: [g0.y]", ""])
+
+
+def seconds_to_load(text: str) -> float:
+    start = time.perf_counter()
+    with contextlib.suppress(DiagramFileError):  # the mistakes are part of the work
+        load_text(text, "many.yaml")
+    return time.perf_counter() - start
+
+
+def test_checking_grows_linearly_with_the_blocks():
+    load_text(pairs(10), "warm.yaml")  # the library and the schema, loaded once
+    small = min(seconds_to_load(pairs(1000)) for _ in range(2))  # 2,000 blocks
+    large = seconds_to_load(pairs(4000))  # 8,000 blocks
+    assert large / small < 8, f"2,000 blocks: {small:.2f} s, 8,000 blocks: {large:.2f} s"
+
+
+def test_reporting_thousands_of_mistakes_grows_linearly():
+    """Each misspelt block name looks for close names: within a budget, not n times n."""
+    small = seconds_to_load(pairs(500, source="x"))
+    large = seconds_to_load(pairs(2000, source="x"))
+    assert large / small < 8, f"500 mistakes: {small:.2f} s, 2,000 mistakes: {large:.2f} s"
