@@ -115,6 +115,11 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
             print(f"wrote {png}")
         if plot_problem:
             print(f"blocks run: plots not drawn: {plot_problem}", file=sys.stderr)
+        if stop.received is not None and results.status != "interrupted":
+            print(
+                f"blocks run: {stop.name} came after the run; the save was finished first",
+                file=sys.stderr,
+            )
     rows = len(results.t) if results is not None else 0
     wall = results.metadata.get("wall_time_s", 0.0) if results is not None else 0.0
     if failure is not None:

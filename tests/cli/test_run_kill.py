@@ -1,0 +1,155 @@
+"""A results folder holds exactly one run, even when ``blocks run`` is killed while saving.
+
+Each trial forks a process that runs ``blocks run`` (the command's ``main``,
+with everything imported already, so a trial costs milliseconds, not the
+second of a fresh interpreter) into a folder that holds an earlier run of
+another diagram, and SIGKILLs it at a random moment of its save. Whatever the
+moment, the folder must hold all the files of one of the two runs and nothing
+of the other.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import select
+import shutil
+import signal
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blocks.cli.main import main
+
+DIAGRAM = """\
+name: {name}
+base_step: 0.001
+duration: 0.5
+parameters:
+  c: {value}
+blocks:
+  source: {{type: constant, value: c}}
+record: [source.y]
+plots:
+  - title: {name}
+    file: {name}_plot
+    signals: [source.y]
+"""
+
+TRIALS = 20
+
+
+@pytest.fixture
+def runs(tmp_path: Path) -> dict[str, Path]:
+    """Two diagrams that differ in every file they produce (value, hash, plot name)."""
+    paths = {}
+    for name, value in (("old", 1.0), ("new", 2.0)):
+        paths[name] = tmp_path / f"{name}.yaml"
+        paths[name].write_text(DIAGRAM.format(name=name, value=value))
+    return paths
+
+
+def which_run(folder: Path, runs: dict[str, Path]) -> str:
+    """The one run whose files the folder holds; fails if it holds a mix or misses a file."""
+    names = sorted(os.listdir(folder))
+    meta = json.loads((folder / "metadata.json").read_text())
+    run = meta["diagram"]
+    assert names == sorted(
+        ["diagram.yaml", "metadata.json", "results.csv", "results.npz", f"{run}_plot.png"]
+    ), names
+    value = {"old": 1.0, "new": 2.0}[run]
+    with np.load(folder / "results.npz") as data:
+        assert np.all(data["source.y"] == value)
+    assert (folder / "diagram.yaml").read_bytes() == runs[run].read_bytes()
+    last = (folder / "results.csv").read_text().splitlines()[-1]
+    assert float(last.split(",")[1]) == value
+    assert (folder / f"{run}_plot.png").read_bytes().startswith(b"\x89PNG")
+    return run
+
+
+def start(argv: list[str]) -> tuple[int, int]:
+    """Fork a process running ``blocks`` with ``argv``; its pid and a pipe that says ``s``
+    when the save starts and ``e`` when it has ended."""
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never return into pytest
+        code = 70
+        try:
+            os.close(read_end)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            os.dup2(devnull, 2)
+            _announce_saves(write_end)
+            code = main(argv)
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    return pid, read_end
+
+
+def _announce_saves(fd: int) -> None:
+    from blocks.engine import results
+
+    original = results.replacing
+
+    @contextmanager
+    def announced(folder):
+        os.write(fd, b"s")
+        with original(folder) as staging:
+            yield staging
+        os.write(fd, b"e")
+
+    results.replacing = announced
+
+
+def wait_for(fd: int, marker: bytes, timeout: float = 10.0) -> None:
+    ready, _, _ = select.select([fd], [], [], timeout)
+    assert ready, f"no {marker!r} from the child within {timeout} s"
+    assert os.read(fd, 1) == marker
+
+
+def test_a_killed_save_leaves_one_whole_run(runs, tmp_path):
+    out = tmp_path / "results"
+    argv = ["run", str(runs["new"]), "--out", str(out)]
+    assert main(["run", str(runs["old"]), "--out", str(out)]) == 0
+    assert which_run(out, runs) == "old"
+    old = tmp_path / ".old-run-copy"
+    shutil.copytree(out, old)
+
+    # How long a save takes here: the kills fall within it, and a little after.
+    pid, fd = start(argv)
+    wait_for(fd, b"s")
+    began = time.perf_counter()
+    wait_for(fd, b"e")
+    save_time = time.perf_counter() - began
+    assert os.waitpid(pid, 0)[1] == 0
+    assert which_run(out, runs) == "new"
+
+    rng = random.Random(20261215)
+    seen = {"old": 0, "new": 0}
+    leftovers = 0
+    deadline = time.monotonic() + 30
+    for trial in range(TRIALS):
+        assert time.monotonic() < deadline, f"{trial} trials took more than 30 s"
+        if trial % 2 == 0:  # start half the trials from the old run again
+            shutil.rmtree(out)
+            shutil.copytree(old, out)
+        pid, fd = start(argv)
+        wait_for(fd, b"s")
+        time.sleep(rng.uniform(0, 1.2 * save_time))
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        os.close(fd)
+        seen[which_run(out, runs)] += 1
+        leftovers += any(".saving-" in p.name for p in tmp_path.iterdir())
+
+    # The next save sweeps what the killed ones left beside the folder.
+    shutil.rmtree(old)
+    assert main([*argv, "--no-plots"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.yaml", "old.yaml", "results"]
+    assert leftovers > 0, "no kill landed during a save: the test proved nothing"
+    print(f"save {save_time * 1000:.0f} ms; after the kills: {seen}; staging left {leftovers}x")
