@@ -373,5 +373,8 @@ _DISCARD = _Discard()
 def _drop_rows(logs: dict[str, list] | None, k: int) -> None:
     """Remove the rows logged at tick ``k`` (before that tick is replayed)."""
     for log in (logs or {}).values():
+        if hasattr(log, "drop_tick"):
+            log.drop_tick(k)
+            continue
         while log and log[-1][0] == k:
             log.pop()

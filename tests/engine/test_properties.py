@@ -34,7 +34,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from blocks import Diagram, Members, Simulator
-from blocks.engine.backend import SCALAR
 from blocks.engine.recorder import Recorder
 from blocks.errors import AlgebraicLoopError, BlockFailure, NonFiniteError
 from blocks.library import (
@@ -836,13 +835,12 @@ def test_scalar_gain_output_keeps_a_nan_in_its_own_component():
     """A scalar gain is K u_i per component, in its plain ``output`` as in a run.
 
     Found by the property above: ``Gain.output`` summed the K·I row with 0 · u_j terms,
-    so a NaN in one component made every component NaN, unlike the kernel that runs.
+    so a NaN in one component made every component NaN.
     """
     gain = Gain(2.0, width=3)
     (y,) = gain.output(0.0, (), [(1.0, math.nan, -math.inf)])
     assert y[0] == 2.0 and math.isnan(y[1]) and y[2] == -math.inf
-    (run_y,) = gain.kernels(SCALAR)[0](0.0, (), [(1.0, math.nan, -math.inf)])
-    assert np.array_equal(y, run_y, equal_nan=True)
+    # output is the one definition: the traced and compiled runs compute exactly this.
 
 
 def test_a_loop_between_calls_is_spelled_through_the_blocks_on_it():

@@ -8,7 +8,6 @@ import control
 import numpy as np
 import pytest
 
-from blocks.engine.backend import SCALAR
 from blocks.engine.diagram import Diagram
 from blocks.engine.members import Members
 from blocks.engine.simulator import Simulator
@@ -159,24 +158,24 @@ def test_lambda_filter_is_the_paper_filter_and_its_fast_kernel_is_exact():
 
 def _same_kernels(block: LTI, widths, seed):
     rng = np.random.default_rng(seed)
-    fast_out, fast_upd = block.kernels(SCALAR)
-    slow_out, slow_upd = LTI.kernels(block, SCALAR)
+    A, B, C, D = block.discrete_matrices  # the sampled system, as python-control gives it
     state = tuple(rng.normal(size=len(block.initial_state())))
     for _ in range(5):
         inputs = [tuple(rng.normal(size=w[0])) for w in widths]
+        u = np.concatenate(inputs)
         np.testing.assert_allclose(
-            np.concatenate(fast_out(0.0, state, inputs)),
-            np.concatenate(slow_out(0.0, state, inputs)),
-            rtol=1e-14, atol=1e-15,
+            np.concatenate(block.output(0.0, state, inputs)),
+            C @ np.asarray(state) + D @ u,
+            rtol=1e-13, atol=1e-14,
         )  # fmt: skip
-        new = fast_upd(0.0, state, inputs)
-        np.testing.assert_allclose(new, slow_upd(0.0, state, inputs), rtol=1e-14, atol=1e-15)
+        new = block.update(0.0, state, inputs)
+        np.testing.assert_allclose(new, A @ np.asarray(state) + B @ u, rtol=1e-13, atol=1e-14)
         state = new
 
 
 def test_trajectory_derivatives_are_exact():
     traj = Trajectory()
-    out = traj.kernels(SCALAR)[0]
+    out = traj.output
     for t in (0.0, 1.3, 5.0, 9.7):
         xd, xd_dot, xd_ddot = out(t, (), ())
         w1, w2 = math.pi / 10, math.pi / 5
@@ -195,7 +194,7 @@ def test_trajectory_derivatives_are_exact():
 
 def test_controller_force_is_the_regressor_times_the_estimate_minus_F():
     ctrl = AdaptiveImpedanceController(Gamma=[[0.5, 0.1], [0.1, 0.7]])
-    out, upd = ctrl.kernels(SCALAR)
+    out, upd = ctrl.output, ctrl.update
     rng = np.random.default_rng(3)
     inputs = [tuple(rng.normal(size=2)) for _ in range(8)]
     inputs[4] = (-1.2, 2.3)  # q away from the singularity

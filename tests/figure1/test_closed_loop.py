@@ -218,11 +218,11 @@ def test_arm_integration_error_over_the_whole_closed_loop(run):
     assert np.abs(r["arm.x"] - run["arm.x"][: len(r.t)]).max() < 1e-6
 
 
-def test_fused_fast_path_is_the_interpreted_run(run):
-    """The engine's fused loop (blocks inlined by their emit) gives the same run, bit for bit."""
+def test_generated_python_is_the_interpreted_run(run):
+    """The python engine (the traced tick as generated Python) gives the same run, bit for bit."""
     file = load_diagram(FIGURE1)
-    fused = Simulator(file.diagram, base_step=file.base_step)
-    assert fused.fused_source is not None and "arm" in fused._fused.emitted_blocks
+    fused = Simulator(file.diagram, base_step=file.base_step, engine="python")
+    assert fused.generated_source is not None and "blk" not in fused.generated_source
     interpreted = Simulator(file.diagram, base_step=file.base_step, fused=False).run(2.0)
     n = len(interpreted.t)
     for name in interpreted.signals:

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from blocks import Diagram, Simulator
-from blocks.engine.backend import SCALAR, member_backend
 from blocks.errors import ParameterError
 from blocks.library import (
     LTI,
@@ -21,9 +20,8 @@ from blocks.library import (
 )
 
 
-def out(block, *inputs, state=None, backend=SCALAR):
-    output, _ = block.kernels(backend)
-    return output(0.0, block.initial_state() if state is None else state, list(inputs))
+def out(block, *inputs, state=None):
+    return block.output(0.0, block.initial_state() if state is None else state, list(inputs))
 
 
 def test_gain_scalar_and_matrix():
@@ -51,7 +49,7 @@ def test_mux_demux():
 def test_saturation_scalar_and_per_component():
     assert out(Saturation(-1.0, 1.0, width=3), (-3.0, 0.5, 2.0)) == ((-1.0, 0.5, 1.0),)
     assert out(Saturation([0.0, -2.0], [1.0, 2.0], width=2), (-3.0, 3.0)) == ((0.0, 2.0),)
-    members = out(Saturation(-1.0, 1.0), (np.array([-2.0, 0.0, 2.0]),), backend=member_backend(3))
+    members = out(Saturation(-1.0, 1.0), (np.array([-2.0, 0.0, 2.0]),))
     assert members[0][0].tolist() == [-1.0, 0.0, 1.0]
     with pytest.raises(ParameterError):
         Saturation(1.0, -1.0)
@@ -59,7 +57,7 @@ def test_saturation_scalar_and_per_component():
 
 def test_unit_delay_state_and_output():
     d = UnitDelay(width=2, initial=[1.0, 2.0])
-    _, update = d.kernels(SCALAR)
+    update = d.update
     assert out(d, (9.0, 9.0)) == ((1.0, 2.0),)
     assert update(0.0, d.initial_state(), [(9.0, 8.0)]) == (9.0, 8.0)
     assert not d.has_direct_feedthrough
@@ -100,9 +98,10 @@ def test_discrete_callable_protocol():
     assert r["acc.y"][:, 0].tolist() == [1.0, 3.0, 5.0, 7.0]
 
 
-def test_lti_kernel_equals_its_plain_methods():
+def test_lti_methods_are_its_sampled_matrices():
     block = LTI(control.tf([1.0, 3.0], [1.0, 2.0, 5.0]), dt=0.05)
-    output, update = block.kernels(SCALAR)
-    x = (0.3, -0.2)
-    assert output(0.0, x, [(1.5,)]) == block.output(0.0, x, [(1.5,)])
-    assert update(0.0, x, [(1.5,)]) == block.update(0.0, x, [(1.5,)])
+    A, B, C, D = block.discrete_matrices
+    x, u = np.array([0.3, -0.2]), np.array([1.5])
+    y = block.output(0.0, tuple(x), [tuple(u)])[0]
+    np.testing.assert_allclose(y, C @ x + D @ u, rtol=1e-14)
+    np.testing.assert_allclose(block.update(0.0, tuple(x), [tuple(u)]), A @ x + B @ u, rtol=1e-14)
