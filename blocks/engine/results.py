@@ -551,7 +551,7 @@ def replacing(folder: str | os.PathLike[str]) -> Iterator[Path]:
             mode = target.stat().st_mode & 0o7777 if target.is_dir() else 0o777 & ~_umask()
             os.chmod(staging, mode)
             yield staging
-            check_replaceable(folder)  # again: files may have been put there during the run
+            _recheck(folder, staging)
             _fsync_folder(staging)
             _swap_in(staging, target)
             os.fsync(parent_fd)
@@ -560,6 +560,20 @@ def replacing(folder: str | os.PathLike[str]) -> Iterator[Path]:
             raise
     finally:
         os.close(parent_fd)  # releases the lock
+
+
+def _recheck(folder: str | os.PathLike[str], staging: Path) -> None:
+    """Check ``folder`` again before the swap (files may have been put there since).
+
+    If it may no longer be replaced, the new run is not thrown away: the
+    staging folder is renamed to a visible ``NAME.unsaved-XXXX`` beside it.
+    """
+    try:
+        check_replaceable(folder)
+    except ResultsFolderError as exc:
+        kept = staging.with_name(staging.name.lstrip(".").replace(_STAGING, "unsaved-", 1))
+        os.rename(staging, kept)
+        raise ResultsFolderError(f"{exc}; the new run was kept in {kept}") from None
 
 
 def _lock_parent_and_sweep(parent_fd: int, target: Path) -> None:

@@ -1,0 +1,128 @@
+"""``blocks run`` writes its folder whole: one run's results, diagram and PNGs, nothing stale."""
+
+from __future__ import annotations
+
+import errno
+import os
+from pathlib import Path
+
+import pytest
+
+from blocks import Results
+from blocks.cli.main import main
+
+DIAGRAM = """\
+name: {name}
+base_step: 0.01
+duration: 0.2
+blocks:
+  source: {{type: constant, value: 1.0}}
+record: [source.y]
+plots:
+  - {plot}
+    signals: [source.y]
+"""
+
+
+def diagram(tmp_path: Path, name: str, plot: str) -> Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(DIAGRAM.format(name=name, plot=plot))
+    return path
+
+
+def run(capsys, path: Path, out: Path, *options: str) -> tuple[int, str, str]:
+    code = main(["run", str(path), "--out", str(out), *options])
+    stdout, stderr = capsys.readouterr()
+    return code, stdout, stderr
+
+
+def listing(folder: Path) -> list[str]:
+    return sorted(os.listdir(folder))
+
+
+def test_pngs_of_an_earlier_diagram_do_not_remain(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert run(capsys, diagram(tmp_path, "a", "title: Alpha"), out)[0] == 0
+    assert "alpha.png" in listing(out)
+    code, stdout, _ = run(capsys, diagram(tmp_path, "b", "title: Beta"), out)
+    assert code == 0
+    assert listing(out) == [
+        "beta.png",
+        "diagram.yaml",
+        "metadata.json",
+        "results.csv",
+        "results.npz",
+    ]
+    assert f"wrote {out}/beta.png" in stdout
+    assert Results.load(out).metadata["diagram"] == "b"
+    assert listing(tmp_path) == ["a.yaml", "b.yaml", "out"]
+
+
+@pytest.mark.parametrize("plot", ["title: " + "Very long title " * 40, "file: " + "f" * 400])
+def test_a_very_long_plot_name_is_cut_and_the_run_succeeds(tmp_path, capsys, plot):
+    out = tmp_path / "out"
+    code, _, err = run(capsys, diagram(tmp_path, "long", plot), out)
+    assert code == 0, err
+    pngs = [name for name in listing(out) if name.endswith(".png")]
+    assert len(pngs) == 1 and len(pngs[0]) == 104
+    assert Results.load(out).status == "completed"
+
+
+def test_a_plot_matplotlib_refuses_leaves_the_results_saved(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = run(capsys, diagram(tmp_path, "tex", 'title: "$\\\\frac{$"'), out)
+    assert code == 0
+    assert err.startswith("blocks run: plots not drawn: plot 1 (frac.png): matplotlib cannot")
+    assert listing(out) == ["diagram.yaml", "metadata.json", "results.csv", "results.npz"]
+
+
+def test_a_folder_holding_other_files_is_refused_before_the_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work")
+    code, stdout, err = run(capsys, diagram(tmp_path, "a", "title: A"), out)
+    assert code == 2
+    assert err == (
+        f"blocks run: error: --out {out}: holds 'thesis.tex', which is not a file of a run; "
+        "a save replaces the folder whole, so give an empty folder or one of results\n"
+    )
+    assert stdout == ""
+    assert listing(out) == ["thesis.tex"]
+
+
+def test_a_full_disk_leaves_the_old_run_whole(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    assert run(capsys, diagram(tmp_path, "a", "title: A"), out)[0] == 0
+    before = {name: (out / name).read_bytes() for name in listing(out)}
+
+    def full(path, data):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr("blocks.engine.results.write_new", full)
+    code, _, err = run(capsys, diagram(tmp_path, "b", "title: B"), out)
+    assert code == 1
+    assert err == (
+        f"blocks run: cannot write the results into {out}/: [Errno 28] No space left on device\n"
+    )
+    assert {name: (out / name).read_bytes() for name in listing(out)} == before
+    assert listing(tmp_path) == ["a.yaml", "b.yaml", "out"]
+
+
+def test_a_file_put_in_the_folder_during_the_run_keeps_the_new_run_beside(
+    tmp_path, capsys, monkeypatch
+):
+    out = tmp_path / "out"
+    original = Results.write_into
+
+    def meanwhile(self, staging):
+        (out / "notes.txt").write_text("mine")
+        return original(self, staging)
+
+    monkeypatch.setattr(Results, "write_into", meanwhile)
+    code, _, err = run(capsys, diagram(tmp_path, "a", "title: A"), out)
+    assert code == 1
+    assert "holds 'notes.txt', which is not a file of a run" in err
+    assert listing(out) == ["notes.txt"]
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("out.unsaved-")]
+    assert len(kept) == 1 and f"the new run was kept in {kept[0]}" in err
+    assert Results.load(kept[0]).metadata["diagram"] == "a"
