@@ -149,3 +149,89 @@ def test_random_block_parameters(value):
         {"blocks": {"a": {"type": "gain", "K": value}, "b": {"type": "lti", "system": value}}}
     )
     load_or_diagram_error(text)
+
+
+# -- hostile classes: each must end in a located DiagramError or a diagram, quickly ---------
+
+HOSTILE_BASE = """\
+base_step: BASE_STEP
+duration: DURATION
+blocks:
+  c: {type: constant, value: VALUE}
+  d: {type: unit_delay, dt: DT}
+  f: {type: function, function: "REFERENCE", inputs: {u: 1}}
+  g: {type: lti, dt: 0.01, system: {tf: "SYSTEM"}}
+connections: [c.y -> d.u, d.y -> f.u, f.y -> g.u]
+record: [g.y]
+"""
+
+_NUMBERS = st.sampled_from(
+    ["1", "0.01", "1e308", "-1e308", ".inf", "-.inf", ".nan", "1e17", "1e-300", "0", "-1"]
+)
+
+
+@st.composite
+def nested(draw):
+    depth = draw(st.integers(0, 120))
+    opening, closing = draw(st.sampled_from([("[", "]"), ("{x: ", "}"), ("[&a ", ", *a]")]))
+    return opening * depth + "1" + closing * depth
+
+
+@st.composite
+def transfer_function(draw):
+    inner = draw(st.sampled_from(["s", "s + 1", "1/s", "s**2 + 0.5*s + 1", "z"]))
+    for _ in range(draw(st.integers(1, 3))):
+        power = draw(st.integers(-(10**6), 10**6) | st.sampled_from(["1e300", "0.5", "n"]))
+        inner = f"({inner})**{power}"
+    return inner
+
+
+REFERENCE_PARTS = st.sampled_from(
+    ["this", "os", "s", "join", "__class__", "__subclasses__", "_x", "sys", "", "1", "class"]
+)
+
+
+@st.composite
+def reference(draw):
+    module = ".".join(draw(st.lists(REFERENCE_PARTS, min_size=1, max_size=3)))
+    name = ".".join(draw(st.lists(REFERENCE_PARTS, min_size=1, max_size=3)))
+    return f"{module}:{name}"
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    base_step=st.just("0.01") | _NUMBERS,  # a good one half the time: the later stages run
+    duration=st.just("1") | _NUMBERS,
+    dt=st.just("0.01") | _NUMBERS,
+    value=nested(),
+    code=reference(),
+    system=transfer_function(),
+)
+def test_hostile_files(base_step, duration, dt, value, code, system):
+    import sys
+
+    imported_before = "this" in sys.modules
+    text = (
+        HOSTILE_BASE.replace("BASE_STEP", base_step)
+        .replace("DURATION", duration)
+        .replace("DT", dt)
+        .replace("VALUE", value)
+        .replace("REFERENCE", code)
+        .replace("SYSTEM", system)
+    )
+    try:
+        load_text(f"parameters: {{n: 100000}}\n{text}", "fuzz.yaml", resolve_code=False)
+    except DiagramError as exc:
+        for error in getattr(exc, "errors", [exc]):
+            assert error.location, error
+    assert imported_before or "this" not in sys.modules  # check never imports code
+
+
+@settings(max_examples=60, deadline=None)
+@given(value=nested() | transfer_function() | st.text(max_size=60))
+def test_hostile_set_values(value):
+    try:
+        load_text(GOOD, "fuzz.yaml", overrides={"src.value": value, "k": value})
+    except DiagramError as exc:
+        for error in getattr(exc, "errors", [exc]):
+            assert error.location, error
