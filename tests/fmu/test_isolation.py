@@ -1,0 +1,115 @@
+"""``isolate: true``: the FMU runs in a child process; its crash or hang is a located error.
+
+The counter FMU misbehaves in the step from t = ``misbehave_at`` as its parameter
+``misbehave`` says (1 segfault, 2 ``_exit(0)``, 3 hang, 4 abort). In-process, each of
+these would end (or freeze) the Python process running the tests.
+"""
+
+from __future__ import annotations
+
+import gc
+import re
+import tempfile
+
+import pytest
+
+from blocks.engine import Diagram, Simulator
+from blocks.errors import ParameterError, SimulationError
+from blocks.library import Constant
+from fmu.block import FMUBlock
+from fmu.errors import FMUCrashError
+
+
+@pytest.fixture
+def private_tmp(tmp_path, monkeypatch):
+    folder = tmp_path / "tmpdir"
+    folder.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(folder))
+    monkeypatch.setenv("TMPDIR", str(folder))  # the child's temporary folder too
+    return folder
+
+
+def counter(path, misbehave: int = 0, at: float = 0.05, **options) -> Diagram:
+    starts = {"misbehave": misbehave, "misbehave_at": at} | options.pop("start_values", {})
+    d = Diagram()
+    d.add("counter", FMUBlock(str(path), dt=0.01, inputs=["u"], start_values=starts, **options))
+    d.add("u", Constant(1.0))
+    d.connect("u.y", "counter.u")
+    d.record("counter.y", "counter.steps")
+    return d
+
+
+def test_an_isolated_run_equals_the_in_process_run(counter_fmu, private_tmp):
+    here, there = counter(counter_fmu), counter(counter_fmu, isolate=True)
+    inside, isolated = Simulator(here).run(0.2), Simulator(there).run(0.2)
+    assert (inside["counter.y"] == isolated["counter.y"]).all()
+    assert (inside["counter.steps"] == isolated["counter.steps"]).all()
+    here.blocks["counter"].close()
+    there.blocks["counter"].close()
+    assert list(private_tmp.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("misbehave", "what"),
+    [
+        (1, r"was killed by SIGSEGV \(segmentation fault\)"),
+        (2, r"exited with status 0"),
+        (4, r"was killed by SIGABRT"),
+    ],
+    ids=["segfault", "exit", "abort"],
+)
+def test_a_crash_is_a_located_error_and_the_rows_are_kept(
+    counter_fmu, private_tmp, misbehave, what
+):
+    d = counter(counter_fmu, misbehave, isolate=True)
+    with pytest.raises(SimulationError) as error:
+        Simulator(d).run(1.0)
+    message = str(error.value)
+    assert message.startswith("t = 0.05 s (tick 5): block 'counter' failed in update()")
+    assert "FMU counter.fmu: the FMU's process (isolate: true)" in message
+    assert re.search(what, message), message
+    assert isinstance(error.value.__cause__, FMUCrashError)
+    t = error.value.results.t
+    assert list(t[:5]) == [0.0, 0.01, 0.02, 0.03, 0.04] and len(t) <= 6
+    assert list(private_tmp.iterdir()) == []  # the dead child's unpacked folder is gone
+    d.blocks["counter"].close()
+
+
+def test_a_hang_is_killed_after_the_timeout(counter_fmu, private_tmp):
+    d = counter(counter_fmu, 3, at=0.02, isolate=True, timeout=1.0)
+    with pytest.raises(SimulationError, match=r"did not answer within 1 s and was killed") as e:
+        Simulator(d).run(1.0)
+    assert "t = 0.02 s (tick 2): block 'counter' failed in update()" in str(e.value)
+    assert list(private_tmp.iterdir()) == []
+
+
+def test_after_a_crash_the_next_run_starts_a_new_child(counter_fmu, private_tmp):
+    d = counter(counter_fmu, 1, at=0.05, isolate=True)
+    sim = Simulator(d)
+    with pytest.raises(SimulationError, match="SIGSEGV"):
+        sim.run(1.0)
+    assert sim.run(0.04).status == "completed"  # stops before the segfault
+    d.blocks["counter"].close()
+
+
+def test_fmu_errors_and_stop_requests_cross_the_process_boundary(counter_fmu, private_tmp):
+    stopped = Simulator(counter(counter_fmu, isolate=True, start_values={"stop_at": 0.03}))
+    results = stopped.run(1.0)
+    assert results.status == "stopped"
+    assert "fmi2Terminated" in results.metadata["stop_reason"]
+    d = Diagram()
+    d.add("counter", FMUBlock(str(counter_fmu), dt=0.01, isolate=True))
+    for name, value in (("u", 1.0), ("n", 2.5), ("mode", 1.0), ("on", 0.0)):
+        d.add(name, Constant(value))
+        d.connect(f"{name}.y", f"counter.{name}")
+    with pytest.raises(SimulationError, match=r"FMUValueError: FMU counter.fmu: input port 'n'"):
+        Simulator(d).run(0.1)
+    del stopped, d
+    gc.collect()
+
+
+def test_timeout_needs_isolate_and_must_be_positive(counter_fmu):
+    with pytest.raises(ParameterError, match="timeout applies to an isolated FMU only"):
+        FMUBlock(str(counter_fmu), dt=0.01, timeout=5.0)
+    with pytest.raises(ParameterError, match="timeout .* must be a positive number"):
+        FMUBlock(str(counter_fmu), dt=0.01, isolate=True, timeout=0)
