@@ -18,7 +18,7 @@ from typing import Any
 
 from blocks.diagram_file.build_blocks import build_blocks
 from blocks.diagram_file.limits import MAX_BLOCKS
-from blocks.diagram_file.locate import Mark, read_source
+from blocks.diagram_file.locate import Mark, Source, read_source
 from blocks.diagram_file.parameters import apply_overrides, evaluate_parameters
 from blocks.diagram_file.plots import plotted_signals, resolve_plots
 from blocks.diagram_file.problems import DiagramFileError, Problems
@@ -183,19 +183,10 @@ def load_text(
         for name in parameters
         if name not in reader.used
     ]
-    run_duration = duration if duration is not None else file_duration
-    if not problems and run_duration is not None and base_step:
-        where = Mark("--duration", 0, 0) if duration is not None else source.at(("duration",))
-        warning = check_run_size(
-            run_duration,
-            base_step,
-            where,
-            problems,
-            components=sum(widths.values()),
-            record_period=period,
-            members=_members(diagram),
+    if not problems and base_step:
+        warnings += _run_size(
+            source, (duration, file_duration), base_step, widths, period, diagram, problems
         )
-        warnings += [warning] if warning else []
     resolved = resolve_plots(plots, widths, reader, problems)
     problems.raise_if_any()
     return DiagramFile(
@@ -214,7 +205,34 @@ def load_text(
     )
 
 
-def _check_block_count(source: Any, problems: Problems) -> None:
+def _run_size(
+    source: Source,
+    durations: tuple[float | None, float | None],
+    base_step: float,
+    widths: dict[str, int],
+    record_period: float | None,
+    diagram: Diagram,
+    problems: Problems,
+) -> list[str]:
+    """Weigh the run's duration (``--duration``, else the file's) against the caps and memory."""
+    option, in_file = durations
+    duration = option if option is not None else in_file
+    if duration is None:
+        return []
+    where = Mark("--duration", 0, 0) if option is not None else source.at(("duration",))
+    warning = check_run_size(
+        duration,
+        base_step,
+        where,
+        problems,
+        components=sum(widths.values()),
+        record_period=record_period,
+        members=_members(diagram),
+    )
+    return [warning] if warning else []
+
+
+def _check_block_count(source: Source, problems: Problems) -> None:
     """Refuse a file with more blocks than :data:`MAX_BLOCKS` before any is read."""
     data = source.data
     blocks = data.get("blocks") if isinstance(data, dict) else None
