@@ -8,6 +8,7 @@ from breaking off the save that follows.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -78,9 +79,10 @@ class StopSignals:
     Until the run's last tick a signal raises KeyboardInterrupt, which the
     simulator turns into results marked ``interrupted`` at the tick it is in
     (and which, before the run, ends the command). From the last tick on, while
-    the results are saved, a signal is only noted in :attr:`received`, so that
-    the save is not broken off. Outside the main thread (where Python delivers
-    signals) nothing is installed.
+    the results are saved, the first signal is only noted in :attr:`received`,
+    so that the save is not broken off; a second one (Ctrl-C again) raises
+    KeyboardInterrupt, abandoning the save (which leaves the old results whole).
+    Outside the main thread (where Python delivers signals) nothing is installed.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -102,10 +104,14 @@ class StopSignals:
         self._previous.clear()
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
-        if self.received is None:
+        first = self.received is None
+        if first:
             self.received = signum
-        if not self._deferring:
+        if not self._deferring or not first:
             raise KeyboardInterrupt
+        name = signal.Signals(signum).name
+        note = f"blocks run: {name}: saving the results first (again to abandon the save)\n"
+        os.write(2, note.encode())  # a signal handler must not use sys.stderr's buffer
 
     def watch(self, progress: Callable[[int, int], None]) -> Callable[[int, int], None]:
         """``progress`` wrapped to defer signals from the run's last tick on."""

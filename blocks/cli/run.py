@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -47,6 +48,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--no-plots", action="store_true", help="do not draw the plots")
     parser.add_argument(
         "--profile", action="store_true", help="print where the time went, block by block"
+    )
+    parser.add_argument(
+        "--engine",
+        choices=("auto", "compiled", "python", "interpreted"),
+        default="auto",
+        help="how the ticks run: compiled (numba), python (generated Python), interpreted; "
+        "auto compiles where the diagram allows and compiling pays (default)",
     )
     parser.set_defaults(handler=handle)
     return parser
@@ -86,10 +94,12 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
         check_replaceable(out)  # before the run, so that no run is lost to the folder
     except ResultsFolderError as exc:
         raise UsageError(f"--out {exc}") from None
-    if args.profile:  # the fused fast path inlines blocks: profile the interpreted loop
-        simulator = Simulator(loaded.diagram, base_step=loaded.base_step, fused=False)
-    else:
-        simulator = Simulator(loaded.diagram, base_step=loaded.base_step)
+    # A profile times the blocks one by one: the interpreted loop, where each is a call.
+    engine = "interpreted" if args.profile else args.engine
+    simulator = Simulator(loaded.diagram, base_step=loaded.base_step, engine=engine)
+    choice = simulator.prepare(simulator.ticks_for(loaded.duration))
+    if choice.note:
+        print(f"blocks run: note: {choice.note}", file=sys.stderr)
     profiler = attach_profiler(simulator) if args.profile else None
     progress = ProgressBar(loaded.duration)
     failure: SimulationError | None = None
@@ -106,11 +116,19 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
 
     if results is not None:
         plots = [] if args.no_plots else loaded.plots
+        swapped: list[bool] = []
         try:
-            pngs, plot_problem = _save(results, path, plots, out)
+            pngs, plot_problem = _save(results, path, plots, out, lambda: swapped.append(True))
         except (OSError, ResultsFolderError) as exc:
             print(f"blocks run: cannot write the results into {out}/: {exc}", file=sys.stderr)
             return EXIT_RUN_FAILED
+        except KeyboardInterrupt:  # a second signal while saving
+            if swapped:
+                done = f"the save had finished: the results are in {out}/"
+            else:
+                done = f"the save was abandoned: {out}/ holds what it held before"
+            print(f"blocks run: {stop.name or 'interrupted'}: {done}", file=sys.stderr)
+            return EXIT_TERMINATED if stop.received == signal.SIGTERM else EXIT_INTERRUPTED
         for png in pngs:
             print(f"wrote {png}")
         if plot_problem:
@@ -144,16 +162,18 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     return EXIT_TERMINATED if stop.received == signal.SIGTERM else EXIT_INTERRUPTED
 
 
-def _save(results: Results, diagram: Path, plots: list, out: Path) -> tuple[list[Path], str | None]:
+def _save(
+    results: Results, diagram: Path, plots: list, out: Path, on_swapped: Callable[[], None]
+) -> tuple[list[Path], str | None]:
     """Write the run into ``out`` whole: results, the diagram's copy, the plots.
 
     The PNGs and a plot problem (drawn into the staging folder first: a plot
     that cannot be drawn, or a disk too full for the PNGs, leaves the results
-    saved without plots).
+    saved without plots). ``on_swapped`` is called once the new folder is in place.
     """
     from blocks.engine.results import replacing, write_new
 
-    with replacing(out) as staging:
+    with replacing(out, on_swapped) as staging:
         results.write_into(staging)
         write_new(staging / "diagram.yaml", diagram.read_bytes())
         names, problem = _draw(results, plots, staging)

@@ -23,7 +23,7 @@ import platform
 import shutil
 import tempfile
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
@@ -531,16 +531,21 @@ def check_replaceable(folder: str | os.PathLike[str]) -> Path:
 
 
 @contextmanager
-def replacing(folder: str | os.PathLike[str]) -> Iterator[Path]:
+def replacing(
+    folder: str | os.PathLike[str], on_swapped: Callable[[], None] | None = None
+) -> Iterator[Path]:
     """A fresh, empty staging folder beside ``folder``; a clean exit swaps it in for ``folder``.
 
     What is written into the staging folder replaces ``folder`` whole, in one
     step where the file system can swap two folders (``renameat2``), else by
     moving the old folder aside and the new one in. A reader never sees files
-    of two runs together; an exception (a full disk, Ctrl-C) removes the staging
-    folder and leaves ``folder`` as it was. Of two saves at once the last to
-    finish wins whole. The staging folders of saves that were killed are removed
-    by the next save into the same parent.
+    of two runs together; an exception (a full disk, Ctrl-C) before the swap
+    removes the staging folder and leaves ``folder`` as it was. Of two saves at
+    once the last to finish wins whole. The staging folders of saves that were
+    killed are removed by the next save into the same parent. ``on_swapped`` is
+    called as soon as the new folder is in place (before the old one is
+    removed), for a caller that must tell an exception before the swap from one
+    after it.
     """
     target = check_replaceable(folder)
     parent_fd = os.open(target.parent, os.O_RDONLY | os.O_DIRECTORY)
@@ -553,7 +558,7 @@ def replacing(folder: str | os.PathLike[str]) -> Iterator[Path]:
             yield staging
             _recheck(folder, staging)
             _fsync_folder(staging)
-            _swap_in(staging, target)
+            _swap_in(staging, target, on_swapped)
             os.fsync(parent_fd)
         except BaseException:
             _remove(staging)
@@ -597,15 +602,18 @@ def _lock_parent_and_sweep(parent_fd: int, target: Path) -> None:
     fcntl.flock(parent_fd, fcntl.LOCK_SH)
 
 
-def _swap_in(staging: Path, target: Path) -> None:
+def _swap_in(staging: Path, target: Path, on_swapped: Callable[[], None] | None) -> None:
     """Put ``staging`` at ``target`` and remove the run it replaces."""
+    swapped = on_swapped or (lambda: None)
     aside = staging.with_name(staging.name.replace(_STAGING, _ASIDE, 1))
     for _ in range(100):  # only other saves swapping at the same moment make it loop
         if target.exists() and _exchange(staging, target):
+            swapped()
             _remove(staging)  # the old run, now under the staging name
             return
         try:
             os.rename(staging, target)  # no folder there, or an empty one
+            swapped()
             return
         except OSError as exc:
             if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
@@ -620,9 +628,11 @@ def _swap_in(staging: Path, target: Path) -> None:
             if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                 os.rename(aside, target)
                 raise
-        _remove(aside)
         if not staging.exists():
+            swapped()
+            _remove(aside)
             return
+        _remove(aside)
     raise ResultsFolderError(f"{target}: other saves kept replacing it; this one gave up")
 
 

@@ -97,9 +97,9 @@ def _announce_saves(fd: int) -> None:
     original = results.replacing
 
     @contextmanager
-    def announced(folder):
+    def announced(folder, *args):
         os.write(fd, b"s")
-        with original(folder) as staging:
+        with original(folder, *args) as staging:
             yield staging
         os.write(fd, b"e")
 

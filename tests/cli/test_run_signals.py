@@ -107,30 +107,55 @@ def test_a_signal_during_the_save_lets_the_save_finish(tmp_path, capsys, monkeyp
     assert Results.load(out).status == "completed"
 
 
-def test_stop_signals_raise_during_the_run_and_are_noted_after_it():
+def test_a_second_signal_during_the_save_abandons_it(tmp_path, capsys, monkeypatch):
+    pid = Path(__file__).resolve().parents[2] / "diagrams" / "pid_multirate.yaml"
+    out = tmp_path / "out"
+    argv = ["run", str(pid), "--out", str(out), "--duration", "0.1", "--no-plots"]
+    assert main(argv) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    original = Results.write_into
+
+    def terminated_twice(self, staging):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(1)
+        return original(self, staging)
+
+    monkeypatch.setattr(Results, "write_into", terminated_twice)
+    code = main(["run", str(pid), "--out", str(out), "--duration", "0.2", "--no-plots"])
+    _, err = capsys.readouterr()
+    assert code == 143
+    assert err.strip() == (
+        f"blocks run: SIGTERM: the save was abandoned: {out}/ holds what it held before"
+    )
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_stop_signals_raise_during_the_run():
     with StopSignals() as stop:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(1)  # the handler runs here
         assert stop.received == signal.SIGTERM and stop.name == "SIGTERM"
-        stop.defer()
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.01)
-        assert stop.received == signal.SIGTERM  # the first one is kept
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
 
-def test_the_progress_of_the_last_tick_starts_the_deferral():
+def test_after_the_last_tick_the_first_signal_is_noted_and_a_second_raises():
     calls = []
     with StopSignals() as stop:
         watched = stop.watch(lambda k, n: calls.append(k))
         watched(5, 10)
+        watched(10, 10)  # the last tick: from here the save is protected
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.01)
+        assert stop.received == signal.SIGINT
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(1)
-        watched(10, 10)
-        os.kill(os.getpid(), signal.SIGTERM)  # noted, not raised
-        time.sleep(0.01)
+        assert stop.received == signal.SIGINT  # the first one is kept
     assert calls == [5, 10]
 
 
