@@ -40,11 +40,27 @@ def do_step_function(inst: FMUInstance, h: float) -> Callable[[float], None]:
 
         return step3
 
-    get_status = inst.function("fmi2GetBooleanStatus")
-    terminated = c_int()
+    check = fmi2_step_check(inst)
 
     def step2(t: float) -> None:
         status = do_step(component, t, h, 1)
+        if status:
+            check(status, t)
+
+    return step2
+
+
+def fmi2_step_check(inst: FMUInstance) -> Callable[[int, float], None]:
+    """``check(status, t)``: what a non-OK status of ``fmi2DoStep`` from ``t`` means.
+
+    Warning passes; Discard with ``fmi2Terminated`` true is the FMU's request to
+    end the run (StopRequested); anything else above Warning is an FMUError.
+    """
+    component = inst.component
+    get_status = inst.function("fmi2GetBooleanStatus")
+    terminated = c_int()
+
+    def check(status: int, t: float) -> None:
         if status == DISCARD:
             terminated.value = 0
             if get_status(component, FMI2_TERMINATED, byref(terminated)) <= 1 and terminated.value:
@@ -52,7 +68,7 @@ def do_step_function(inst: FMUInstance, h: float) -> Callable[[float], None]:
         if status > 1:
             inst.fail("fmi2DoStep", status)
 
-    return step2
+    return check
 
 
 def _stop(inst: FMUInstance, t: float, how: str) -> StopRequested:

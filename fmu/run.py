@@ -22,10 +22,11 @@ from blocks.errors import SimulationError, StopRequested
 from fmu.archive import extract_safely, remove_folder
 from fmu.channels import Channel
 from fmu.cosim import do_step_function
+from fmu.fast_path import fast_kernels
 from fmu.instance import FMUInstance
 from fmu.model_exchange import ModelExchangeStepper
 from fmu.spec import FMUSpec
-from fmu.transfer import make_read, make_send
+from fmu.transfer import channels, make_read, make_send
 
 Kernel = Callable[[float, tuple, Sequence], tuple]
 
@@ -81,10 +82,16 @@ class FMURun:
                 advance(t, h)
 
         self.n = 0
-        self._kernels(send, make_read(inst, spec.outputs), step)
+        fast = inst.cs and fast_channels(inst, spec)
+        if fast:
+            self.output, self.update = fast_kernels(
+                self, inst, *fast, len(spec.inputs), step, spec.dt
+            )
+        else:
+            self._kernels(send, make_read(inst, spec.outputs), step)
 
     def _kernels(self, send, read, step) -> None:
-        """Install the hot-path closures for a started instance."""
+        """Install the general closures for a started instance (any types, model exchange)."""
         run = self
         ports = len(self.spec.inputs)
         has_inputs = ports > 0
@@ -180,6 +187,24 @@ class FMURun:
         folder, self.folder = self.folder, None
         remove_folder(folder)
         self.output, self.update = self._resync_output, self._resync_update
+
+
+def fast_channels(inst: FMUInstance, spec: FMUSpec):
+    """(input channel or None, output channel, output bounds) when every port is Float64.
+
+    None when the fast path does not apply (other types, more than one FMI type).
+    """
+    ins = channels(inst, spec.inputs, "input")
+    outs = channels(inst, spec.outputs, "output")
+    if len(ins) > 1 or len(outs) != 1 or not all(c.real for _, c in ins + outs):
+        return None
+    if any(c.kind == "Float32" for _, c in ins + outs):
+        return None
+    bounds, lo = [], 0
+    for mp in spec.outputs:
+        bounds.append((lo, lo + mp.port.width))
+        lo += mp.port.width
+    return (ins[0][1] if ins else None, outs[0][1], bounds)
 
 
 def _again(error: Exception) -> Callable[[], Exception]:
