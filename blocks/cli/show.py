@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,8 @@ def handle(args: argparse.Namespace) -> int:
     from blocks.engine.schedule import compile_plan
 
     loaded = load_diagram(args.diagram, overrides=parse_sets(args.set), resolve_code=False)
+    for warning in loaded.warnings:
+        print(warning, file=sys.stderr)
     diagram = loaded.diagram
     plan = compile_plan(diagram, SCALAR, loaded.base_step)
     target = Path(args.svg) if args.svg else Path(f"{Path(args.diagram).stem}.svg")

@@ -8,12 +8,14 @@ module, which runs its top level, happens only when the diagram is built to
 run (:meth:`CodeReference.resolve`). ``blocks check`` and ``blocks show`` put an
 :class:`UnresolvedCode` placeholder in its place: a callable that stands for
 the function so that the block is built with the ports the file declares, and
-that refuses to be called. :meth:`CodeReference.find` tells whether the module
-exists without importing it.
+that refuses to be called. :meth:`CodeReference.locate` finds the module
+without importing it, and :meth:`CodeReference.missing_name` reads its source
+(:mod:`blocks.diagram_file.static_names`) for the function.
 """
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import importlib.machinery
 import importlib.util
@@ -22,9 +24,11 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from importlib.machinery import ModuleSpec
 from pathlib import Path
 from typing import Any
 
+from blocks.diagram_file.static_names import module_names
 from blocks.errors import BlocksError
 
 
@@ -93,8 +97,8 @@ class CodeReference:
     def __str__(self) -> str:
         return f"{self.module}:{self.name}"
 
-    def find(self, folder: Path | None) -> str | None:
-        """Why the module cannot be found (None when it can), without importing anything.
+    def locate(self, folder: Path | None) -> ModuleSpec:
+        """Where the module is, found without importing anything; ReferenceProblem if nowhere.
 
         A package's ``__init__`` is not run either: submodules are looked up in
         the package's folders by the path finder.
@@ -104,7 +108,7 @@ class CodeReference:
             try:
                 spec = importlib.util.find_spec(parts[0])
             except (ImportError, ValueError) as exc:
-                return f"cannot find module {parts[0]!r}: {exc}"
+                raise ReferenceProblem(f"cannot find module {parts[0]!r}: {exc}") from exc
             for i in range(1, len(parts)):
                 if spec is None:
                     break
@@ -114,12 +118,27 @@ class CodeReference:
                     continue
                 locations = spec.submodule_search_locations
                 if locations is None:
-                    return f"{'.'.join(parts[:i])!r} is a module, not a package"
+                    raise ReferenceProblem(f"{'.'.join(parts[:i])!r} is a module, not a package")
                 spec = importlib.machinery.PathFinder.find_spec(name, list(locations))
         if spec is None:
             where = f" (searched {folder} and sys.path)" if folder is not None else ""
-            return f"cannot import module {self.module!r}: no module named {self.module!r}{where}"
-        return None
+            raise ReferenceProblem(
+                f"cannot import module {self.module!r}: no module named {self.module!r}{where}"
+            )
+        return spec
+
+    def missing_name(self, spec: ModuleSpec) -> str | None:
+        """Why the module's source shows no such function (None: it does, or cannot tell)."""
+        names = module_names(spec)
+        if names is None or self.name in names:
+            return None
+        public = sorted(n for n in names if not n.startswith("_"))
+        close = difflib.get_close_matches(self.name, public, n=3)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        return (
+            f"module {self.module!r} defines no {self.name!r} at its top level "
+            f"(its source was read, not run){hint}"
+        )
 
     def resolve(self, folder: Path | None) -> Any:
         """The function itself: imports the module (its top level runs: user code runs here)."""

@@ -183,6 +183,7 @@ def load_text(
         for name in parameters
         if name not in reader.used
     ]
+    warnings += [f"{source.at(path)}: warning: {note}" for note, path in reader.notes]
     if not problems and base_step:
         warnings += _run_size(
             source, (duration, file_duration), base_step, widths, period, diagram, problems

@@ -72,6 +72,8 @@ class Reader:
     resolve_code: bool = True
     imported: list[str] = field(default_factory=list)
     unresolved: list[tuple[str, Path]] = field(default_factory=list)
+    #: Warnings about values that are not mistakes for sure, with their paths.
+    notes: list[tuple[str, Path]] = field(default_factory=list)
     #: The "did you mean" suggestions of undefined names, within the file's budget.
     hints: Hints = field(default_factory=Hints)
     #: Parameters that failed to evaluate: expressions using them fail quietly (no cascade).
@@ -176,10 +178,11 @@ class Reader:
                 function = reference.resolve(self.folder)
                 self.imported.append(str(reference))
                 return function
-            missing = reference.find(self.folder)
-            if missing:
-                raise ReferenceProblem(missing)
+            spec = reference.locate(self.folder)
         except ReferenceProblem as exc:
             raise ValueProblem(exc.message, path) from exc
         self.unresolved.append((str(reference), path))
+        missing = reference.missing_name(spec)
+        if missing:
+            self.notes.append((missing, path))
         return UnresolvedCode(reference)

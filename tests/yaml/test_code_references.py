@@ -141,3 +141,34 @@ def test_a_loaded_diagram_saves_its_references_back(tmp_path):
     save_diagram(loaded.diagram, out, base_step=0.01, duration=0.03)
     assert "marking_models:double" in out.read_text()
     assert load_diagram(out, resolve_code=False).unresolved[0].endswith("marking_models:double")
+
+
+def test_check_warns_of_a_function_the_module_source_does_not_define(tmp_path, capsys):
+    path = diagram(tmp_path, "marking_models:dubble")
+    assert main(["check", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err == (
+        f"{path}:7:15: warning: module 'marking_models' defines no 'dubble' at its top level "
+        "(its source was read, not run); did you mean double?\n"
+    )
+    assert not list(tmp_path.rglob("*.mark"))
+
+
+@pytest.mark.parametrize(
+    ("source", "names"),
+    [
+        ("def f(): pass\nclass K: pass\nx = y = 1\na, (b, *c) = 1, (2, 3)\n", {"f", "K", "x", "y"}),
+        ("import os.path\nfrom m import g as h\nif True:\n    def i(): pass\n", {"os", "h", "i"}),
+        ("try:\n    import j\nexcept ImportError as e:\n    j = None\n", {"j", "e"}),
+        ("for k in []: pass\nwith open('x') as fh: pass\n(n := 1)\n", {"k", "fh", "n"}),
+        ("from m import *\n", None),
+        ("def __getattr__(name): ...\n", None),
+        ("globals()['f'] = print\n", None),
+        ("def (:\n", None),
+    ],
+)
+def test_top_level_names_are_read_without_running(source, names):
+    from blocks.diagram_file.static_names import top_level_names
+
+    found = top_level_names(source)
+    assert found == names if names is None else names <= found
