@@ -16,6 +16,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -114,6 +115,7 @@ class IsolatedRun:
     def _start(self) -> None:
         parent, child = socket.socketpair()
         env = dict(os.environ)
+        env["TMPDIR"] = tempfile.gettempdir()  # where the parent sweeps its dead children's folders
         roots = {str(Path(__file__).resolve().parents[2])}  # where fmu and blocks are found
         env["PYTHONPATH"] = os.pathsep.join([*roots, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
         try:

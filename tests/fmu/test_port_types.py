@@ -95,3 +95,12 @@ def test_fmi3_array_start_values_and_the_sizing_parameter(vec3_fmu):
         FMUBlock(str(vec3_fmu), dt=0.01, start_values={"n": 3})
     with pytest.raises(FMUFileError, match="array 'u' has 3 elements; give a list of as many"):
         FMUBlock(str(vec3_fmu), dt=0.01, start_values={"u": [1.0, 2.0]})
+
+
+def test_fmi3_float64_arrays_take_the_fast_path(vec3_fmu):
+    block = FMUBlock(str(vec3_fmu), dt=0.01, inputs=["u"], outputs=["y"])
+    assert block.output(0.0, (0,), [(1.0, 2.0, 3.0)]) == ((6.0, 0.0),)
+    assert block.update(0.0, (0,), [(1.0, 2.0, 5.0)]) == (1,)  # changed input: set again
+    assert block.output(0.01, (1,), [(1.0, 2.0, 5.0)]) == ((8.0, 0.01),)
+    assert block._run.output.__module__ == "fmu.fast_path"
+    block.close()
