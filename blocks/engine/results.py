@@ -14,7 +14,6 @@ from __future__ import annotations
 import csv
 import ctypes
 import errno
-import fcntl
 import io
 import json
 import math
@@ -33,6 +32,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from blocks.errors import BlocksError
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: saves take no locks and sweep nothing
+    fcntl = None  # type: ignore[assignment]
 
 if TYPE_CHECKING:
     from blocks.engine.schedule import ExecutionPlan
@@ -522,6 +526,8 @@ def check_replaceable(folder: str | os.PathLike[str]) -> Path:
                     )
     elif target.exists():
         raise ResultsFolderError(f"{given}: is a file, not a folder")
+    if not target.parent.is_dir():
+        raise ResultsFolderError(f"{given}: its parent folder {target.parent} does not exist")
     if not os.access(target.parent, os.W_OK | os.X_OK):
         raise ResultsFolderError(
             f"{given}: its parent folder {target.parent} is not writable, and a save "
@@ -547,6 +553,7 @@ def replacing(
     removed), for a caller that must tell an exception before the swap from one
     after it.
     """
+    Path(os.path.realpath(folder)).parent.mkdir(parents=True, exist_ok=True)
     target = check_replaceable(folder)
     parent_fd = os.open(target.parent, os.O_RDONLY | os.O_DIRECTORY)
     try:
@@ -588,6 +595,8 @@ def _lock_parent_and_sweep(parent_fd: int, target: Path) -> None:
     staging folder until it has swapped it in, so whoever gets the lock
     exclusive knows that every staging folder there is left from a killed save.
     """
+    if fcntl is None:
+        return
     try:
         fcntl.flock(parent_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:  # another save is under way: its staging folder is live

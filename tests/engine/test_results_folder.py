@@ -168,3 +168,9 @@ def test_a_staging_folder_is_private_until_swapped_in(folder):
         np.save(staging / "x.npy", np.zeros(1))
         assert not folder.exists()
     assert sorted(os.listdir(folder)) == ["x.npy"]
+
+
+def test_missing_parent_folders_are_made(tmp_path):
+    out = tmp_path / "a" / "b" / "results"
+    paths = run_of(1.0).save(out)
+    assert paths["npz"] == out / "results.npz" and paths["npz"].is_file()
