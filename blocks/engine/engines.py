@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from blocks.engine.trace.diagram_trace import DiagramTrace, trace_plan
-from blocks.errors import BlocksError, SimulationError, StopRequested
+from blocks.errors import DiagramError, SimulationError, StopRequested
 
 if TYPE_CHECKING:
     from blocks.engine.simulator import RunState, Simulator
@@ -48,7 +48,7 @@ COMPILE_COST = (1.0, 2.5e-3)
 COMPILED_CHUNK = 20_000
 
 
-class EngineError(BlocksError, ValueError):
+class EngineError(DiagramError):
     """The engine asked for cannot run this diagram (the message says which block and why)."""
 
 

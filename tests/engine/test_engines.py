@@ -1,0 +1,298 @@
+"""The engines agree: interpreted, generated Python and numba-compiled runs of every block.
+
+Each library block is written once (``output``/``update`` with :mod:`blocks.engine.ops`);
+the traced programs must compute exactly what the interpreted loop computes, for single
+runs, members and multi-rate diagrams, with the same faults. Compiled programs go to a
+cache folder of this test session.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from blocks import Block, Diagram, Members, Simulator
+from blocks.diagram_file import load_diagram
+from blocks.engine import ops
+from blocks.engine.engines import EngineError
+from blocks.engine.members import coefficient, count_members
+from blocks.errors import BlockFailure, NonFiniteError
+from blocks.library import (
+    LTI,
+    Constant,
+    Demux,
+    FunctionBlock,
+    Gain,
+    Mux,
+    Saturation,
+    Sine,
+    Step,
+    Sum,
+    UnitDelay,
+)
+from blocks.library.adaptive_controller import AdaptiveImpedanceController
+from blocks.library.arm.two_link_arm import TwoLinkArm
+from blocks.library.hold import ZeroOrderHold
+from blocks.library.impedance_filter import ImpedanceFilter
+from blocks.library.lambda_filter import LambdaFilter
+from blocks.library.trajectory import Trajectory
+
+from .helpers import growing
+
+ENGINES = ("interpreted", "python", "compiled")
+
+
+@pytest.fixture(autouse=True)
+def compile_cache(tmp_path_factory, monkeypatch):
+    """One cache folder for the session's compiled programs."""
+    folder = tmp_path_factory.getbasetemp() / "compiled-programs"
+    monkeypatch.setenv("BLOCKS_CACHE_DIR", str(folder))
+    return folder
+
+
+class Scale(Block):
+    """y = k·tanh(u): a new block written once, as docs/engine.md shows."""
+
+    def __init__(self, k: float | Members = 2.0, width: int = 1) -> None:
+        self.k, self.width = k, width
+        self._k = coefficient(k)  # a float, or an array with one value per member
+        super().__init__(inputs={"u": width}, outputs={"y": width})
+
+    @property
+    def members(self) -> int | None:
+        return count_members(self.k)
+
+    def output(self, t, state, inputs):
+        return (tuple(self._k * ops.tanh(u) for u in inputs[0]),)
+
+
+def _signal(d: Diagram, name: str, width: int, rng: np.random.Generator) -> str:
+    """A time-varying signal of ``width`` distinct components: sines mixed by a gain."""
+    d.add(f"{name}_wave", Sine(float(rng.uniform(0.2, 1.0)), float(rng.uniform(0.3, 2)), 0.3,
+                               float(rng.normal()), width=width))  # fmt: skip
+    mix = np.eye(width) + 0.3 * rng.normal(size=(width, width))
+    d.add(f"{name}_mix", Gain(mix.tolist()))
+    d.connect(f"{name}_wave.y", f"{name}_mix.u")
+    return f"{name}_mix.y"
+
+
+def every_block(seed: int = 1) -> Diagram:
+    """One diagram with every library block that traces, each fed time-varying inputs."""
+    rng = np.random.default_rng(seed)
+    d = Diagram("every block")
+    blocks = {
+        "constant": Constant([0.5, -1.5]),
+        "step": Step(step_time=0.05, initial=[0.0, 1.0], final=[2.0, -1.0], width=2),
+        "sine": Sine(0.7, 0.4, 0.1, 0.2, width=2),
+        "gain_scalar": Gain(2.5, width=3),
+        "gain_matrix": Gain([[1.0, -2.0, 0.5], [0.0, 3.0, 1.0]]),
+        "sum": Sum("+-+", width=2),
+        "saturation": Saturation(-0.4, [0.3, 0.8], width=2),
+        "delay": UnitDelay(width=2, initial=[0.1, 0.2]),
+        "hold": ZeroOrderHold(dt=0.02, width=2),
+        "mux": Mux([1, 2]),
+        "demux": Demux([2, 1]),
+        "lti": LTI(control.tf([1.0, 0.5], [1.0, 1.2, 4.0]), dt=0.01),
+        "lti_tustin": LTI(
+            control.ss([[-1.0, 2.0], [-2.0, -0.5]], [[1.0], [0.0]], [[1.0, 1.0]], [[0.3]]),
+            dt=0.01,
+            method="tustin",
+        ),
+        "impedance": ImpedanceFilter(M=1.0, B=10.0, K=25.0, dt=0.01),
+        "lambda": LambdaFilter(Kp=30.0, Kv=15.0, lam=10.0, dt=0.01),
+        "trajectory": Trajectory(
+            xd=["0.5 + 0.1*sin(pi*t)*exp(-t) if t > 0.1 else 0.2", "max(t, 0.3)**2 / (1 + t)"],
+            dt=0.01,
+        ),
+        "arm": TwoLinkArm(dt=0.01),
+        "controller": AdaptiveImpedanceController(dt=0.01),
+        "scale": Scale(1.5, width=2),
+    }
+    for name, block in blocks.items():
+        d.add(name, block)
+        for port in block.input_ports:
+            if name == "controller" and port.name in ("q", "qd"):
+                continue
+            d.connect(_signal(d, f"{name}_{port.name}", port.width, rng), f"{name}.{port.name}")
+    d.connect("arm.q", "controller.q")
+    d.connect("arm.qd", "controller.qd")
+    d.record(*(f"{n}.{p.name}" for n, b in blocks.items() for p in b.output_ports))
+    return d
+
+
+def _runs(make, duration, **options):
+    return {engine: Simulator(make(), engine=engine, **options).run(duration) for engine in ENGINES}
+
+
+def _assert_same(results):
+    ref = results["interpreted"]
+    for engine, res in results.items():
+        assert res.signals.keys() == ref.signals.keys()
+        for name in ref.signals:
+            assert np.array_equal(res[name], ref[name]), f"{engine}: {name}"
+        assert np.array_equal(res.t, ref.t)
+
+
+def test_every_block_traced_python_and_compiled_equal_the_interpreted_run():
+    results = _runs(every_block, 0.5, base_step=0.01)
+    _assert_same(results)
+    assert results["compiled"].metadata["engine"] == "compiled"
+    assert results["python"].metadata["engine"] == "python"
+
+
+def test_members_compiled_equal_members_interpreted_and_single_runs():
+    ke = [500.0, 1000.0, 2000.0, 4000.0]
+
+    def arm_loop(ke_value):
+        d = Diagram("members")
+        d.add("arm", TwoLinkArm(ke=ke_value, x1e=0.5, dt=0.01))
+        d.add("push", Constant([3.0, 0.0]))
+        d.add("ctrl", Gain(Members([[1.0, 0.5, 0.2, 0.1]]) if False else 1.0, width=2))
+        d.connect("push.y", "ctrl.u")
+        d.connect("ctrl.y", "arm.Fa")
+        d.record("arm.x", "arm.F")
+        return d
+
+    members = {
+        e: Simulator(arm_loop(Members(ke)), engine=e).run(0.5) for e in ("interpreted", "compiled")
+    }
+    for name in members["interpreted"].signals:
+        assert np.array_equal(members["compiled"][name], members["interpreted"][name]), name
+    for i, value in enumerate(ke):
+        single = Simulator(arm_loop(value), engine="compiled").run(0.5)
+        for name in single.signals:
+            assert np.array_equal(members["compiled"][name][i], single[name]), (name, i)
+
+
+def test_multi_rate_compiled_equals_interpreted():
+    loaded = load_diagram("diagrams/pid_multirate.yaml")
+    results = {
+        e: Simulator(loaded.diagram, base_step=loaded.base_step, engine=e).run(2.0) for e in ENGINES
+    }
+    _assert_same(results)
+
+
+def test_a_block_that_cannot_be_traced_keeps_a_run_from_compiling_and_says_which():
+    d = Diagram()
+    d.add("c", Constant(1.0))
+    d.add("f", FunctionBlock(lambda t, u: u[0] * 2.0, inputs={"u": 1}))
+    d.connect("c.y", "f.u")
+    d.record("f.y")
+    with pytest.raises(EngineError, match="block 'f' cannot be traced"):
+        Simulator(d, base_step=0.1, engine="compiled").prepare(10)
+    sim = Simulator(d, base_step=0.1)  # auto
+    results = sim.run(10_000.0)  # long enough that compiling would pay
+    assert results.metadata["engine"] == "python"
+    assert "not compiled: block 'f' cannot be traced" in results.metadata["engine_note"]
+
+
+def test_the_compiled_program_is_cached_by_structure_not_values(compile_cache):
+    def loop(gain):
+        d = Diagram("cached")
+        d.add("s", Sine(1.0, 2.0))
+        d.add("g", Gain(gain))
+        d.add("z", UnitDelay())
+        d.connect("s.y", "g.u")
+        d.connect("g.y", "z.u")
+        d.record("z.y")
+        return d
+
+    first = Simulator(loop(3.0), base_step=0.01, engine="compiled")
+    assert first.engine.cache_hit is False
+    other_values = Simulator(loop(-7.5), base_step=0.01, engine="compiled")
+    assert other_values.engine.cache_hit is True
+    run = other_values.run(0.1)
+    assert run["z.y"][2, 0] == pytest.approx(-7.5 * math.sin(2 * math.pi * 2.0 * 0.01))
+    changed = loop(3.0)
+    changed.add("extra", Gain(2.0))
+    changed.connect("z.y", "extra.u")
+    assert Simulator(changed, base_step=0.01, engine="compiled").engine.cache_hit is False
+    # A corrupt cache is ignored and rebuilt.
+    for path in compile_cache.rglob("tick_loop_*"):
+        path.write_bytes(b"\x00 corrupt")
+    again = Simulator(loop(1.0), base_step=0.01, engine="compiled")
+    assert np.array_equal(again.run(0.1)["z.y"], Simulator(loop(1.0), base_step=0.01,
+                          engine="interpreted").run(0.1)["z.y"])  # fmt: skip
+
+
+def test_a_non_finite_value_stops_every_engine_alike():
+    errors = {}
+    for engine in ENGINES:
+        with pytest.raises(NonFiniteError) as info:
+            Simulator(growing(), base_step=0.01, engine=engine).run(100.0)
+        errors[engine] = info.value
+    ref = errors["interpreted"]
+    for engine, error in errors.items():
+        assert str(error) == str(ref), engine
+        assert np.array_equal(error.results["z.y"], ref.results["z.y"]), engine
+
+
+def test_a_singular_arm_stops_the_compiled_run_with_the_arm_s_own_error():
+    def pushed():
+        d = Diagram("singular")
+        d.add("arm", TwoLinkArm(wall=False, dt=0.01))
+        d.add("push", Constant([60.0, 0.0]))
+        d.connect("push.y", "arm.Fa")
+        d.record("arm.x")
+        return d
+
+    errors = {}
+    for engine in ENGINES:
+        with pytest.raises(BlockFailure) as info:
+            Simulator(pushed(), engine=engine).run(5.0)
+        errors[engine] = info.value
+    for error in errors.values():
+        assert "singular configuration" in str(error)
+        assert str(error) == str(errors["interpreted"])
+        assert len(error.results.t) == len(errors["interpreted"].results.t)
+
+
+def test_a_division_by_zero_is_an_error_in_every_engine():
+    class Reciprocal(Block):
+        def __init__(self):
+            super().__init__(inputs={"u": 1}, outputs={"y": 1})
+
+        def output(self, t, state, inputs):
+            return ((1.0 / inputs[0][0],),)
+
+    def loop():
+        d = Diagram()
+        d.add("ramp", Sine(1.0, 1.0, -math.pi / 2, 1.0))  # 1 - cos: zero at t = 0
+        d.add("inv", Reciprocal())
+        d.connect("ramp.y", "inv.u")
+        d.record("inv.y")
+        return d
+
+    for engine in ENGINES:
+        with pytest.raises(BlockFailure, match="block 'inv' failed in output"):
+            Simulator(loop(), base_step=0.1, engine=engine).run(1.0)
+
+
+def test_a_block_written_once_runs_interpreted_as_members_and_compiled():
+    def loop(k):
+        d = Diagram("scale")
+        d.add("s", Sine(2.0, 1.0))
+        d.add("y", Scale(k))
+        d.connect("s.y", "y.u")
+        d.record("y.y")
+        return d
+
+    sim = Simulator(loop(1.5), base_step=0.01, engine="compiled")
+    assert sim.engine.name == "compiled"
+    compiled = sim.run(0.5)["y.y"][:, 0]
+    t = np.arange(51) * 0.01
+    np.testing.assert_allclose(compiled, 1.5 * np.tanh(2.0 * np.sin(2 * np.pi * t)), rtol=1e-14)
+    members = Simulator(loop(Members([1.0, 2.0])), base_step=0.01).run(0.5)["y.y"]
+    np.testing.assert_allclose(members[1, :, 0], 2.0 * np.tanh(2.0 * np.sin(2 * np.pi * t)))
+
+
+def test_generated_sources_hold_only_our_names_and_numbers():
+    for engine in ("python", "compiled"):
+        source = Simulator(every_block(), base_step=0.01, engine=engine).generated_source
+        assert "every block" not in source and "trajectory" not in source
+        assert "sin(pi" not in source  # expressions arrive as traced trees, not as text
+        for word in ("eval", "exec", "open(", "__import__"):
+            assert word not in source
