@@ -101,18 +101,21 @@ def test_a_function_that_does_not_exist(tmp_path, capsys, function, message):
 def test_a_function_returning_too_many_values(tmp_path, capsys):
     code, err = run(tmp_path, capsys, "user_function_models:pair")
     assert code == 1
-    assert err.splitlines()[0] == (
+    assert (  # among the lines: a run may print notes before it
         "blocks run: t = 0 s (tick 0): block 'square' failed in output(): ValueError: "
         "function user_function_models:pair returned 2 values for output y of width 1"
-    )
+    ) in err.splitlines()
 
 
 def test_a_function_returning_too_many_ports(tmp_path, capsys):
     code, err = run(tmp_path, capsys, "user_function_models:three", outputs="{a: 1, b: 1}")
     assert code == 1
-    assert err.splitlines()[0].endswith(
-        "block 'square' failed in output(): ValueError: "
-        "function user_function_models:three returned 3 port values; its outputs are a (1), b (1)"
+    assert any(
+        line.endswith(
+            "block 'square' failed in output(): ValueError: function "
+            "user_function_models:three returned 3 port values; its outputs are a (1), b (1)"
+        )
+        for line in err.splitlines()
     )
 
 
@@ -123,8 +126,20 @@ def test_a_stateful_callable_returning_a_bare_number_is_named(tmp_path, capsys):
     code = main(["run", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out"), "--no-plots"])
     err = capsys.readouterr().err
     assert code == 1
-    assert err.splitlines()[0] == (
+    assert (
         "blocks run: t = 0 s (tick 0): block 'counter' failed in output(): ValueError: "
         "output function user_function_models:counter_output returned (0.0,); it must return "
         "one tuple per output port, of the port's width: n (1)"
+    ) in err.splitlines()
+
+
+def test_check_imports_nothing_but_warns_of_a_misspelt_function(tmp_path, capsys):
+    (tmp_path / "user_function_models.py").write_text(MODELS)
+    (tmp_path / "d.yaml").write_text(
+        DIAGRAM.replace("FUNCTION", "user_function_models:squar").replace("OUTPUTS", "{y: 1}")
     )
+    assert main(["check", str(tmp_path / "d.yaml")]) == 0
+    captured = capsys.readouterr()
+    assert "user_function_models" not in sys.modules
+    assert "defines no 'squar' at its top level" in captured.err
+    assert f"{tmp_path / 'd.yaml'}:7:15: user_function_models:squar" in captured.out
