@@ -190,15 +190,13 @@ class FMURun:
 
 
 def fast_channels(inst: FMUInstance, spec: FMUSpec):
-    """(input channel or None, output channel, output bounds) when every port is Float64.
+    """(input channel or None, output channel, output bounds) when all ports are one real type.
 
     None when the fast path does not apply (other types, more than one FMI type).
     """
     ins = channels(inst, spec.inputs, "input")
     outs = channels(inst, spec.outputs, "output")
     if len(ins) > 1 or len(outs) != 1 or not all(c.real for _, c in ins + outs):
-        return None
-    if any(c.kind == "Float32" for _, c in ins + outs):
         return None
     bounds, lo = [], 0
     for mp in spec.outputs:

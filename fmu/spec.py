@@ -28,7 +28,12 @@ OUTPUT_CAUSALITIES = ("output", "local", "calculatedParameter", "parameter")
 
 @dataclass
 class FMUSpec:
-    """An FMU as a block will run it: file, description, interface, ports, start values."""
+    """An FMU as a block will run it: file, description, interface, ports, start values.
+
+    ``path`` is the FMU file and ``label`` its name in messages; ``kind`` is
+    ``CoSimulation`` or ``ModelExchange``; ``dt`` the communication step (s);
+    ``substeps`` the RK4 steps per ``dt`` of a model-exchange FMU.
+    """
 
     path: str
     label: str

@@ -8,6 +8,7 @@ list of as many values.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -83,7 +84,12 @@ def convert(var: ModelVariable, value: Any, label: str) -> Any:
         ok = isinstance(value, (int, float)) and not isinstance(value, bool)
         converted = float(value) if ok else None
     elif kind in INTEGER_TYPES or kind == "Enumeration":
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value == int(value)
+        ok = (
+            isinstance(value, (int, float))
+            and not isinstance(value, bool)
+            and math.isfinite(value)
+            and value == int(value)
+        )
         converted = int(value) if ok else None
     elif kind == "Boolean":
         ok = isinstance(value, (bool, int)) and value in (0, 1)
