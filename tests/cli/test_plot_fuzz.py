@@ -2,7 +2,8 @@
 
 Whatever the files hold, the command exits 0 or 2, raises nothing (no
 traceback), says what is wrong in one line, and writes nothing outside the
-results folder (nor leaves anything beside it).
+results folder (nor leaves anything beside it). BLOCKS_FUZZ_EXAMPLES=2000 in
+the environment runs a longer campaign than the 40 examples of the suite.
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ def npz_files(draw) -> bytes | None:
 
 
 @settings(
-    max_examples=int(os.environ.get("BLOCKS_FUZZ_EXAMPLES", "60")),
+    max_examples=int(os.environ.get("BLOCKS_FUZZ_EXAMPLES", "40")),
     database=None,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],

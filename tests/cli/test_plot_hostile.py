@@ -148,3 +148,12 @@ def test_a_zip_bomb_is_refused_before_it_inflates(copy, capsys):
         f"blocks plot: error: {copy}/results.npz: array 'c.y.npy' inflates to 4.5 GiB, "
         "more than the cap of 1 GiB per array\n",
     )
+
+
+def test_redrawing_the_current_folder_writes_the_pngs_into_it(copy, capsys, monkeypatch):
+    """The current folder cannot be swapped: its PNGs are written one by one instead."""
+    monkeypatch.chdir(copy)
+    code, err = plot(capsys, ".")
+    assert code == 0, err
+    assert (copy / "step_response.png").is_file()
+    assert sorted(p.name for p in copy.parent.iterdir()) == ["results"]
