@@ -139,15 +139,13 @@ def load_text(
 ) -> DiagramFile:
     """Load a diagram from YAML ``text``; ``filename`` names it in messages (see load_diagram)."""
     try:
-        source, errors = read_source(text, filename)
+        source, errors = read_source(text, filename, caps={"blocks": MAX_BLOCKS})
     except DiagramFileError:
         raise
     except DiagramError as exc:
         raise DiagramFileError([exc]) from exc
     problems = Problems(source)  # its hints are shared with the reader's: one budget
     problems.extend(errors)
-    _check_block_count(source, problems)
-    problems.raise_if_any()
     problems.extend(schema_errors(source))
     problems.raise_if_any()
     data: dict[str, Any] = source.data
@@ -231,18 +229,6 @@ def _run_size(
         members=_members(diagram),
     )
     return [warning] if warning else []
-
-
-def _check_block_count(source: Source, problems: Problems) -> None:
-    """Refuse a file with more blocks than :data:`MAX_BLOCKS` before any is read."""
-    data = source.data
-    blocks = data.get("blocks") if isinstance(data, dict) else None
-    if isinstance(blocks, dict) and len(blocks) > MAX_BLOCKS:
-        problems.add(
-            f"the file has {len(blocks)} blocks, more than the cap of {MAX_BLOCKS}",
-            ("blocks",),
-            key=True,
-        )
 
 
 def _members(diagram: Diagram) -> int:

@@ -83,10 +83,14 @@ class Source:
         return self.keys.get(path) or self.at(path)
 
 
-def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
+def read_source(
+    text: str, file: str, *, caps: dict[str, int] | None = None
+) -> tuple[Source, list[DiagramError]]:
     """The located values of ``text``, and the errors found (duplicate keys).
 
-    DiagramError for YAML syntax; :class:`TooLarge` past the node or nesting cap.
+    DiagramError for YAML syntax; :class:`TooLarge` past the node or nesting cap,
+    or when a top-level mapping named in ``caps`` has more entries than its cap
+    (checked before any value is built).
     """
     try:
         loader = _LOADER(text)
@@ -113,6 +117,7 @@ def read_source(text: str, file: str) -> tuple[Source, list[DiagramError]]:
     errors: list[DiagramError] = []
     if root is None:
         return source, errors
+    _check_caps(root, caps or {}, file)
     walker = _Walker(source, loader, errors, node_cap(text))
     source.data = walker.value(root, ())
     return source, errors
@@ -133,6 +138,21 @@ def _component_hint(text: str, line: int | None) -> str:
     if not found:
         return ""
     return f'; write a component in quotes, "{found.group(1)}"'
+
+
+def _check_caps(root: yaml.Node, caps: dict[str, int], file: str) -> None:
+    """Refuse a top-level section with more entries than its cap, at its key."""
+    if not isinstance(root, yaml.MappingNode):
+        return
+    for key_node, value_node in root.value:
+        cap = caps.get(key_node.value) if isinstance(key_node, yaml.ScalarNode) else None
+        entries = len(value_node.value) if isinstance(value_node, yaml.MappingNode) else 0
+        if cap is not None and entries > cap:
+            m = key_node.start_mark
+            raise TooLarge(
+                f"the file has {entries} {key_node.value}, more than the cap of {cap}",
+                location=f"{file}:{m.line + 1}:{m.column + 1}",
+            )
 
 
 def node_cap(text: str) -> int:
