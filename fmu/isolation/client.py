@@ -3,10 +3,12 @@
 :class:`IsolatedRun` has the interface of :class:`~fmu.run.FMURun` (``prepare``,
 ``output``, ``update``, ``close``). Its child process starts at the first call
 of a run (or at ``prepare``); each call is one round trip over a socket pair.
-When the child dies (a segfault, an abort, an ``exit`` inside the FMU) or does
-not answer within ``timeout`` seconds (it is then killed), the call raises
-:class:`~fmu.errors.FMUCrashError` saying which, and the child's unpacked folder
-is removed. The next run (from n = 0) starts a new child.
+An FMU whose outputs depend on no input (a plant: ``dependencies=""``) costs one
+round trip per step: the answer to ``update`` carries the outputs at the next
+hit, which ``output`` then returns. When the child dies (a segfault, an abort,
+an ``exit`` inside the FMU) or does not answer within ``timeout`` seconds (it is
+then killed), the call raises :class:`~fmu.errors.FMUCrashError` saying which,
+and the child's unpacked folder is removed. The next run (from n = 0) starts a new child.
 """
 
 from __future__ import annotations
@@ -23,7 +25,16 @@ from typing import Any
 
 from blocks.errors import SimulationError, StopRequested
 from fmu.errors import FMUCrashError
-from fmu.isolation.protocol import CLOSE, OPEN, OUTPUT, PREPARE, UPDATE, Wire, rebuild_error
+from fmu.isolation.protocol import (
+    CLOSE,
+    OPEN,
+    OUTPUT,
+    PREPARE,
+    UPDATE,
+    UPDATE_AND_READ,
+    Wire,
+    rebuild_error,
+)
 from fmu.scratch import remove_folders_of
 from fmu.spec import FMUSpec
 
@@ -55,6 +66,10 @@ class IsolatedRun:
         self.conn: Wire | None = None
         self.broken: str | None = None  # why the child is gone, for later calls of the run
         self.closed = False
+        self.dt = spec.dt
+        #: Outputs depend on no input: ``update`` brings the next outputs along.
+        self.read_ahead = not any(spec.feedthrough.values())
+        self.ahead: tuple | None = None  # (n, outputs at step n)
 
     # -- the block's calls --------------------------------------------------------------------
 
@@ -63,12 +78,21 @@ class IsolatedRun:
         self._ask(PREPARE, (), "prepare", None)
 
     def output(self, t: float, state: tuple, inputs: Sequence) -> tuple:
-        """The outputs at ``t`` (s), computed by the child."""
+        """The outputs at ``t`` (s), computed by the child (or brought by the last update)."""
+        ahead, self.ahead = self.ahead, None
+        if ahead is not None and ahead[0] == state[0] and self.broken is None:
+            return ahead[1]
         return self._ask(OUTPUT, (t, state, _plain(inputs)), "output", t, state[0])
 
     def update(self, t: float, state: tuple, inputs: Sequence) -> tuple:
         """The next state, after the child stepped the FMU from ``t`` (s)."""
-        return self._ask(UPDATE, (t, state, _plain(inputs)), "update", t, state[0])
+        args = (t, state, _plain(inputs))
+        if not self.read_ahead:
+            return self._ask(UPDATE, args, "update", t, state[0])
+        new_state, outputs = self._ask(UPDATE_AND_READ, (*args, t + self.dt), "update", t, state[0])
+        if outputs is not None:
+            self.ahead = (new_state[0], outputs)
+        return new_state
 
     def close(self) -> None:
         """End the child (asking first, killing if it does not go) and remove its folder."""

@@ -22,6 +22,8 @@ from fmu import errors as fmu_errors
 
 #: Operations the child serves.
 OPEN, PREPARE, OUTPUT, UPDATE, CLOSE = "open", "prepare", "output", "update", "close"
+#: ``update``, then the outputs at the next hit (for FMUs whose outputs depend on no input).
+UPDATE_AND_READ = "update+read"
 _HEADER = struct.Struct("!I")
 _ATTRIBUTES = ("message", "fmu", "call", "status", "log", "block", "port", "location", "time")
 

@@ -15,7 +15,16 @@ import socket
 import sys
 
 from blocks.errors import StopRequested
-from fmu.isolation.protocol import CLOSE, OPEN, OUTPUT, PREPARE, UPDATE, Wire, error_answer
+from fmu.isolation.protocol import (
+    CLOSE,
+    OPEN,
+    OUTPUT,
+    PREPARE,
+    UPDATE,
+    UPDATE_AND_READ,
+    Wire,
+    error_answer,
+)
 from fmu.run import FMURun
 from fmu.spec import read_spec
 
@@ -34,6 +43,8 @@ def serve(conn: Wire) -> None:
                     answer = ("ok", run.output(*args))
                 elif operation == UPDATE:
                     answer = ("ok", run.update(*args))
+                elif operation == UPDATE_AND_READ:
+                    answer = ("ok", update_and_read(run, *args))
                 elif operation == PREPARE:
                     answer = ("ok", run.prepare())
                 elif operation == OPEN:
@@ -52,6 +63,20 @@ def serve(conn: Wire) -> None:
     finally:
         if run is not None:
             run.close()
+
+
+def update_and_read(run: FMURun, t: float, state: tuple, inputs, t_next: float) -> tuple:
+    """The next state, and the outputs at the next hit ``t_next`` (s), or None if reading failed.
+
+    Only for FMUs whose outputs depend on no input: the outputs at ``t_next`` do
+    not depend on the inputs there. A failed read is left for the parent's own
+    ``output`` call at ``t_next``, which then raises it where it belongs.
+    """
+    new_state = run.update(t, state, inputs)
+    try:
+        return new_state, run.output(t_next, new_state, inputs)
+    except Exception:
+        return new_state, None
 
 
 def main(argv: list[str]) -> int:

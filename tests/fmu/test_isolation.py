@@ -113,3 +113,22 @@ def test_timeout_needs_isolate_and_must_be_positive(counter_fmu):
         FMUBlock(str(counter_fmu), dt=0.01, timeout=5.0)
     with pytest.raises(ParameterError, match="timeout .* must be a positive number"):
         FMUBlock(str(counter_fmu), dt=0.01, isolate=True, timeout=0)
+
+
+def test_a_feedthrough_fmu_isolated_equals_in_process(any_lag_fmu, private_tmp):
+    """e = k u - y feeds u through: each output is asked for (no read-ahead)."""
+
+    def lag(**options):
+        d = Diagram()
+        d.add("u", Constant(1.0))
+        d.add("lag", FMUBlock(str(any_lag_fmu), dt=0.01, **options))
+        d.connect("u.y", "lag.u")
+        d.record("lag.y", "lag.e")
+        return d
+
+    here, there = lag(), lag(isolate=True)
+    assert there.blocks["lag"]._run.read_ahead is False
+    a, b = Simulator(here).run(0.3), Simulator(there).run(0.3)
+    assert (a["lag.y"] == b["lag.y"]).all() and (a["lag.e"] == b["lag.e"]).all()
+    here.blocks["lag"].close()
+    there.blocks["lag"].close()
