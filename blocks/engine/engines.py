@@ -44,6 +44,8 @@ ENGINES = ("auto", "compiled", "python", "interpreted")
 PYTHON_NODE_COST = 3e-8
 #: Estimated first compile of a traced program: a fixed part and a part per node (s).
 COMPILE_COST = (1.0, 2.5e-3)
+#: Below this estimated cost (s) a run is not worth loading numba for, even from the cache.
+MIN_COMPILED_COST = 0.5
 #: Ticks per call of the compiled loop (progress, Ctrl-C and memory are per call).
 COMPILED_CHUNK = 20_000
 
@@ -117,7 +119,9 @@ def _compiling_pays(sim: Simulator, trace: DiagramTrace, n_ticks: int | None) ->
     members = sim.backend.members or 1
     python_cost = PYTHON_NODE_COST * nodes * n_ticks * members * (20 if members > 1 else 1)
     compile_cost = COMPILE_COST[0] + COMPILE_COST[1] * nodes * len(trace.programs)
-    return python_cost > compile_cost or is_cached(trace, parallel=members > 1)
+    if python_cost > compile_cost:
+        return True
+    return python_cost > MIN_COMPILED_COST and is_cached(trace, parallel=members > 1)
 
 
 def _compiled(sim: Simulator, trace: DiagramTrace, started: float) -> tuple[EngineChoice, Any]:

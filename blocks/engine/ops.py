@@ -58,6 +58,8 @@ def _unary(name: str) -> Any:
     scalar, array = UNARY[name]
 
     def fn(x: Any) -> Any:
+        if type(x) is float:  # the interpreted single run: the common case first
+            return scalar(x)
         if isinstance(x, Traced):
             return trace_call(name, x)
         if isinstance(x, np.ndarray):

@@ -51,6 +51,7 @@ class Trajectory(Block):
         consts = {k: float(v) for k, v in (self.constants or {}).items()}
         self._env = consts
         self._trees = []
+        self._closures = []
         for axis, text in enumerate(self.xd):
             try:
                 position = parse_expression(str(text))
@@ -62,9 +63,10 @@ class Trajectory(Block):
                     )
                 velocity = position.derivative("t")
                 acceleration = velocity.derivative("t")
-                for e in (position, velocity, acceleration):
-                    e.compile(["t"], consts)  # refuses constant parts that cannot be evaluated
-                self._trees.append(tuple(e.tree for e in (position, velocity, acceleration)))
+                exprs = (position, velocity, acceleration)
+                # Compiling also refuses constant parts that cannot be evaluated.
+                self._closures.append(tuple(e.compile(["t"], consts) for e in exprs))
+                self._trees.append(tuple(e.tree for e in exprs))
             except ExpressionError as exc:
                 raise ParameterError(f"trajectory: xd[{axis}] = {text!r}: {exc}") from exc
         n = len(self.xd)
@@ -79,5 +81,8 @@ class Trajectory(Block):
         )
 
     def output(self, t, state, inputs):
-        env = {**self._env, "t": t}
+        if isinstance(t, float):  # the interpreted loop: the trees compiled to closures
+            fns = self._closures
+            return tuple(tuple(f[i](t) for f in fns) for i in range(3))
+        env = {**self._env, "t": t}  # traced (or any other kind of) time: the trees themselves
         return tuple(tuple(expression_value(f[i], env) for f in self._trees) for i in range(3))

@@ -16,6 +16,7 @@ the same diagram, other parameter values included, loads it without compiling.
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import importlib.util
 import os
 import shutil
@@ -74,11 +75,9 @@ class CompiledLoop:
 
 
 def numba_available() -> str | None:
-    """None when numba can be imported, else why not."""
-    try:
-        import numba  # noqa: F401
-    except Exception as exc:  # an ImportError, or a broken install
-        return f"numba cannot be imported ({type(exc).__name__}: {exc})"
+    """None when numba is installed, else why not (looked up without importing it)."""
+    if importlib.util.find_spec("numba") is None:
+        return "numba is not installed (pip install numba)"
     return None
 
 
@@ -104,11 +103,9 @@ def is_cached(trace: DiagramTrace, *, parallel: bool) -> bool:
 
 
 def _key(source: str) -> str:
-    import numba
-
     from blocks import __version__
 
-    text = f"{source}\nnumba {numba.__version__}\nblocks {__version__}"
+    text = f"{source}\nnumba {importlib.metadata.version('numba')}\nblocks {__version__}"
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
