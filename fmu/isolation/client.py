@@ -118,13 +118,16 @@ class IsolatedRun:
             conn.send((operation, args))
             answer = conn.recv(timeout)
         except TimeoutError:
-            self._end(ask=False)
+            self._end(ask=False, kill=True)
             raise self._crash(
                 call, t, f"did not answer within {timeout:g} s and was killed"
             ) from None
         except (EOFError, OSError):
             how = self._end(ask=False)
             raise self._crash(call, t, how) from None
+        except BaseException:  # Ctrl-C while waiting: the answer would come out of turn
+            self._end(ask=False, kill=True)
+            raise
         if answer[0] == "ok":
             return answer[1]
         if answer[0] == "stop":
@@ -158,8 +161,11 @@ class IsolatedRun:
         self.conn = Wire(parent)
         self._round_trip(OPEN, self.arguments, "start", None, max(self.timeout, START_TIMEOUT))
 
-    def _end(self, ask: bool) -> str:
-        """Stop the child; returns how it ended (``"was killed by SIGSEGV (...)"``)."""
+    def _end(self, ask: bool, kill: bool = False) -> str:
+        """Stop the child; returns how it ended (``"was killed by SIGSEGV (...)"``).
+
+        ``ask``: send it ``close`` first; ``kill``: kill it at once (it hangs).
+        """
         process, conn = self.process, self.conn
         self.process = self.conn = None
         if process is None:
@@ -172,6 +178,8 @@ class IsolatedRun:
                 pass
         if conn is not None:
             conn.close()
+        if kill and process.poll() is None:
+            process.kill()
         try:
             code = process.wait(CLOSE_TIMEOUT if ask else 1.0)
         except subprocess.TimeoutExpired:
