@@ -487,10 +487,14 @@ _AT_FDCWD = -100
 
 
 def is_run_file(name: str) -> bool:
-    """Whether a folder entry is one a run writes (or a temporary file of an older version)."""
+    """Whether a folder entry is one a run writes, or a temporary file that older versions
+    left when killed while writing one (``.results.npz.XXXX.tmp``)."""
     if name in RUN_FILES or (name.endswith(".png") and not name.startswith(".")):
         return True
-    return name.startswith(".") and name.endswith(".tmp")
+    if not (name.startswith(".") and name.endswith(".tmp")):
+        return False
+    written = name[1:].rsplit(".", 2)[0]
+    return is_run_file(written) and not written.startswith(".")
 
 
 def check_replaceable(folder: str | os.PathLike[str]) -> Path:
@@ -589,7 +593,7 @@ def _recheck(folder: str | os.PathLike[str], staging: Path) -> None:
 
 
 def _lock_parent_and_sweep(parent_fd: int, target: Path) -> None:
-    """Hold a shared lock on the parent while saving; remove dead staging folders first.
+    """Hold a shared lock on the parent while saving; tidy what killed saves left, first.
 
     A save holds the parent folder's lock shared from before it makes its
     staging folder until it has swapped it in, so whoever gets the lock
@@ -604,11 +608,43 @@ def _lock_parent_and_sweep(parent_fd: int, target: Path) -> None:
     except OSError:  # a file system without locks: leave leftovers alone
         return
     else:
-        prefixes = tuple(f".{target.name}.{kind}" for kind in (_STAGING, _ASIDE))
-        for entry in os.listdir(target.parent):
-            if entry.startswith(prefixes):
-                _remove(target.parent / entry)
+        _tidy(target)
     fcntl.flock(parent_fd, fcntl.LOCK_SH)
+
+
+def recover(folder: str | os.PathLike[str]) -> None:
+    """Tidy what saves killed into ``folder`` left beside it, as the next save would.
+
+    Where the file system cannot swap two folders in one step, a save killed
+    between its two renames leaves no ``folder``, the old run moved aside: it
+    is put back. Dead staging folders are removed. Nothing is done while a
+    save into the same parent folder is under way.
+    """
+    if fcntl is None:
+        return
+    target = Path(os.path.realpath(folder))
+    parent_fd = os.open(target.parent, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(parent_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _tidy(target)
+    except BlockingIOError:
+        pass
+    finally:
+        os.close(parent_fd)
+
+
+def _tidy(target: Path) -> None:
+    """Under the parent's exclusive lock: put back a run left aside, remove dead folders."""
+
+    def left(kind: str) -> list[Path]:
+        prefix = f".{target.name}.{kind}"
+        return [p for p in target.parent.iterdir() if p.name.startswith(prefix)]
+
+    aside = sorted(left(_ASIDE), key=lambda p: p.stat().st_mtime, reverse=True)
+    if aside and not target.exists():  # killed between its two renames: the old run is whole
+        os.rename(aside.pop(0), target)
+    for path in [*aside, *left(_STAGING)]:
+        _remove(path)
 
 
 def _swap_in(staging: Path, target: Path, on_swapped: Callable[[], None] | None) -> None:

@@ -112,7 +112,15 @@ def wait_for(fd: int, marker: bytes, timeout: float = 10.0) -> None:
     assert os.read(fd, 1) == marker
 
 
-def test_a_killed_save_leaves_one_whole_run(runs, tmp_path):
+@pytest.mark.parametrize("swap", ["exchange", "aside"])
+def test_a_killed_save_leaves_one_whole_run(runs, tmp_path, monkeypatch, swap):
+    """With renameat2's exchange the folder is always whole; without it (old aside, new in)
+    a kill between the two renames leaves the old run aside, which the next save (or
+    :func:`recover`) puts back."""
+    from blocks.engine import results
+
+    if swap == "aside":
+        monkeypatch.setattr(results, "_exchange", lambda a, b: False)
     out = tmp_path / "results"
     argv = ["run", str(runs["new"]), "--out", str(out)]
     assert main(["run", str(runs["old"]), "--out", str(out)]) == 0
@@ -131,9 +139,9 @@ def test_a_killed_save_leaves_one_whole_run(runs, tmp_path):
 
     rng = random.Random(20261215)
     seen = {"old": 0, "new": 0}
-    leftovers = 0
+    leftovers = missing = 0
     deadline = time.monotonic() + 30
-    for trial in range(TRIALS):
+    for trial in range(TRIALS if swap == "exchange" else TRIALS // 2):
         assert time.monotonic() < deadline, f"{trial} trials took more than 30 s"
         if trial % 2 == 0:  # start half the trials from the old run again
             shutil.rmtree(out)
@@ -144,6 +152,10 @@ def test_a_killed_save_leaves_one_whole_run(runs, tmp_path):
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)
         os.close(fd)
+        if not out.exists():
+            assert swap == "aside", "with an exchange the folder is never missing"
+            missing += 1
+            results.recover(out)
         seen[which_run(out, runs)] += 1
         leftovers += any(".saving-" in p.name for p in tmp_path.iterdir())
 
@@ -152,4 +164,32 @@ def test_a_killed_save_leaves_one_whole_run(runs, tmp_path):
     assert main([*argv, "--no-plots"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["new.yaml", "old.yaml", "results"]
     assert leftovers > 0, "no kill landed during a save: the test proved nothing"
-    print(f"save {save_time * 1000:.0f} ms; after the kills: {seen}; staging left {leftovers}x")
+    print(
+        f"{swap}: save {save_time * 1000:.0f} ms; after the kills: {seen}; "
+        f"staging left {leftovers}x; folder put back {missing}x"
+    )
+
+
+@pytest.mark.parametrize("swap", ["exchange", "aside"])
+def test_runs_at_the_same_time_leave_one_whole_run(runs, tmp_path, monkeypatch, swap):
+    """Four runs of two diagrams into one folder at once, twice: one whole run remains.
+
+    Both ways of swapping: renameat2's exchange, and (where a file system has
+    none) the old folder renamed aside and the new one in.
+    """
+    if swap == "aside":
+        from blocks.engine import results
+
+        monkeypatch.setattr(results, "_exchange", lambda a, b: False)
+    out = tmp_path / "results"
+    assert main(["run", str(runs["old"]), "--out", str(out)]) == 0
+    for _ in range(2):
+        children = [
+            start(["run", str(runs[name]), "--out", str(out)])
+            for name in ("old", "new", "old", "new")
+        ]
+        for pid, fd in children:
+            assert os.waitpid(pid, 0)[1] == 0
+            os.close(fd)
+        which_run(out, runs)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["new.yaml", "old.yaml", "results"]

@@ -174,3 +174,22 @@ def test_missing_parent_folders_are_made(tmp_path):
     out = tmp_path / "a" / "b" / "results"
     paths = run_of(1.0).save(out)
     assert paths["npz"] == out / "results.npz" and paths["npz"].is_file()
+
+
+def test_a_save_killed_between_its_two_renames_is_put_back(folder):
+    """Without an exchange, a kill between "old aside" and "new in" leaves no folder."""
+    from blocks.engine.results import recover
+
+    run_of(1.0).save(folder)
+    aside = folder.parent / ".results.old-killed"
+    folder.rename(aside)
+    staging = folder.parent / ".results.saving-killed"
+    staging.mkdir()
+    recover(folder)
+    assert Results.load(folder)["c.y"][0, 0] == 1.0
+    assert siblings(folder) == []
+
+    folder.rename(aside)  # and the next save does the same before its own swap
+    run_of(2.0).save(folder)
+    assert Results.load(folder)["c.y"][0, 0] == 2.0
+    assert siblings(folder) == []
