@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from blocks.diagram_file.annotations import Annotations, constructor_annotations
+from blocks.diagram_file.limits import MAX_WIDTH
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.engine.block import Block
@@ -33,6 +34,8 @@ def build_blocks(
     types: dict[str, _BlockType] = {}  # each type described once, not once per block
     for name, spec in blocks.items():
         block = _build_one(name, spec, reader, problems, known_types, types)
+        if block is not None and not _widths_within_cap(name, block, spec, problems):
+            block = None
         if block is not None:
             try:
                 diagram.add(name, block)
@@ -140,6 +143,22 @@ def _build_one(
             block=name,
         )
     return None
+
+
+def _widths_within_cap(name: str, block: Block, spec: dict[str, Any], problems: Problems) -> bool:
+    """Whether every port of ``block`` is at most :data:`MAX_WIDTH` wide; reports those wider."""
+    wide = [p for p in (*block.input_ports, *block.output_ports) if p.width > MAX_WIDTH]
+    for port in wide:
+        where = next((k for k in ("width", "widths", "inputs", "outputs") if k in spec), None)
+        problems.add(
+            f"block {name!r}: port {port.name!r} has width {port.width}, more than the cap "
+            f"of {MAX_WIDTH}",
+            ("blocks", name, where) if where else ("blocks", name),
+            key=where is None,
+            block=name,
+            port=port.name,
+        )
+    return not wide
 
 
 def _parameter_named(message: str, kwargs: dict[str, Any]) -> str | None:

@@ -17,6 +17,8 @@ MAX_NODES = 200_000
 MAX_DEPTH = 50
 #: Most blocks in one diagram file.
 MAX_BLOCKS = 100_000
+#: Widest port (components of one signal).
+MAX_WIDTH = 1_000_000
 #: Most base ticks of a run (10^15: years of computing at any speed).
 MAX_TICKS = 10**15
 #: Highest order of an LTI literal (degree of a transfer function, states of a state space).

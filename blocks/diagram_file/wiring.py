@@ -156,9 +156,21 @@ def check_schedule(
         problems.add(exc.message, path, key=True, block=exc.block, port=exc.port)
         return None
     except (ArithmeticError, ValueError) as exc:  # sample times the arithmetic cannot take
-        problems.add(f"the sample times cannot be scheduled: {exc}", ("base_step",), key=True)
+        where = ("base_step",) if base_step else _shortest_period(diagram, blocks)
+        problems.add(f"the sample times cannot be scheduled: {exc}", where, key=True)
         return None
     return plan.base_step
+
+
+def _shortest_period(diagram: Diagram, blocks: dict[str, Any]) -> tuple:
+    """Where the shortest sample period is written (the likely culprit when scheduling fails)."""
+    timed = [(b.sample_time.period, n) for n, b in diagram.blocks.items() if b.sample_time]
+    if not timed:
+        return ()
+    _, name = min(timed)
+    if name in blocks:
+        return ("blocks", name, "dt") if "dt" in blocks[name] else ("blocks", name)
+    return ("record", "dt") if name == "recorder" else ()
 
 
 def _sample_times_finite(diagram: Diagram, problems: Problems, blocks: dict[str, Any]) -> bool:

@@ -168,3 +168,17 @@ def test_analyze_at_a_time_past_the_tick_cap(tmp_path: Path, capsys):
         f"blocks analyze: error: --at 1e+308: more than {MAX_TICKS:.0e} base steps of 0.01 s, "
         "the cap of a run\n"
     )
+
+
+def test_a_tiny_period_is_refused_at_its_line():
+    text = BASE.replace("base_step: 0.01\n", "").replace("constant, value: 1", "sine")
+    message = one_error(text.replace("g: {type: gain}", "g: {type: unit_delay, dt: 1e-300}"))
+    assert message.startswith("d.yaml:4:25: the sample times cannot be scheduled"), message
+
+
+def test_a_huge_width_is_refused_at_its_line():
+    text = BASE.replace("g: {type: gain}", "g: {type: sine, width: 100000000000}")
+    message = one_error(text.replace("connections: [c.y -> g.u]\n", ""))
+    assert message == (
+        "d.yaml:5:26: block 'g': port 'y' has width 100000000000, more than the cap of 1000000"
+    )
