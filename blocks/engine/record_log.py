@@ -28,6 +28,18 @@ class RecordLog:
             self._pieces.append(self._rows)
             self.append = self._rows.append
 
+    def compact(self, members: int | None) -> None:
+        """Turn the rows appended so far into one array block (8 bytes a component, not a tuple)."""
+        rows = self._rows
+        if not rows:
+            return
+        array = _rows_array(rows, members)
+        ticks = array[..., 0] if members is None else array[0, :, 0]
+        self._pieces[-1] = (np.ascontiguousarray(ticks), array[..., 1:])
+        self._rows = []
+        self._pieces.append(self._rows)
+        self.append = self._rows.append
+
     def drop_tick(self, k: int) -> None:
         """Remove the rows of tick ``k`` at the end (before that tick is run again)."""
         for piece in reversed(self._pieces):
@@ -71,7 +83,7 @@ class RecordLog:
         for piece in self._pieces:
             if isinstance(piece, list):
                 if piece:
-                    parts.append(_rows_array(piece, members, n_components))
+                    parts.append(_rows_array(piece, members))
             else:
                 ticks, rows = piece
                 if members is None:
@@ -85,10 +97,10 @@ class RecordLog:
         return np.concatenate(parts, axis=0 if members is None else 1)
 
 
-def _rows_array(rows: list[tuple], members: int | None, n: int) -> np.ndarray:
+def _rows_array(rows: list[tuple], members: int | None) -> np.ndarray:
     if members is None:
         return np.asarray(rows, dtype=float)
-    out = np.empty((members, len(rows), 1 + n))
+    out = np.empty((members, len(rows), len(rows[0])))
     for j, row in enumerate(rows):
         for i, comp in enumerate(row):
             out[:, j, i] = comp

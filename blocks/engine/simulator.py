@@ -172,6 +172,8 @@ class Simulator:
             while state.k < n_ticks:
                 with np.errstate(all="ignore"):  # non-finite values are caught per tick
                     self.advance(state, min(n_ticks, state.k + CHUNK_TICKS), logs)
+                for log in logs.values():  # rows as arrays: 8 bytes a component in memory
+                    log.compact(self.backend.members)
                 if progress is not None:
                     progress(state.k, n_ticks)
         except SimulationError as exc:
