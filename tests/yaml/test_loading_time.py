@@ -21,10 +21,11 @@ def pairs(n: int, source: str = "c") -> str:
 
 
 def seconds_to_load(text: str) -> float:
-    start = time.perf_counter()
+    """CPU seconds of this process (other processes on the machine do not count)."""
+    start = time.process_time()
     with contextlib.suppress(DiagramFileError):  # the mistakes are part of the work
         load_text(text, "many.yaml")
-    return time.perf_counter() - start
+    return time.process_time() - start
 
 
 def test_checking_grows_linearly_with_the_blocks():
