@@ -65,7 +65,7 @@ def fast_kernels(
                     status = set_fn(comp, in_vrs, n_in_refs, in_vals)
                 if status > 1:
                     fail(set_name, status)
-                sent[0] = flat
+                sent[0] = flat[:]  # a copy, should the engine reuse its lists
             if fmi3:
                 status = get_fn(comp, out_vrs, n_out_refs, out_vals, n_out)
             else:
@@ -94,7 +94,7 @@ def fast_kernels(
                         status = set_fn(comp, in_vrs, n_in_refs, in_vals)
                     if status > 1:
                         fail(set_name, status)
-                    sent[0] = flat
+                    sent[0] = flat[:]  # a copy, should the engine reuse its lists
             if fmi3:
                 step(t)
             else:

@@ -105,7 +105,7 @@ class FMURun:
                 if has_inputs:
                     flat = flatten(inputs)
                     send(flat)
-                    sent[0] = flat
+                    sent[0] = flat[:]  # a copy, should the engine reuse its lists
                 values = read()
             except Exception as exc:
                 run._answer_with(exc, exc)
@@ -121,7 +121,7 @@ class FMURun:
                     flat = flatten(inputs)
                     if flat != sent[0]:  # a non-feedthrough input changed since output()
                         send(flat)
-                        sent[0] = flat
+                        sent[0] = flat[:]  # a copy, should the engine reuse its lists
                 step(t)
             except Exception as exc:  # a failure, or the FMU's request to end (StopRequested)
                 run._answer_with(None, exc)
