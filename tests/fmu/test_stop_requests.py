@@ -68,3 +68,22 @@ def test_a_run_after_a_stop_starts_the_fmu_afresh(counter_fmu):
     first, second = sim.run(1.0), sim.run(1.0)
     assert first.status == second.status == "stopped"
     assert (first["counter.steps"] == second["counter.steps"]).all()
+
+
+def test_blocks_run_exits_0_and_says_why_it_stopped(counter_fmu, tmp_path, capsys):
+    import json
+
+    from blocks.cli.main import main
+
+    diagram = tmp_path / "stopping.yaml"
+    diagram.write_text(
+        "name: stopping\nbase_step: 0.01\nduration: 1.0\nblocks:\n"
+        f"  counter: {{type: fmu, path: {counter_fmu}, dt: 0.01, inputs: [],"
+        " start_values: {stop_at: 0.05}}\n"
+        "record: [counter.steps]\n"
+    )
+    out = tmp_path / "out"
+    assert main(["run", str(diagram), "--out", str(out), "--no-plots"]) == 0
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["status"] == "stopped"
+    assert "asked to end the simulation" in json.dumps(meta)
