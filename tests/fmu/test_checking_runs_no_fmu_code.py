@@ -72,3 +72,28 @@ def test_a_missing_binary_is_named_without_loading_anything(tmp_path):
     bad = build_c_fmu("counter", "linux64", tmp_path / "nobinary.fmu", binary=False)
     with pytest.raises(FMUFileError, match=r"binaries/linux64/counter\.so is not in the archive"):
         FMUBlock(str(bad), dt=0.01)
+
+
+def test_a_binary_that_does_not_load_passes_the_check_and_fails_the_run(counter_fmu, tmp_path):
+    """What only loading can tell: the check accepts it, the run names the failure."""
+    import zipfile
+
+    from blocks.engine import Diagram
+    from blocks.errors import SimulationError
+
+    broken = tmp_path / "garbage.fmu"
+    with zipfile.ZipFile(counter_fmu) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            dst.writestr(item, b"not a shared library" if item.filename.endswith(".so") else data)
+    block = FMUBlock(str(broken), dt=0.01, inputs=[])
+    d = Diagram()
+    d.add("counter", block)
+    d.record("counter.steps")
+    with pytest.raises(
+        SimulationError,
+        match=r"block 'counter' failed in output\(\).*"
+        r"garbage.fmu: cannot load its binary",
+    ):
+        Simulator(d).run(0.1)
+    block.close()
