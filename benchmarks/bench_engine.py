@@ -5,7 +5,9 @@ N blocks whose output returns its input unchanged, so what is measured is the
 scheduler's own work per block (read inputs, call, store outputs, the per-tick
 finite check). The baseline, measured in the same run, is a hand-written loop
 making the same N Python calls per tick with no scheduler; the report gives
-both and their ratio. Goal: at most 2 µs per block per tick.
+the interpreted loop (``engine="interpreted"``) and the generated Python loop
+(``engine="python"``) against it. Goal: at most 2 µs per block per tick. The
+compiled engine on a chain of gains: ``benchmarks/bench_compiled.py``.
 """
 
 from __future__ import annotations
@@ -65,14 +67,14 @@ def main() -> None:
     args = parser.parse_args()
 
     diagram = chain(args.blocks)
-    interpreted = Simulator(diagram, base_step=0.001, fused=False)
-    fused = Simulator(diagram, base_step=0.001)
-    n_ticks = fused.ticks_for(args.duration)
+    interpreted = Simulator(diagram, base_step=0.001, engine="interpreted")
+    generated = Simulator(diagram, base_step=0.001, engine="python")
+    n_ticks = generated.ticks_for(args.duration)
     baseline = best_of(args.repeats, lambda: hand_loop(args.blocks, n_ticks))
     per_base = baseline / n_ticks / args.blocks * 1e6
-    print(f"chain of {args.blocks} blocks (called through their kernels), {n_ticks} ticks")
+    print(f"chain of {args.blocks} blocks (y = u), {n_ticks} ticks")
     print(f"  bare calls:       {baseline:.3f} s  = {per_base:.3f} us per call")
-    for label, sim in (("interpreted loop", interpreted), ("fused loop", fused)):
+    for label, sim in (("interpreted loop", interpreted), ("generated Python loop", generated)):
         elapsed = best_of(args.repeats, lambda sim=sim: _timed(sim, args.duration))
         per_block = elapsed / n_ticks / (args.blocks + 1) * 1e6
         print(

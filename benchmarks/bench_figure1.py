@@ -8,9 +8,11 @@ same trajectory, the arm with the same RK4 and substeps, the same zero-order-hol
 filters, the same controller and update law, recording the same 14 signals each
 tick. It is checked to compute the same run as the diagram (arm.x within 1e-9 m)
 before it is timed. The report gives seconds per 10 s run and the ratio
-diagram / baseline (goal: at most 1.5), and the same loop compiled with numba
-when numba is installed. ``--profile`` splits the diagram's time into the
-blocks' kernels and the scheduler's own work.
+diagram / baseline for the generated Python loop (``engine="python"``, goal: at
+most 1.5) and the interpreted loop, and the same hand loop compiled with numba
+when numba is installed. ``--profile`` splits the interpreted run's time into
+the blocks' own ``output``/``update`` calls and the scheduler's work. The
+compiled engine against the numba loop: ``benchmarks/bench_compiled.py``.
 """
 
 from __future__ import annotations
@@ -203,15 +205,15 @@ def scenario_of(file) -> dict:
 
 
 def kernels_only(file, n_ticks: int) -> float:
-    """Seconds for the blocks' own kernels: Figure 1's wiring called directly, no scheduler.
+    """Seconds for the blocks' own calls: Figure 1's wiring called directly, no scheduler.
 
-    The same kernels as the diagram run, in its feedthrough order, with the
-    values passed by hand and the same 14 signals logged; what the diagram run
-    takes beyond this is the scheduler's dispatch, slot copies and finite check.
+    The same ``output``/``update`` methods as the interpreted run, in its
+    feedthrough order, with the values passed by hand and the same 14 signals
+    logged; what the interpreted run takes beyond this is the scheduler's
+    dispatch, slot copies and finite check.
     """
-    sim = Simulator(file.diagram, base_step=file.base_step)
     blocks = file.diagram.blocks
-    k = {name: blocks[name].kernels(sim.backend) for name in blocks if name != "recorder"}
+    k = {name: (blocks[name].output, blocks[name].update) for name in blocks if name != "recorder"}
     dt = file.base_step
     start = time.perf_counter()
     s_arm, s_imp = blocks["arm"].initial_state(), blocks["impedance"].initial_state()
@@ -245,8 +247,8 @@ def kernels_only(file, n_ticks: int) -> float:
 
 
 def profile_split(file) -> None:
-    """Share of the diagram's run time in block kernels vs the scheduler loop."""
-    sim = Simulator(file.diagram, base_step=file.base_step)
+    """Share of the interpreted run's time in the blocks' calls vs the scheduler loop."""
+    sim = Simulator(file.diagram, base_step=file.base_step, engine="interpreted")
     prof = cProfile.Profile()
     prof.enable()
     sim.run(file.duration)
@@ -276,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     n_ticks = round(file.duration / file.base_step) + 1
     c = coefficients(p)
 
-    results = Simulator(file.diagram, base_step=file.base_step).run(file.duration)
+    results = Simulator(file.diagram, base_step=file.base_step, engine="python").run(file.duration)
     log = np.array(hand_loop(n_ticks, c))
     gap = np.abs(log[:, 4:6] - results["arm.x"]).max()
     print(f"Figure 1, {file.duration:g} s at {file.base_step * 1e3:g} ms, "
@@ -286,38 +288,36 @@ def main(argv: list[str] | None = None) -> int:
         print("the hand loop does not compute what the diagram does", file=sys.stderr)
         return 1
 
-    fused = Simulator(file.diagram, base_step=file.base_step)
-    interpreted = Simulator(file.diagram, base_step=file.base_step, fused=False)
+    generated = Simulator(file.diagram, base_step=file.base_step, engine="python")
+    interpreted = Simulator(file.diagram, base_step=file.base_step, engine="interpreted")
 
     def yaml_run():
         f = load_diagram(FIGURE1, overrides=overrides)
-        Simulator(f.diagram, base_step=f.base_step).run(f.duration)
+        Simulator(f.diagram, base_step=f.base_step, engine="python").run(f.duration)
 
     timed = {
         "hand": lambda: hand_loop(n_ticks, c),
-        "fused": lambda: fused.run(file.duration),
+        "generated": lambda: generated.run(file.duration),
         "interpreted": lambda: interpreted.run(file.duration),
         "yaml": yaml_run,
         "kernels": lambda: kernels_only(file, n_ticks),
     }
     best = best_of(timed, args.repeat)
-    t_hand, t_diag = best["hand"], best["fused"]
+    t_hand, t_diag = best["hand"], best["generated"]
     t_int, t_yaml, t_kern = best["interpreted"], best["yaml"], best["kernels"]
 
     def row(label: str, seconds: float, note: str = "") -> None:
         print(f"{label:<34s}{seconds:7.3f} s   ratio {seconds / t_hand:5.2f}{note}")
 
     print(f"{'hand-written Python loop':<34s}{t_hand:7.3f} s")
-    if fused.fused_source:
-        row("diagram run, fused loop", t_diag, "  (goal <= 1.5)")
-        called = ", ".join(fused._fused.called_blocks) or "none"
-        print(f"   blocks the fused loop calls through their kernels: {called}")
-    else:
-        row("diagram run (not fusable)", t_diag, "  (goal <= 1.5)")
-    row("YAML load + build + run", t_yaml)
+    row("diagram run, engine='python'", t_diag, "  (goal <= 1.5)")
+    called = ", ".join(generated._runner.trace.opaque) or "none"
+    print(f"   blocks the generated loop calls as they are (not traced): {called}")
+    row("YAML load + build + run (python)", t_yaml)
     row("diagram run, interpreted loop", t_int)
+    alone = "  its blocks' calls alone"
     print(
-        f"{'  its kernels alone, no scheduler':<34s}{t_kern:7.3f} s   "
+        f"{alone:<34s}{t_kern:7.3f} s   "
         f"({100 * t_kern / t_int:.0f} % of it; scheduler {1e6 * (t_int - t_kern) / n_ticks:.1f} "
         "µs per tick)"
     )
