@@ -26,11 +26,13 @@ def diagram_svg(diagram: Diagram) -> str:
     wires = [
         c for c in diagram.connections if c.source.block in position and c.target.block in position
     ]
+    feeding: dict[str, list[str]] = {n: [] for n in names}  # forward wires, by target
+    for c in wires:
+        if position[c.source.block] < position[c.target.block]:
+            feeding[c.target.block].append(c.source.block)
     layer = {n: 0 for n in names}
-    for n in names:
-        for c in wires:
-            if c.target.block == n and position[c.source.block] < position[n]:
-                layer[n] = max(layer[n], layer[c.source.block] + 1)
+    for n in names:  # in execution order: every source's layer is known already
+        layer[n] = max((layer[s] + 1 for s in feeding[n]), default=0)
     columns: dict[int, list[str]] = {}
     for n in names:
         columns.setdefault(layer[n], []).append(n)
@@ -53,6 +55,7 @@ def diagram_svg(diagram: Diagram) -> str:
         height = max(height, y)
     width = x - COL_GAP + MARGIN
     back = [c for c in wires if position[c.source.block] >= position[c.target.block]]
+    loop_of = {id(c): i for i, c in enumerate(back)}  # each feedback wire's loop, by identity
     loop_gap = 22
     total_h = height + MARGIN + loop_gap * len(back)
     parts = [
@@ -69,8 +72,8 @@ def diagram_svg(diagram: Diagram) -> str:
     for c in wires:
         x1, y1 = _port_xy(diagram, boxes, c.source.block, c.source.port, output=True)
         x2, y2 = _port_xy(diagram, boxes, c.target.block, c.target.port, output=False)
-        if c in back:
-            depth = height + loop_gap * (back.index(c) + 1)
+        if id(c) in loop_of:
+            depth = height + loop_gap * (loop_of[id(c)] + 1)
             d = f"M {x1:.1f} {y1:.1f} h 14 V {depth:.1f} H {x2 - 14:.1f} V {y2:.1f} H {x2:.1f}"
             color = "#b04a2f"
         else:

@@ -40,3 +40,17 @@ def test_reporting_thousands_of_mistakes_grows_linearly():
     small = seconds_to_load(pairs(500, source="x"))
     large = seconds_to_load(pairs(2000, source="x"))
     assert large / small < 8, f"500 mistakes: {small:.2f} s, 2,000 mistakes: {large:.2f} s"
+
+
+def test_drawing_grows_linearly_with_the_blocks():
+    from blocks.diagram_file.drawing import diagram_svg
+
+    small_diagram = load_text(pairs(500), "small.yaml").diagram
+    large_diagram = load_text(pairs(2000), "large.yaml").diagram
+    start = time.process_time()
+    diagram_svg(small_diagram)
+    small = time.process_time() - start
+    start = time.process_time()
+    diagram_svg(large_diagram)
+    large = time.process_time() - start
+    assert large / max(small, 1e-3) < 8, f"1,000 blocks: {small:.2f} s, 4,000: {large:.2f} s"
