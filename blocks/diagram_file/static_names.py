@@ -11,6 +11,7 @@ follow (``from x import *``, a module ``__getattr__``, ``globals()``,
 from __future__ import annotations
 
 import ast
+from functools import lru_cache
 from importlib.machinery import ModuleSpec
 from pathlib import Path
 
@@ -26,14 +27,25 @@ def module_names(spec: ModuleSpec) -> set[str] | None:
     origin = spec.origin
     if not origin or not origin.endswith(".py"):
         return None  # built in, frozen, compiled, or a namespace package
-    path = Path(origin)
     try:
-        if path.stat().st_size > MAX_SOURCE_BYTES:
-            return None
-        source = path.read_text(encoding="utf-8")
+        stat = Path(origin).stat()
+    except OSError:
+        return None
+    if stat.st_size > MAX_SOURCE_BYTES:
+        return None
+    names = _file_names(origin, stat.st_mtime_ns, stat.st_size)
+    return set(names) if names is not None else None
+
+
+@lru_cache(maxsize=64)
+def _file_names(origin: str, mtime_ns: int, size: int) -> frozenset[str] | None:
+    """The top-level names of one version of a file (a file named many times is read once)."""
+    try:
+        source = Path(origin).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError):
         return None
-    return top_level_names(source)
+    names = top_level_names(source)
+    return frozenset(names) if names is not None else None
 
 
 def top_level_names(source: str) -> set[str] | None:
