@@ -11,6 +11,7 @@ naming the FMU file, the call and the status, with the FMU's last log messages.
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from collections.abc import Callable
 from ctypes import byref
@@ -66,6 +67,7 @@ class FMUInstance:
         self.prefix = "fmi3" if self.fmi3 else "fmi2"
         self.log: deque[str] = deque(maxlen=LOG_KEPT)
         token = md.instantiationToken if self.fmi3 else md.guid
+        cwd = os.getcwd()  # FMPy loads from the binary's folder and, if that fails, stays there
         try:
             self.fmu = cls(
                 guid=token,
@@ -75,6 +77,8 @@ class FMUInstance:
             )
         except Exception as exc:  # FMPy: missing binary, unloadable library, missing function
             raise FMUFileError(label, f"cannot load its binary: {exc}") from exc
+        finally:
+            os.chdir(cwd)
         self.component = None
         self.failed = False
         self._keep: list[Any] = []

@@ -87,6 +87,7 @@ def test_a_binary_that_does_not_load_passes_the_check_and_fails_the_run(counter_
             data = src.read(item)
             dst.writestr(item, b"not a shared library" if item.filename.endswith(".so") else data)
     block = FMUBlock(str(broken), dt=0.01, inputs=[])
+    cwd = os.getcwd()
     d = Diagram()
     d.add("counter", block)
     d.record("counter.steps")
@@ -96,4 +97,5 @@ def test_a_binary_that_does_not_load_passes_the_check_and_fails_the_run(counter_
         r"garbage.fmu: cannot load its binary",
     ):
         Simulator(d).run(0.1)
+    assert os.getcwd() == cwd  # FMPy's failed load leaves the binary's folder as the cwd
     block.close()
