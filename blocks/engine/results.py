@@ -138,8 +138,8 @@ class Results:
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow([c[0] for c in columns])
         data = np.column_stack([c[1] for c in columns]) if columns else np.zeros((0, 0))
-        for row in data:
-            writer.writerow([repr(float(x)) for x in row])
+        rows = data.astype(float).tolist()  # Python floats: repr round-trips each exactly
+        text.writelines(",".join(map(repr, row)) + "\n" for row in rows)
         return text.getvalue()
 
     @classmethod
