@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 1 a run failed (its partial results are saved);
 2 a usage mistake or a mistake in a diagram file (``FILE:LINE:COLUMN: message``,
-no traceback); 130 a run stopped by Ctrl-C (its results so far are saved).
+no traceback); 130 a run stopped by Ctrl-C and 143 by SIGTERM (its results so far
+are saved).
 
 Subcommands live in small modules imported when the parser is built; their
 heavy dependencies (numpy, matplotlib, python-control) are imported only by
@@ -21,6 +22,7 @@ import warnings
 from importlib.metadata import entry_points
 
 EXIT_OK, EXIT_RUN_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports it
 
 #: Entry-point group of plugin subcommands (modules with ``add_parser(subparsers)``).
 COMMANDS_GROUP = "blocks.commands"

@@ -16,14 +16,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from blocks.cli.common import add_diagram_argument, output_folder, parse_sets, shipped_diagram
-from blocks.cli.main import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, UsageError
+from blocks.cli.main import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_RUN_FAILED,
+    EXIT_TERMINATED,
+    UsageError,
+)
 
 if TYPE_CHECKING:
     from blocks.cli.progress import StopSignals
     from blocks.engine.results import Results
-
-#: Exit code of a run stopped by SIGTERM (128 + 15, as a shell reports it).
-EXIT_TERMINATED = 143
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
