@@ -24,11 +24,16 @@ _swept_in: int | None = None  # the pid of the process that swept last
 
 def new_folder() -> Path:
     """A new empty folder owned by this process; stale folders are removed first (once)."""
+    sweep_once()
+    return Path(tempfile.mkdtemp(prefix=f"{PREFIX}{os.getpid()}-"))
+
+
+def sweep_once() -> None:
+    """Remove the stale folders of dead processes, the first time this process asks."""
     global _swept_in
     if _swept_in != os.getpid():
         _swept_in = os.getpid()
         remove_stale_folders()
-    return Path(tempfile.mkdtemp(prefix=f"{PREFIX}{os.getpid()}-"))
 
 
 def owner(folder: str | os.PathLike) -> int | None:

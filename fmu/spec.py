@@ -20,6 +20,7 @@ from fmu.archive import binary_member, check_archive
 from fmu.description import load_description
 from fmu.errors import FMUFileError
 from fmu.ports import MappedPort, PortSpec, VariableIndex, feedthrough, map_ports
+from fmu.scratch import sweep_once
 from fmu.start_values import StartValue, resolve_start_values
 
 INTERFACES = ("auto", "CoSimulation", "ModelExchange")
@@ -62,6 +63,7 @@ def read_spec(
 ) -> FMUSpec:
     """The :class:`FMUSpec` of the FMU at ``path``; FMUFileError naming the file otherwise."""
     label = Path(path).name
+    sweep_once()  # folders left by killed processes
     members = check_archive(path)  # before anything reads the zip
     md = load_description(str(path), label)
     kind = choose_interface(md, interface, label)

@@ -74,6 +74,14 @@ def test_a_killed_process_leaves_a_folder_the_next_one_removes(counter_fmu, priv
     assert list(private_tmp.iterdir()) == []
 
 
+def test_the_first_block_made_in_a_process_sweeps(counter_fmu, private_tmp, monkeypatch):
+    stale = private_tmp / f"blocks-fmu-{dead_pid()}-left"
+    stale.mkdir()
+    monkeypatch.setattr(scratch, "_swept_in", None)  # as in a fresh process
+    FMUBlock(str(counter_fmu), dt=0.01).close()  # no run: only the archive is read
+    assert not stale.exists()
+
+
 def big_fmu(path, n: int):
     variables = "".join(
         f'<ScalarVariable name="x[{i}]" valueReference="{i}" causality="output" '
