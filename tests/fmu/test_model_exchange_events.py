@@ -57,3 +57,17 @@ def test_the_state_event_is_seen_within_one_substep(ball_fmu):
     assert results["ball.h"][:, 0].min() >= -DT / SUBSTEPS * 5  # never deep below the floor
     after = results["ball.v"][k, 0]
     assert after > 0  # bouncing up, slower: restitution 0.8
+
+
+def test_a_terminate_request_from_the_event_update_ends_the_run(ball_fmu):
+    d = Diagram()
+    d.add(
+        "ball", FMUBlock(str(ball_fmu), dt=DT, substeps=SUBSTEPS, start_values={"max_bounces": 2})
+    )
+    d.record("ball.bounces")
+    results = Simulator(d, fused=False).run(10.0)
+    assert results.status == "stopped"
+    assert results.metadata["stopped_by"] == "ball"
+    assert "terminateSimulation" in results.metadata["stop_reason"]
+    assert results["ball.bounces"][-1, 0] == 1.0  # the second bounce ended the step
+    assert first_bounce() < results.metadata["stop_time"] < 10.0

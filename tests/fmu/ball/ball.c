@@ -4,13 +4,14 @@
  *   at t = t_kick: v := v + kick (a time event, announced through nextEventTime).
  *   vr 0 h (output, state)  1 v (output, state)  2 der(h)  3 der(v)
  *   vr 4 g  5 e  6 t_kick  7 kick (parameters)  8 bounces (output, counts state events)
+ *   vr 9 max_bounces (parameter): the event update asks to end the simulation at that bounce
  */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 
 #define GUID "{b0a11e4d-7c1e-4f3a-9a55-0c0ffee0ba11}"
-#define NVR 9
+#define NVR 10
 
 typedef struct {
     double r[NVR];
@@ -36,6 +37,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     b->r[5] = 0.8;
     b->r[6] = 0.1234;
     b->r[7] = 1.0;
+    b->r[9] = 1e300;
     return b;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
@@ -67,7 +69,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real v[]) {
     Ball *b = c;
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] < 4 || vr[i] > 7) return fmi2Error;
+        if (vr[i] < 4 || vr[i] == 8 || vr[i] > 9) return fmi2Error;
         b->r[vr[i]] = v[i];
     }
     return fmi2OK;
@@ -108,6 +110,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e) {
         b->r[1] = -b->r[5] * b->r[1];
         b->r[8] += 1;
         e->valuesOfContinuousStatesChanged = fmi2True;
+        if (b->r[8] >= b->r[9]) e->terminateSimulation = fmi2True;
     }
     if (!b->kicked && b->time >= b->r[6]) {
         b->r[1] += b->r[7];

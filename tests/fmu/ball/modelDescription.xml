@@ -31,6 +31,9 @@
     <ScalarVariable name="bounces" valueReference="8" causality="output" variability="discrete" initial="exact">
       <Real start="0"/>
     </ScalarVariable>
+    <ScalarVariable name="max_bounces" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="the event update asks to end the simulation at this bounce">
+      <Real start="1e300"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
