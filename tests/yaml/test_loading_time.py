@@ -9,6 +9,8 @@ from __future__ import annotations
 import contextlib
 import time
 
+import pytest
+
 from blocks.diagram_file import DiagramFileError, load_text
 
 
@@ -54,3 +56,23 @@ def test_drawing_grows_linearly_with_the_blocks():
     diagram_svg(large_diagram)
     large = time.process_time() - start
     assert large / max(small, 1e-3) < 8, f"1,000 blocks: {small:.2f} s, 4,000: {large:.2f} s"
+
+
+def chain(n: int) -> str:
+    """A constant feeding ``n`` gains in a row: the execution order is ``n`` deep."""
+    lines = ["base_step: 0.01", "duration: 1", "blocks:", "  c: {type: constant, value: 1}"]
+    lines += [f"  g{i}: {{type: gain}}" for i in range(n)]
+    lines += ["connections:", "  - c.y -> g0.u"]
+    lines += [f"  - g{i}.y -> g{i + 1}.u" for i in range(n - 1)]
+    return "\n".join([*lines, ""])
+
+
+@pytest.mark.xfail(
+    reason="blocks.engine.schedule.feedthrough_order makes one pass over the remaining blocks "
+    "per level of the order: quadratic in a deep chain (the engine's to fix)",
+    strict=False,
+)
+def test_checking_a_deep_chain_grows_linearly():
+    small = min(seconds_to_load(chain(1000)) for _ in range(2))
+    large = seconds_to_load(chain(4000))
+    assert large / small < 8, f"1,000 deep: {small:.2f} s, 4,000 deep: {large:.2f} s"
