@@ -23,6 +23,7 @@ Path = tuple[Any, ...]
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 _MERGE = "tag:yaml.org,2002:merge"
+_PLAIN_COLLECTIONS = {"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"}
 
 __all__ = ["MAX_DEPTH", "MAX_NODES", "Mark", "Source", "TooLarge", "read_source"]
 
@@ -195,6 +196,8 @@ class _Walker:
     def value(self, node: yaml.Node, path: Path) -> Any:
         self.visit(node, len(path))
         self.source.values[path] = self.mark(node)
+        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+            self.plain_collection(node)
         if isinstance(node, yaml.MappingNode):
             return self.mapping(node, path)
         if isinstance(node, yaml.SequenceNode):
@@ -215,6 +218,19 @@ class _Walker:
             raise DiagramError(
                 f"YAML: cannot read {node.value!r}: {exc}", location=str(self.mark(node))
             ) from exc
+
+    def plain_collection(self, node: yaml.Node) -> None:
+        """Refuse a tagged mapping or list (``!!python/object/apply:...``, ``!!set``, ``!x``).
+
+        Scalars with such tags are refused by the safe loader's constructor; a
+        collection is walked here, so its tag is checked here, not ignored.
+        """
+        if node.tag not in _PLAIN_COLLECTIONS:
+            raise DiagramError(
+                f"YAML tag {node.tag.replace('tag:yaml.org,2002:', '!!')!r} is not allowed "
+                "(a diagram file takes plain mappings and lists)",
+                location=str(self.mark(node)),
+            )
 
     def mapping(self, node: yaml.MappingNode, path: Path) -> dict:
         result: dict = {}

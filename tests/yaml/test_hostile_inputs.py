@@ -182,3 +182,12 @@ def test_a_huge_width_is_refused_at_its_line():
     assert message == (
         "d.yaml:5:26: block 'g': port 'y' has width 100000000000, more than the cap of 1000000"
     )
+
+
+@pytest.mark.parametrize(
+    "value", ['!!python/object/apply:os.system ["echo no"]', "!!set {1, 2}", "!custom [1]"]
+)
+def test_tagged_collections_are_refused_not_ignored(value):
+    message = one_error(BASE.replace("value: 1", f"value: {value}"))
+    assert message.startswith("d.yaml:4:30: YAML tag ")
+    assert "is not allowed (a diagram file takes plain mappings and lists)" in message
