@@ -12,7 +12,7 @@ import math
 import pytest
 
 from blocks import Block, Diagram, Simulator
-from blocks.errors import BlockFailure, NonFiniteError
+from blocks.errors import BlockFailure, NonFiniteError, StopRequested
 from blocks.library import Constant, Gain, Sum, UnitDelay
 from blocks.library.arm.two_link_arm import TwoLinkArm
 
@@ -101,3 +101,23 @@ def test_a_guard_of_a_traced_block_is_explained_without_calling_the_outside_bloc
     with pytest.raises(BlockFailure, match="block 'arm' failed in update.*singular"):
         Simulator(d, engine="python").run(50.0)
     _assert_once_per_tick(counter)
+
+
+@pytest.mark.parametrize("engine", ["python", "interpreted"])
+def test_a_stop_request_keeps_the_rows_of_its_tick(engine):
+    class StopsAtThree(OutsideCounter):
+        def update(self, t, state, inputs):
+            if self.steps == 3:
+                raise StopRequested("the FMU asked to end the simulation")
+            return super().update(t, state, inputs)
+
+    d = Diagram()
+    d.add("fmu", StopsAtThree())
+    d.add("g", Gain(2.0))
+    d.connect("fmu.y", "g.u")
+    d.record("g.y")
+    results = Simulator(d, engine=engine).run(10.0)
+    assert results.status == "stopped"
+    assert results["g.y"][:, 0].tolist() == [0.0, 2.0, 4.0, 6.0]
+    assert results.metadata["stopped_by"] == "fmu"
+    assert results.metadata["stop_time"] == pytest.approx(0.3)

@@ -125,7 +125,11 @@ def tick_lines(
     names: dict[int, str] = {}
     body: list[str] = []
     at = None
+    records_at = next((i for i, stage in enumerate(tick.program.stage_of) if stage == "update"),
+                      len(nodes))  # fmt: skip
     for i, node in enumerate(nodes):
+        if i == records_at:  # the recorders log after every output, before any update
+            body += _records(tick, names, dialect)
         if not live[i]:
             continue
         if node.op == "const":
@@ -153,8 +157,8 @@ def tick_lines(
             body += opaque_call(i, node, args, names)
             continue
         body.append(f"{prefix}{i} = {_expression(node, args, dialect)}")
-    for recorder, comps in tick.records:
-        body += dialect.record(recorder, [names[n] for n in comps])
+    if records_at == len(nodes):
+        body += _records(tick, names, dialect)
     faults = [
         names[g.node] for g in tick.program.guards if dialect.divide_guards or g.kind != "divide"
     ]
@@ -163,6 +167,13 @@ def tick_lines(
     writes = _simultaneous([f"v{j}" for j, _ in tick.writes], [names[n] for _, n in tick.writes])
     commits = [(i, names[n]) for i, n in tick.state_writes]
     return TickSource(body, faults, checked, writes, commits)
+
+
+def _records(tick: TickProgram, names: dict[int, str], dialect: Dialect) -> list[str]:
+    lines = []
+    for recorder, comps in tick.records:
+        lines += dialect.record(recorder, [names[n] for n in comps])
+    return lines
 
 
 def _simultaneous(targets: list[str], values: list[str]) -> list[str]:
