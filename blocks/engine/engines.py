@@ -25,6 +25,7 @@ the fault from what the tick computed, and never calls a block twice.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -46,8 +47,17 @@ PYTHON_NODE_COST = 3e-8
 COMPILE_COST = (1.0, 2.5e-3)
 #: Below this estimated cost (s) a run is not worth loading numba for, even from the cache.
 MIN_COMPILED_COST = 0.5
-#: Ticks per call of the compiled loop (progress, Ctrl-C and memory are per call).
-COMPILED_CHUNK = 20_000
+
+
+def compute_threads() -> int:
+    """Threads for the members of a compiled run: $BLOCKS_THREADS, else the usable cores."""
+    configured = os.environ.get("BLOCKS_THREADS")
+    if configured and configured.isdigit() and int(configured) > 0:
+        return int(configured)
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 class EngineError(DiagramError):
@@ -121,14 +131,13 @@ def _compiling_pays(sim: Simulator, trace: DiagramTrace, n_ticks: int | None) ->
     compile_cost = COMPILE_COST[0] + COMPILE_COST[1] * nodes * len(trace.programs)
     if python_cost > compile_cost:
         return True
-    return python_cost > MIN_COMPILED_COST and is_cached(trace, parallel=members > 1)
+    return python_cost > MIN_COMPILED_COST and is_cached(trace)
 
 
 def _compiled(sim: Simulator, trace: DiagramTrace, started: float) -> tuple[EngineChoice, Any]:
     from blocks.engine.trace.numba_source import build_compiled_loop
 
-    members = sim.backend.members
-    loop = build_compiled_loop(trace, parallel=members is not None and members > 1)
+    loop = build_compiled_loop(trace)
     runner = CompiledRunner(sim, trace, loop)
     choice = EngineChoice("compiled", None, time.perf_counter() - started, loop.cache_hit)
     return choice, runner
@@ -238,6 +247,10 @@ class CompiledRunner:
         self.state_widths = [len(b.initial_state()) for b in blocks]
         names = list(sim.diagram.blocks)
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
+        self.threads = compute_threads() if self.members else 1
+        nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
+        #: Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive.
+        self.chunk = int(min(1_000_000, max(256, 1e8 / (nodes * (self.members or 1)))))
 
     @property
     def source(self) -> str:
@@ -248,18 +261,18 @@ class CompiledRunner:
         m = self.members or 1
         dt = sim.plan.base_step
         while state.k < k_end:
-            k0, k1 = state.k, min(k_end, state.k + COMPILED_CHUNK)
+            k0, k1 = state.k, min(k_end, state.k + self.chunk)
             X0 = _array(state.states, m, self.trace.state_count)
             V0 = _array(state.values, m, self.trace.value_count)
             X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
             records, counts, stop = self._buffers(k0, k1, m)
-            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop)
+            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, self.threads)
             first = int(stop[:, 0].min())
             if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
                 # Members ran on past the first fault: run them all again up to it.
                 X, V = X0.copy(), V0.copy()
                 records, counts, stop = self._buffers(k0, first, m)
-                self.loop.run(k0, first, dt, X, V, N, records, counts, stop)
+                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, self.threads)
                 counts[:] = counts.min(axis=0)
             self._keep(state, X, V, records, counts, logs, k0, first)
             state.k = first

@@ -30,7 +30,8 @@ from blocks.errors import (
     StopRequested,
 )
 
-#: Ticks between two calls of the progress callback (and two checks for Ctrl-C's effects).
+#: Ticks between two calls of the progress callback (and two checks for Ctrl-C's effects);
+#: the compiled engine takes as many ticks as make about 0.1 s of work.
 CHUNK_TICKS = 2000
 
 Progress = Callable[[int, int], None]
@@ -168,10 +169,11 @@ class Simulator:
         choice = self.prepare(n_ticks)
         metadata = (metadata or {}) | choice.metadata()
         status = "completed"
+        chunk = getattr(self._runner, "chunk", CHUNK_TICKS)
         try:
             while state.k < n_ticks:
                 with np.errstate(all="ignore"):  # non-finite values are caught per tick
-                    self.advance(state, min(n_ticks, state.k + CHUNK_TICKS), logs)
+                    self.advance(state, min(n_ticks, state.k + chunk), logs)
                 for log in logs.values():  # rows as arrays: 8 bytes a component in memory
                     log.compact(self.backend.members)
                 if progress is not None:
