@@ -29,6 +29,7 @@ The units of time are seconds throughout; ``t`` is the time of the hit.
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -74,6 +75,11 @@ class SampleTime:
     offset: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.period) and math.isfinite(self.offset)):
+            raise SampleTimeError(
+                f"a sample time must be finite, got period {self.period!r} and offset "
+                f"{self.offset!r}"
+            )
         if not (self.period > 0):
             raise SampleTimeError(f"sample period must be positive, got {self.period!r}")
         if not (0 <= self.offset < self.period):
@@ -101,7 +107,7 @@ def whole_multiple(value: float, base_step: float, what: str, *, allow_zero: boo
     return int(n)
 
 
-def base_step_of(periods: Iterable[float]) -> float | None:
+def base_step_of(periods: Sequence[float]) -> float | None:
     """The largest step that divides every period (s), or None for no periods.
 
     Periods are read as decimal fractions (``0.001`` is 1/1000 exactly), so
@@ -110,6 +116,12 @@ def base_step_of(periods: Iterable[float]) -> float | None:
     fractions = [Fraction(str(p)).limit_denominator(10**12) for p in periods]
     if not fractions:
         return None
+    for p, f in zip(periods, fractions, strict=True):
+        if f <= 0:
+            raise SampleTimeError(
+                f"the sample time {p!r} s is shorter than the finest step the engine resolves "
+                "(1e-12 s)"
+            )
     num = 0
     den = 1
     for f in fractions:
@@ -172,6 +184,8 @@ class Block:
         self.output_ports: tuple[Port, ...] = _ports(outputs)
         _check_unique(self.input_ports, "input")
         _check_unique(self.output_ports, "output")
+        self._inputs_by_name = {p.name: p for p in self.input_ports}
+        self._outputs_by_name = {p.name: p for p in self.output_ports}
         self.feedthrough_map: dict[str, frozenset[str]] = self._feedthrough(feedthrough)
         if sample_time is not None and not isinstance(sample_time, SampleTime):
             sample_time = SampleTime(float(sample_time))
@@ -181,9 +195,9 @@ class Block:
 
     def input_port(self, name: str) -> Port:
         """The input port called ``name``; DiagramError listing the ports otherwise."""
-        for port in self.input_ports:
-            if port.name == name:
-                return port
+        port = self._inputs_by_name.get(name)
+        if port is not None:
+            return port
         raise DiagramError(
             f"{self._kind()} has no input port {name!r}; its inputs are {_names(self.input_ports)}",
             port=name,
@@ -191,9 +205,9 @@ class Block:
 
     def output_port(self, name: str) -> Port:
         """The output port called ``name``; DiagramError listing the ports otherwise."""
-        for port in self.output_ports:
-            if port.name == name:
-                return port
+        port = self._outputs_by_name.get(name)
+        if port is not None:
+            return port
         raise DiagramError(
             f"{self._kind()} has no output port {name!r}; its outputs are "
             f"{_names(self.output_ports)}",

@@ -142,8 +142,10 @@ def compile_plan(
         hyper = hyper * s.period // math.gcd(hyper, s.period)
         if hyper > MAX_HYPERPERIOD:
             raise SampleTimeError(
-                f"the sample times give a hyperperiod of more than {MAX_HYPERPERIOD} base steps; "
-                "choose periods with a smaller common multiple"
+                f"block {s.name!r}: its period of {s.period} base steps makes the hyperperiod "
+                f"of the diagram more than {MAX_HYPERPERIOD} base steps; choose periods with a "
+                "smaller common multiple",
+                block=s.name,
             )
     startup_len = max((s.offset for s in slots.values()), default=0)
 
@@ -219,18 +221,28 @@ def feedthrough_order(diagram: Diagram) -> list[str]:
         if any(c.target.port in deps for deps in block.feedthrough_map.values()):
             after[c.target.block].add(c.source.block)
 
-    order: list[str] = []
-    placed: set[str] = set()
-    remaining = list(names)
-    while remaining:
-        ready = [n for n in remaining if after[n] <= placed]
-        if not ready:
-            raise _loop_error(diagram, remaining)
-        for n in ready:
-            order.append(n)
-            placed.add(n)
-        remaining = [n for n in remaining if n not in placed]
-    return order
+    # Kahn's algorithm by levels: a block's level is one more than the highest level of the
+    # blocks it waits for; the order is by level, then by insertion (linear in the diagram).
+    waiting = {n: len(after[n]) for n in names}
+    feeds: dict[str, list[str]] = {n: [] for n in names}
+    for n in names:
+        for source in after[n]:
+            feeds[source].append(n)
+    level = dict.fromkeys(names, 0)
+    ready = [n for n in names if waiting[n] == 0]
+    done = 0
+    while ready:
+        n = ready.pop()
+        done += 1
+        for m in feeds[n]:
+            level[m] = max(level[m], level[n] + 1)
+            waiting[m] -= 1
+            if waiting[m] == 0:
+                ready.append(m)
+    if done < len(names):
+        raise _loop_error(diagram, [n for n in names if waiting[n] > 0])
+    rank = {n: i for i, n in enumerate(names)}
+    return sorted(names, key=lambda n: (level[n], rank[n]))
 
 
 def _loop_error(diagram: Diagram, stuck: list[str]) -> AlgebraicLoopError:

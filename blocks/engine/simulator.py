@@ -36,6 +36,9 @@ CHUNK_TICKS = 2000
 
 Progress = Callable[[int, int], None]
 
+#: The most ticks a run may have (the diagram file's loader caps durations the same way).
+MAX_TICKS = 10**15
+
 
 @dataclass
 class RunState:
@@ -141,6 +144,11 @@ class Simulator:
         """The number of ticks that cover ``duration`` seconds (the last tick at t = duration)."""
         if not (duration >= 0) or not math.isfinite(duration):
             raise SimulationError(f"the duration must be a non-negative number, got {duration!r}")
+        if duration / self.base_step > MAX_TICKS:
+            raise SimulationError(
+                f"a duration of {duration!r} s is more than {MAX_TICKS:.0e} ticks of "
+                f"{self.base_step!r} s"
+            )
         n = round(duration / self.base_step)
         if abs(n * self.base_step - duration) > 1e-9 * max(1.0, duration):
             n = math.floor(duration / self.base_step)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from blocks.engine.block import Block
-from blocks.engine.members import Members, count_members, matrix_coefficients
+from blocks.engine.members import Members, coefficient, count_members, matrix_coefficients
 from blocks.errors import ParameterError
 from blocks.library.registry import register
 
@@ -40,7 +40,9 @@ class Gain(Block):
             self._scalar = False
         else:
             raise ParameterError(f"gain: K must be a scalar or a matrix, got shape {sample.shape}")
-        self._rows = matrix_coefficients(K, rows, cols)
+        # A scalar gain stays one coefficient (a K·I of a wide port would be width² numbers).
+        self._k = coefficient(K) if self._scalar else None
+        self._rows = None if self._scalar else matrix_coefficients(K, rows, cols)
         super().__init__(inputs={"u": cols}, outputs={"y": rows})
 
     @property
@@ -50,6 +52,6 @@ class Gain(Block):
     def output(self, t, state, inputs):
         (u,) = inputs
         if self._scalar:  # y_i = K u_i alone: a NaN in u_j must not reach y_i through 0 * NaN
-            k = self._rows[0][0]
+            k = self._k
             return (tuple(k * x for x in u),)
         return (tuple(sum(map(operator.mul, row, u)) for row in self._rows),)

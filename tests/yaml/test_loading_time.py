@@ -9,8 +9,6 @@ from __future__ import annotations
 import contextlib
 import time
 
-import pytest
-
 from blocks.diagram_file import DiagramFileError, load_text
 
 
@@ -67,11 +65,6 @@ def chain(n: int) -> str:
     return "\n".join([*lines, ""])
 
 
-@pytest.mark.xfail(
-    reason="blocks.engine.schedule.feedthrough_order makes one pass over the remaining blocks "
-    "per level of the order: quadratic in a deep chain (the engine's to fix)",
-    strict=False,
-)
 def test_checking_a_deep_chain_grows_linearly():
     small = min(seconds_to_load(chain(1000)) for _ in range(2))
     large = seconds_to_load(chain(4000))
