@@ -19,11 +19,10 @@ beside it, one job a module, and is re-exported here, where callers import it:
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
-import sys
-import types
 from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
 from pathlib import Path
@@ -31,7 +30,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from blocks.engine import results_folder, results_reading, results_run_files, results_writing
 from blocks.engine.results_folder import (
     _exchange,  # noqa: F401  (tests patch it here)
     recover,
@@ -186,6 +184,12 @@ class Results:
 
 def package_versions() -> dict[str, str]:
     """Versions of Python and of the packages a run depends on."""
+    return dict(_package_versions())
+
+
+@functools.cache
+def _package_versions() -> dict[str, str]:
+    """Read once per process: the installed versions do not change under a running program."""
     versions = {"python": platform.python_version()}
     for dist in _VERSIONED:
         try:
@@ -257,27 +261,3 @@ def build_results(
         status=status,
         members=members,
     )
-
-
-class _Namespace(types.ModuleType):
-    """This module, where setting a re-exported name sets it where the name is used too.
-
-    Tests patch the swap's internals here (``monkeypatch.setattr(results, "_exchange",
-    ...)``, ``results.replacing = ...``), as when one module held them all: the
-    name is set in each module of :data:`_PARTS` that holds the same object, so
-    the patch reaches the code that calls it, and undoing it undoes it there.
-    """
-
-    def __setattr__(self, name: str, value: object) -> None:
-        if name in self.__dict__:
-            current = self.__dict__[name]
-            for part in _PARTS:
-                if part.__dict__.get(name, self) is current:
-                    setattr(part, name, value)
-        super().__setattr__(name, value)
-
-
-#: The modules this one re-exports from, which a patch set here reaches.
-_PARTS = (results_folder, results_reading, results_run_files, results_writing)
-
-sys.modules[__name__].__class__ = _Namespace

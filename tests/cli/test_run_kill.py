@@ -117,10 +117,10 @@ def test_a_killed_save_leaves_one_whole_run(runs, tmp_path, monkeypatch, swap):
     """With renameat2's exchange the folder is always whole; without it (old aside, new in)
     a kill between the two renames leaves the old run aside, which the next save (or
     :func:`recover`) puts back."""
-    from blocks.engine import results
+    from blocks.engine import results, results_folder
 
     if swap == "aside":
-        monkeypatch.setattr(results, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(results_folder, "_exchange", lambda a, b: False)
     out = tmp_path / "results"
     argv = ["run", str(runs["new"]), "--out", str(out)]
     assert main(["run", str(runs["old"]), "--out", str(out)]) == 0
@@ -178,9 +178,9 @@ def test_runs_at_the_same_time_leave_one_whole_run(runs, tmp_path, monkeypatch, 
     none) the old folder renamed aside and the new one in.
     """
     if swap == "aside":
-        from blocks.engine import results
+        from blocks.engine import results_folder
 
-        monkeypatch.setattr(results, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(results_folder, "_exchange", lambda a, b: False)
     out = tmp_path / "results"
     assert main(["run", str(runs["old"]), "--out", str(out)]) == 0
     for _ in range(2):

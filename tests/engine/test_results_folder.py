@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from blocks import Diagram, Results, Simulator
-from blocks.engine import results as results_module
+from blocks.engine import results_folder
 from blocks.engine.results import ResultsFolderError, check_replaceable, replacing
 from blocks.library import Constant
 
@@ -36,7 +36,7 @@ def siblings(folder: Path) -> list[str]:
 def swap(request, monkeypatch) -> str:
     """Both ways of swapping: one renameat2 exchange, or old aside and new in."""
     if request.param == "aside":
-        monkeypatch.setattr(results_module, "_exchange", lambda a, b: False)
+        monkeypatch.setattr(results_folder, "_exchange", lambda a, b: False)
     return request.param
 
 
