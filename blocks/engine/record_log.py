@@ -77,6 +77,16 @@ class RecordLog:
             i -= n
         raise IndexError("row index out of range")
 
+    def columns(self, members: int | None, n_components: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ticks (T,) and the components, (T, n) or (N, T, n), copied only to join pieces."""
+        pieces = [p for p in self._pieces if not isinstance(p, list) or p]
+        if len(pieces) == 1 and not isinstance(pieces[0], list):
+            ticks, rows = pieces[0]
+            return ticks, rows
+        data = self.to_array(members, n_components)
+        ticks = data[..., 0] if members is None else data[0, :, 0]
+        return np.ascontiguousarray(ticks), data[..., 1:]
+
     def to_array(self, members: int | None, n_components: int) -> np.ndarray:
         """All rows as (T, 1 + n) for a single run, or (N, T, 1 + n) for members."""
         parts = []

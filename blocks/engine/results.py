@@ -232,15 +232,20 @@ def build_results(
     for name in plan.recorders:
         recorder = plan.diagram.blocks[name]
         log = logs.get(name, [])
-        data = _columns(log, members, sum(recorder.widths))
-        ticks = data[..., 0] if members is None else data[0, :, 0]
+        n_components = sum(recorder.widths)
+        if hasattr(log, "columns"):  # the engine's RecordLog: components without a copy
+            ticks, data = log.columns(members, n_components)
+            lo = 0
+        else:
+            data = _columns(log, members, n_components)
+            ticks = data[..., 0] if members is None else data[0, :, 0]
+            lo = 1
         t = ticks * plan.base_step
         if first_t is None:
             first_t = t
-        lo = 1
         for signal, width in zip(recorder.signals, recorder.widths, strict=True):
             key = f"{name}.{signal}" if signal in signals else signal
-            signals[key] = np.ascontiguousarray(data[..., lo : lo + width])
+            signals[key] = data[..., lo : lo + width]  # a view of the recorder's rows
             times[key] = t
             lo += width
     meta = {
