@@ -375,7 +375,6 @@ def figure1_section(table: Table, repeat: int, cache: Path) -> dict:
 
 
 def members_section(table: Table, repeat: int, c: tuple, hand) -> None:
-    import numba
     import numpy as np
 
     from blocks.diagram_file import load_diagram
@@ -421,15 +420,16 @@ def members_section(table: Table, repeat: int, c: tuple, hand) -> None:
     table.add("hand loop, numba.njit, one 1 s run", ms(t_hand))
     table.add("engine='compiled', one single 1 s run", ms(t_single),
               f"{t_single / t_hand:.2f}x hand")  # fmt: skip
-    table.add("first compile of the members program (parallel)", sec(first_compile.prepare_s),
+    table.add("first compile of the members program", sec(first_compile.prepare_s),
               f"cache hit: {first_compile.cache_hit}")  # fmt: skip
 
-    threads = [1] + ([2] if numba.config.NUMBA_NUM_THREADS >= 2 else [])
+    threads = [1] + ([2] if (os.cpu_count() or 1) >= 2 else [])
     times: dict[tuple[int, int], float] = {}
     loops: dict[tuple[int, int], float] = {}
     try:
         for th in threads:
-            numba.set_num_threads(th)
+            for sim in [*sims.values(), *singles]:
+                sim.threads = th
             fns = {n: (lambda s=sims[n]: s.run(duration)) for n in counts}
             fns["ten singles"] = lambda: [s.run(duration) for s in singles]
             for n in counts:
@@ -440,7 +440,8 @@ def members_section(table: Table, repeat: int, c: tuple, hand) -> None:
                 loops[(n, th)] = best[f"loop {n}"] - best[f"buffers {n}"]
             times[(0, th)] = best["ten singles"]
     finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        for sim in [*sims.values(), *singles]:
+            sim.threads = None
 
     for n in counts:
         per = times[(n, 1)] / n

@@ -247,7 +247,6 @@ class CompiledRunner:
         self.state_widths = [len(b.initial_state()) for b in blocks]
         names = list(sim.diagram.blocks)
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
-        self.threads = compute_threads() if self.members else 1
         nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
         #: Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive.
         self.chunk = int(min(1_000_000, max(256, 1e8 / (nodes * (self.members or 1)))))
@@ -266,13 +265,14 @@ class CompiledRunner:
             V0 = _array(state.values, m, self.trace.value_count)
             X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
             records, counts, stop = self._buffers(k0, k1, m)
-            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, self.threads)
+            threads = (sim.threads or compute_threads()) if self.members else 1
+            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads)
             first = int(stop[:, 0].min())
             if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
                 # Members ran on past the first fault: run them all again up to it.
                 X, V = X0.copy(), V0.copy()
                 records, counts, stop = self._buffers(k0, first, m)
-                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, self.threads)
+                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads)
                 counts[:] = counts.min(axis=0)
             self._keep(state, X, V, records, counts, logs, k0, first)
             state.k = first
@@ -284,7 +284,7 @@ class CompiledRunner:
         records = []
         for _r, name, width in self.recorders:
             rows = _hits(plan, name, k0, k1)
-            records.append(np.zeros((m, len(rows), width)))
+            records.append(np.empty((m, len(rows), width)))  # every kept row is written
         counts = np.zeros((m, len(self.recorders)), dtype=np.int64)
         stop = np.zeros((m, 2), dtype=np.int64)
         return records, counts, stop

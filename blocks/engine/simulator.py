@@ -65,6 +65,9 @@ class Simulator:
     engine
         ``auto`` (default), ``compiled``, ``python`` or ``interpreted``: see
         :mod:`blocks.engine.engines`. All give the same results.
+    threads
+        Threads over which the compiled engine spreads the members of a members
+        run; by default ``$BLOCKS_THREADS``, else the cores the process may use.
     fused
         The former switch of the generated Python loop: True means
         ``engine="python"``, False ``engine="interpreted"``.
@@ -78,6 +81,7 @@ class Simulator:
         members: int | None = None,
         engine: str = "auto",
         fused: bool | None = None,
+        threads: int | None = None,
     ) -> None:
         if fused is not None:
             engine = "python" if fused else "interpreted"
@@ -93,6 +97,8 @@ class Simulator:
         self.diagram = diagram
         self.plan: ExecutionPlan = compile_plan(diagram, self.backend, base_step)
         self.engine_requested = engine
+        #: Threads the compiled engine runs members on (None: $BLOCKS_THREADS, else the cores).
+        self.threads = threads
         self._choice: EngineChoice | None = None
         self._runner = None
         self._names = list(diagram.blocks)
@@ -173,9 +179,9 @@ class Simulator:
         state = self.initial_state()
         n_ticks = self.ticks_for(duration)
         logs = {name: RecordLog() for name in self.plan.recorders}
-        started = _time.perf_counter()
-        choice = self.prepare(n_ticks)
+        choice = self.prepare(n_ticks)  # compiling is not the run's wall time
         metadata = (metadata or {}) | choice.metadata()
+        started = _time.perf_counter()
         status = "completed"
         chunk = getattr(self._runner, "chunk", CHUNK_TICKS)
         try:
@@ -188,6 +194,8 @@ class Simulator:
                     progress(state.k, n_ticks)
         except SimulationError as exc:
             exc.results = self._results(logs, started, "failed", metadata, duration, str(exc))
+            if progress is not None:  # the last word of the run, whatever ended it
+                progress(state.k, n_ticks)
             raise
         except KeyboardInterrupt:
             status = "interrupted"
@@ -198,6 +206,8 @@ class Simulator:
                 "stop_reason": stop.reason,
                 "stop_time": (state.k - 1) * self.base_step,
             }
+            if progress is not None:
+                progress(state.k, n_ticks)
         return self._results(logs, started, status, metadata, duration, None)
 
     def advance(self, state: RunState, k_end: int, logs: dict | None = None) -> None:
