@@ -248,8 +248,12 @@ class CompiledRunner:
         names = list(sim.diagram.blocks)
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
         nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
-        #: Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive.
-        self.chunk = int(min(1_000_000, max(256, 1e8 / (nodes * (self.members or 1)))))
+        # Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive,
+        # and record buffers of at most about 32 MB.
+        row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
+        work = 1e8 / (nodes * (self.members or 1))
+        self.chunk = int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work)))
+        self.chunk = max(1, self.chunk)
 
     @property
     def source(self) -> str:
