@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from blocks.engine.results import Results, write_atomic
+from blocks.engine.results_reading import json_kind
 from blocks.errors import BlocksError
 
 #: Pixels per inch of the PNG files.
@@ -128,19 +129,7 @@ def _text(mapping: dict[str, Any], key: str, where: str) -> None:
 
 
 def _refuse(where: str, wanted: str, got: object) -> None:
-    raise PlotSpecError(f"{where}: expected {wanted}, got {_kind(got)}")
-
-
-def _kind(value: object) -> str:
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, int | float):
-        return f"the number {value!r}"[:60]
-    if isinstance(value, str):
-        return f"the string {value[:40]!r}"
-    return {dict: "an object", list: "a list"}.get(type(value), type(value).__name__)
+    raise PlotSpecError(f"{where}: expected {wanted}, got {json_kind(got)}")
 
 
 # -- file names -------------------------------------------------------------------------------

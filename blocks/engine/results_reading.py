@@ -143,14 +143,14 @@ def read_metadata(path: Path, limits: ReadLimits) -> dict[str, Any]:
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ResultsFileError(f"{path} is not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
-        raise ResultsFileError(f"{path}: holds {_json_kind(meta)}, not a JSON object")
+        raise ResultsFileError(f"{path}: holds {json_kind(meta)}, not a JSON object")
     status = meta.get("status", "completed")
     if not isinstance(status, str):
-        raise ResultsFileError(f"{path}: status: expected a string, got {_json_kind(status)}")
+        raise ResultsFileError(f"{path}: status: expected a string, got {json_kind(status)}")
     members = meta.get("members")
     if members is not None and (type(members) is not int or members < 1):
         raise ResultsFileError(
-            f"{path}: members: expected a positive integer or null, got {_json_kind(members)}"
+            f"{path}: members: expected a positive integer or null, got {json_kind(members)}"
         )
     return meta
 
@@ -187,7 +187,7 @@ def results_shape(
     return t, signals, {k: times.get(k, t) for k in signals}, members
 
 
-def _json_kind(value: object) -> str:
+def json_kind(value: object) -> str:
     """What a JSON value is, in words (``a list``, ``the number 3``), for error messages."""
     if value is None:
         return "null"

@@ -155,19 +155,18 @@ class _Layout:
 
     def input_components(self, name: str) -> list[list[int]]:
         """For each input port of block ``name``, the flat indices of its driver's components."""
-        block = self.plan.diagram.blocks[name]
         slot = self.plan.slots[name]
-        return [
-            list(range(self.value_offset[s], self.value_offset[s] + p.width))
-            for s, p in zip(slot.inputs, block.input_ports, strict=True)
-        ]
+        return self._components(slot.inputs, self.plan.diagram.blocks[name].input_ports)
 
     def output_components(self, name: str) -> list[list[int]]:
-        block = self.plan.diagram.blocks[name]
+        """For each output port of block ``name``, the flat indices of its components."""
         slot = self.plan.slots[name]
+        return self._components(slot.outputs, self.plan.diagram.blocks[name].output_ports)
+
+    def _components(self, slots: Any, ports: Any) -> list[list[int]]:
+        offset = self.value_offset
         return [
-            list(range(self.value_offset[s], self.value_offset[s] + p.width))
-            for s, p in zip(slot.outputs, block.output_ports, strict=True)
+            list(range(offset[s], offset[s] + p.width)) for s, p in zip(slots, ports, strict=True)
         ]
 
 
