@@ -107,6 +107,11 @@ def whole_multiple(value: float, base_step: float, what: str, *, allow_zero: boo
     return int(n)
 
 
+#: The finest sample time (s) the engine resolves: periods are read as decimal fractions
+#: with denominators up to 1e12.
+FINEST_STEP = 1e-12
+
+
 def base_step_of(periods: Sequence[float]) -> float | None:
     """The largest step that divides every period (s), or None for no periods.
 
@@ -118,10 +123,7 @@ def base_step_of(periods: Sequence[float]) -> float | None:
         return None
     for p, f in zip(periods, fractions, strict=True):
         if f <= 0:
-            raise SampleTimeError(
-                f"the sample time {p!r} s is shorter than the finest step the engine resolves "
-                "(1e-12 s)"
-            )
+            raise SampleTimeError(f"the sample time {p!r} s is finer than {FINEST_STEP} s")
     num = 0
     den = 1
     for f in fractions:

@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from blocks.engine.backend import Backend
-from blocks.engine.block import Block, base_step_of
+from blocks.engine.block import FINEST_STEP, Block, base_step_of
 from blocks.engine.diagram import Connection, Diagram, Endpoint
 from blocks.engine.recorder import Recorder
 from blocks.errors import AlgebraicLoopError, DiagramError, SampleTimeError
@@ -96,6 +96,14 @@ def resolve_base_step(diagram: Diagram, base_step: float | None) -> float:
         if not (base_step > 0) or not math.isfinite(base_step):
             raise SampleTimeError(f"the base step must be positive and finite, got {base_step!r}")
         return float(base_step)
+    for name, block in diagram.blocks.items():
+        st = block.sample_time
+        if st is not None and (st.period < FINEST_STEP or 0 < st.offset < FINEST_STEP):
+            raise SampleTimeError(
+                f"block {name!r}: the sample time {st.period!r} s (offset {st.offset!r} s) is "
+                f"finer than the engine resolves ({FINEST_STEP} s)",
+                block=name,
+            )
     periods = [b.sample_time.period for b in diagram.blocks.values() if b.sample_time]
     offsets = [
         b.sample_time.offset

@@ -2,8 +2,8 @@
 
 Each library block is written once (``output``/``update`` with :mod:`blocks.engine.ops`);
 the traced programs must compute exactly what the interpreted loop computes, for single
-runs, members and multi-rate diagrams, with the same faults. Compiled programs go to a
-cache folder of this test session.
+runs, members and multi-rate diagrams, with the same faults. Compiled programs go to the
+cache folder of this test session (tests/conftest.py).
 """
 
 from __future__ import annotations
@@ -43,14 +43,6 @@ from blocks.library.trajectory import Trajectory
 from .helpers import growing
 
 ENGINES = ("interpreted", "python", "compiled")
-
-
-@pytest.fixture(autouse=True)
-def compile_cache(tmp_path_factory, monkeypatch):
-    """One cache folder for the session's compiled programs."""
-    folder = tmp_path_factory.getbasetemp() / "compiled-programs"
-    monkeypatch.setenv("BLOCKS_CACHE_DIR", str(folder))
-    return folder
 
 
 class Scale(Block):
@@ -189,7 +181,10 @@ def test_a_block_that_cannot_be_traced_keeps_a_run_from_compiling_and_says_which
     assert "not compiled: block 'f' cannot be traced" in results.metadata["engine_note"]
 
 
-def test_the_compiled_program_is_cached_by_structure_not_values(compile_cache):
+def test_the_compiled_program_is_cached_by_structure_not_values(tmp_path, monkeypatch):
+    compile_cache = tmp_path / "cache"
+    monkeypatch.setenv("BLOCKS_CACHE_DIR", str(compile_cache))
+
     def loop(gain):
         d = Diagram("cached")
         d.add("s", Sine(1.0, 2.0))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 
@@ -24,7 +25,7 @@ def test_a_period_finer_than_the_engine_resolves_is_refused():
     d.add("z", UnitDelay(dt=1e-300))
     d.add("c", Constant(1.0))
     d.connect("c.y", "z.u")
-    with pytest.raises(SampleTimeError, match="finest step"):
+    with pytest.raises(SampleTimeError, match="block .z.: .* finer than the engine resolves"):
         Simulator(d)
 
 
@@ -62,11 +63,17 @@ def test_ordering_a_deep_chain_is_linear():
             d.connect(f"b{i - 1}.y", f"b{i}.u")
         return d
 
-    small, large = chain(1000), chain(4000)
-    times = []
-    for d in (small, large):
+    def seconds(d):
         started = time.process_time()
         order = feedthrough_order(d)
-        times.append(time.process_time() - started)
         assert order == list(d.blocks)
-    assert times[1] < 10 * max(times[0], 1e-3)  # 4x the blocks: far from 16x
+        return time.process_time() - started
+
+    small, large = chain(2000), chain(8000)
+    gc.collect()
+    gc.disable()  # its collections grow with the heap, not with the algorithm
+    try:
+        times = [min(seconds(d) for _ in range(3)) for d in (small, large)]
+    finally:
+        gc.enable()
+    assert times[1] < 8 * max(times[0], 1e-3), times  # 4x the blocks: far from 16x

@@ -173,7 +173,10 @@ def test_analyze_at_a_time_past_the_tick_cap(tmp_path: Path, capsys):
 def test_a_tiny_period_is_refused_at_its_line():
     text = BASE.replace("base_step: 0.01\n", "").replace("constant, value: 1", "sine")
     message = one_error(text.replace("g: {type: gain}", "g: {type: unit_delay, dt: 1e-300}"))
-    assert message.startswith("d.yaml:4:25: the sample times cannot be scheduled"), message
+    assert message.startswith(
+        "d.yaml:4:29: block 'g': the sample time 1e-300 s (offset 0.0 s) is finer than the "
+        "engine resolves (1e-12 s)"
+    ), message
 
 
 def test_a_huge_width_is_refused_at_its_line():

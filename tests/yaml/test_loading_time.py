@@ -7,6 +7,7 @@ well under the sixteen times a quadratic loader would (linear is four).
 from __future__ import annotations
 
 import contextlib
+import gc
 import time
 
 from blocks.diagram_file import DiagramFileError, load_text
@@ -20,12 +21,30 @@ def pairs(n: int, source: str = "c") -> str:
     return "\n".join([*lines, "record: [g0.y]", ""])
 
 
-def seconds_to_load(text: str) -> float:
-    """CPU seconds of this process (other processes on the machine do not count)."""
-    start = time.process_time()
+def cpu_seconds(fn, *args) -> float:
+    """CPU seconds of this process spent in ``fn(*args)`` (other processes do not count).
+
+    The garbage collector is paused while it measures: its full collections grow with
+    the heap, which makes any linear code look superlinear late in a run of the suite.
+    """
+    gc.collect()
+    gc.disable()
+    try:
+        start = time.process_time()
+        fn(*args)
+        return time.process_time() - start
+    finally:
+        gc.enable()
+
+
+def _load(text: str) -> None:
     with contextlib.suppress(DiagramFileError):  # the mistakes are part of the work
         load_text(text, "many.yaml")
-    return time.process_time() - start
+
+
+def seconds_to_load(text: str) -> float:
+    """CPU seconds to load ``text``, mistakes and all."""
+    return cpu_seconds(_load, text)
 
 
 def test_checking_grows_linearly_with_the_blocks():
@@ -47,12 +66,7 @@ def test_drawing_grows_linearly_with_the_blocks():
 
     small_diagram = load_text(pairs(500), "small.yaml").diagram
     large_diagram = load_text(pairs(2000), "large.yaml").diagram
-    start = time.process_time()
-    diagram_svg(small_diagram)
-    small = time.process_time() - start
-    start = time.process_time()
-    diagram_svg(large_diagram)
-    large = time.process_time() - start
+    small, large = (cpu_seconds(diagram_svg, d) for d in (small_diagram, large_diagram))
     assert large / max(small, 1e-3) < 8, f"1,000 blocks: {small:.2f} s, 4,000: {large:.2f} s"
 
 
