@@ -291,3 +291,24 @@ def test_generated_sources_hold_only_our_names_and_numbers():
         assert "sin(pi" not in source  # expressions arrive as traced trees, not as text
         for word in ("eval", "exec", "open(", "__import__"):
             assert word not in source
+
+
+def test_a_member_that_diverges_stops_the_members_run_alike_in_every_engine():
+    def loop():
+        d = Diagram("diverging member")
+        d.add("z", UnitDelay(initial=1.0, dt=0.01))
+        d.add("g", Gain(Members([0.5, 1.0, 1e30, 2.0])))
+        d.connect("z.y", "g.u")
+        d.connect("g.y", "z.u")
+        d.record("z.y")
+        return d
+
+    errors = {}
+    for engine in ("interpreted", "compiled"):
+        with pytest.raises(NonFiniteError) as info:
+            Simulator(loop(), engine=engine).run(1.0)
+        errors[engine] = info.value
+    assert "member 2" in str(errors["interpreted"])
+    assert str(errors["compiled"]) == str(errors["interpreted"])
+    a, b = (errors[e].results["z.y"] for e in ("compiled", "interpreted"))
+    assert a.shape == b.shape and np.array_equal(a, b)
