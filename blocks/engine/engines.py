@@ -25,19 +25,15 @@ the fault from what the tick computed, and never calls a block twice.
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from blocks.engine.trace.diagram_trace import DiagramTrace, trace_plan
-from blocks.errors import DiagramError, SimulationError, StopRequested
+from blocks.errors import DiagramError
 
 if TYPE_CHECKING:
-    from blocks.engine.simulator import RunState, Simulator
+    from blocks.engine.simulator import Simulator
 
 ENGINES = ("auto", "compiled", "python", "interpreted")
 
@@ -47,17 +43,6 @@ PYTHON_NODE_COST = 3e-8
 COMPILE_COST = (1.0, 2.5e-3)
 #: Below this estimated cost (s) a run is not worth loading numba for, even from the cache.
 MIN_COMPILED_COST = 0.5
-
-
-def compute_threads() -> int:
-    """Threads for the members of a compiled run: $BLOCKS_THREADS, else the usable cores."""
-    configured = os.environ.get("BLOCKS_THREADS")
-    if configured and configured.isdigit() and int(configured) > 0:
-        return int(configured)
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 class EngineError(DiagramError):
@@ -105,6 +90,8 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
         note = f"not compiled: {why_not}"
     if members is not None:
         return EngineChoice("interpreted", note, time.perf_counter() - started), None
+    from blocks.engine.python_runner import PythonRunner
+
     runner = PythonRunner(sim, trace)
     return EngineChoice("python", note, time.perf_counter() - started), runner
 
@@ -135,208 +122,10 @@ def _compiling_pays(sim: Simulator, trace: DiagramTrace, n_ticks: int | None) ->
 
 
 def _compiled(sim: Simulator, trace: DiagramTrace, started: float) -> tuple[EngineChoice, Any]:
+    from blocks.engine.compiled_runner import CompiledRunner
     from blocks.engine.trace.numba_source import build_compiled_loop
 
     loop = build_compiled_loop(trace)
     runner = CompiledRunner(sim, trace, loop)
     choice = EngineChoice("compiled", None, time.perf_counter() - started, loop.cache_hit)
     return choice, runner
-
-
-def _flat(parts: list[tuple]) -> list:
-    return [c for part in parts for c in part]
-
-
-def _unflat(flat: list, widths: list[int]) -> list[tuple]:
-    out, lo = [], 0
-    for w in widths:
-        out.append(tuple(flat[lo : lo + w]))
-        lo += w
-    return out
-
-
-class PythonRunner:
-    """Advances a single run with the generated Python loop of its trace."""
-
-    def __init__(self, sim: Simulator, trace: DiagramTrace) -> None:
-        from blocks.engine.trace.python_source import build_python_loop
-
-        self.sim = sim
-        self.trace = trace
-        self.loop = build_python_loop(trace)
-        blocks = list(sim.diagram.blocks.values())
-        self.rewindable = all(b.rewindable for b in blocks)
-        self.value_widths = [p.width for b in blocks for p in b.output_ports]
-        self.state_widths = [len(b.initial_state()) for b in blocks]
-
-    @property
-    def source(self) -> str:
-        return self.loop.source
-
-    def advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
-        sim = self.sim
-        sinks = sim.sinks(logs)
-        dt = sim.plan.base_step
-        while state.k < k_end:
-            X, V, N = _flat(state.states), _flat(state.values), []
-            try:
-                k, fault = self.loop.run(state.k, k_end, dt, X, V, sinks, N)
-            except Exception as exc:  # TickInterrupted, raised by the generated loop
-                self._store(state, X, V)
-                self._interrupted(state, exc, logs)
-                raise AssertionError("unreachable") from exc
-            self._store(state, X, V)
-            state.k = k
-            if fault == 0:
-                continue
-            if fault == -1:
-                self._non_finite(state, k, N)
-            elif self.rewindable:
-                sim.replay_tick(state, logs)
-            else:
-                _program, guard = self.loop.guards[fault - 1]
-                sim.explain_guard(state, guard.block, guard.stage)
-
-    def _store(self, state: RunState, X: list, V: list) -> None:
-        state.states = _unflat(X, self.state_widths)
-        state.values = _unflat(V, self.value_widths)
-
-    def _interrupted(self, state: RunState, exc: Exception, logs: dict | None) -> None:
-        from blocks.engine.trace.python_source import TickInterrupted
-
-        if not isinstance(exc, TickInterrupted):
-            raise exc
-        sim, cause, k = self.sim, exc.cause, exc.k
-        state.k = k
-        block = exc.at // 2 if exc.at >= 0 else -1
-        stage = "update" if exc.at >= 0 and exc.at % 2 else "output"
-        if isinstance(cause, StopRequested):
-            cause.block = cause.block or sim.block_name(block)
-            state.k = k + 1
-            raise cause
-        if not isinstance(cause, Exception):
-            raise cause from exc  # KeyboardInterrupt, SystemExit: as they are
-        if isinstance(cause, SimulationError) and cause.time is not None:
-            raise cause
-        if self.rewindable:
-            sim.replay_tick(state, logs)
-        raise sim.block_failure(k, stage, block, cause) from cause
-
-    def _non_finite(self, state: RunState, k: int, pending: list) -> None:
-        """Name a non-finite value of tick k from its outputs and new states, or carry on."""
-        sim = self.sim
-        new_flat = _flat(state.states)
-        for i, value in pending:
-            new_flat[i] = value
-        new_states = _unflat(new_flat, self.state_widths)
-        sim.raise_non_finite(k, sim.plan.plan_at(k), state.values, new_states)
-        state.states = new_states  # every value is finite: the check's sum overflowed
-        state.k = k + 1
-
-
-class CompiledRunner:
-    """Advances a run (single or members) with the numba-compiled loop of its trace."""
-
-    def __init__(self, sim: Simulator, trace: DiagramTrace, loop: Any) -> None:
-        self.sim = sim
-        self.trace = trace
-        self.loop = loop
-        self.members = sim.backend.members
-        blocks = list(sim.diagram.blocks.values())
-        self.value_widths = [p.width for b in blocks for p in b.output_ports]
-        self.state_widths = [len(b.initial_state()) for b in blocks]
-        names = list(sim.diagram.blocks)
-        self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
-        nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
-        # Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive,
-        # and record buffers of at most about 32 MB.
-        row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
-        work = 1e8 / (nodes * (self.members or 1))
-        self.chunk = int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work)))
-        self.chunk = max(1, self.chunk)
-
-    @property
-    def source(self) -> str:
-        return self.loop.source
-
-    def advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
-        sim = self.sim
-        m = self.members or 1
-        dt = sim.plan.base_step
-        while state.k < k_end:
-            k0, k1 = state.k, min(k_end, state.k + self.chunk)
-            X0 = _array(state.states, m, self.trace.state_count)
-            V0 = _array(state.values, m, self.trace.value_count)
-            X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
-            records, counts, stop = self._buffers(k0, k1, m)
-            threads = (sim.threads or compute_threads()) if self.members else 1
-            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads)
-            first = int(stop[:, 0].min())
-            if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
-                # Members ran on past the first fault: run them all again up to it.
-                X, V = X0.copy(), V0.copy()
-                records, counts, stop = self._buffers(k0, first, m)
-                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads)
-                counts[:] = counts.min(axis=0)
-            self._keep(state, X, V, records, counts, logs, k0, first)
-            state.k = first
-            if first < k1:
-                sim.replay_tick(state, logs)  # raises the fault, or carries on past a false alarm
-
-    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, np.ndarray, np.ndarray]:
-        plan = self.sim.plan
-        records = []
-        for _r, name, width in self.recorders:
-            rows = _hits(plan, name, k0, k1)
-            records.append(np.empty((m, len(rows), width)))  # every kept row is written
-        counts = np.zeros((m, len(self.recorders)), dtype=np.int64)
-        stop = np.zeros((m, 2), dtype=np.int64)
-        return records, counts, stop
-
-    def _keep(self, state, X, V, records, counts, logs, k0: int, k_stop: int) -> None:
-        """Store the run state and hand the rows of ticks k0 .. k_stop - 1 to the logs."""
-        if self.members is None:
-            state.states = _unflat(X[0].tolist(), self.state_widths)
-            state.values = _unflat(V[0].tolist(), self.value_widths)
-        else:
-            state.states = _unflat(list(X.T.copy()), self.state_widths)
-            state.values = _unflat(list(V.T.copy()), self.value_widths)
-        if logs is None:
-            return
-        plan = self.sim.plan
-        for n, (_r, name, _width) in enumerate(self.recorders):
-            if name not in logs:
-                continue
-            ticks = _hits(plan, name, k0, k_stop)
-            rows = records[n][:, : len(ticks), :]
-            log = logs[name]
-            if hasattr(log, "add_block"):
-                log.add_block(ticks, rows[0] if self.members is None else rows)
-            elif self.members is None:
-                log.extend((int(k), *row) for k, row in zip(ticks, rows[0].tolist(), strict=True))
-            else:
-                log.extend((int(k), *rows[:, i, :].T) for i, k in enumerate(ticks))
-
-
-def _hits(plan: Any, name: str, k0: int, k1: int) -> np.ndarray:
-    """The ticks in [k0, k1) at which block ``name`` hits."""
-    slot = plan.slots[name]
-    first = max(k0, slot.offset)
-    first += (slot.offset - first) % slot.period
-    return np.arange(first, k1, slot.period, dtype=np.int64)
-
-
-def _array(parts: list[tuple], members: int, width: int) -> np.ndarray:
-    out = np.empty((members, width))
-    j = 0
-    for part in parts:
-        for comp in part:
-            out[:, j] = comp
-            j += 1
-    return out
-
-
-def warn_once(note: str | None) -> None:
-    """Print an engine note on stderr (the CLI does this once per run)."""
-    if note:
-        print(f"blocks: {note}", file=sys.stderr)

@@ -1,0 +1,124 @@
+"""The ``compiled`` engine: a run advanced by the numba-compiled loop of its trace.
+
+Members are independent runs of the one compiled loop, spread over threads. At
+the first faulty tick (of any member) the run stops with every member at the
+start of that tick and runs the tick again on the interpreted loop, which names
+the fault exactly as an interpreted run does; every block of a compiled run is
+traced, so every block can be rewound.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from blocks.engine.flat_state import as_array, unflat
+from blocks.engine.trace.diagram_trace import DiagramTrace
+
+if TYPE_CHECKING:
+    from blocks.engine.simulator import RunState, Simulator
+
+
+def compute_threads() -> int:
+    """Threads for the members of a compiled run: $BLOCKS_THREADS, else the usable cores."""
+    configured = os.environ.get("BLOCKS_THREADS")
+    if configured and configured.isdigit() and int(configured) > 0:
+        return int(configured)
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class CompiledRunner:
+    """Advances a run (single or members) with the numba-compiled loop of its trace."""
+
+    def __init__(self, sim: Simulator, trace: DiagramTrace, loop: Any) -> None:
+        self.sim = sim
+        self.trace = trace
+        self.loop = loop
+        self.members = sim.backend.members
+        blocks = list(sim.diagram.blocks.values())
+        self.value_widths = [p.width for b in blocks for p in b.output_ports]
+        self.state_widths = [len(b.initial_state()) for b in blocks]
+        names = list(sim.diagram.blocks)
+        self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
+        nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
+        # Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive,
+        # and record buffers of at most about 32 MB.
+        row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
+        work = 1e8 / (nodes * (self.members or 1))
+        self.chunk = int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work)))
+        self.chunk = max(1, self.chunk)
+
+    @property
+    def source(self) -> str:
+        return self.loop.source
+
+    def advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
+        sim = self.sim
+        m = self.members or 1
+        dt = sim.plan.base_step
+        while state.k < k_end:
+            k0, k1 = state.k, min(k_end, state.k + self.chunk)
+            X0 = as_array(state.states, m, self.trace.state_count)
+            V0 = as_array(state.values, m, self.trace.value_count)
+            X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
+            records, counts, stop = self._buffers(k0, k1, m)
+            threads = (sim.threads or compute_threads()) if self.members else 1
+            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads)
+            first = int(stop[:, 0].min())
+            if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
+                # Members ran on past the first fault: run them all again up to it.
+                X, V = X0.copy(), V0.copy()
+                records, counts, stop = self._buffers(k0, first, m)
+                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads)
+                counts[:] = counts.min(axis=0)
+            self._keep(state, X, V, records, counts, logs, k0, first)
+            state.k = first
+            if first < k1:
+                sim.replay_tick(state, logs)  # raises the fault, or carries on past a false alarm
+
+    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, np.ndarray, np.ndarray]:
+        plan = self.sim.plan
+        records = []
+        for _r, name, width in self.recorders:
+            rows = _hits(plan, name, k0, k1)
+            records.append(np.empty((m, len(rows), width)))  # every kept row is written
+        counts = np.zeros((m, len(self.recorders)), dtype=np.int64)
+        stop = np.zeros((m, 2), dtype=np.int64)
+        return records, counts, stop
+
+    def _keep(self, state, X, V, records, counts, logs, k0: int, k_stop: int) -> None:
+        """Store the run state and hand the rows of ticks k0 .. k_stop - 1 to the logs."""
+        if self.members is None:
+            state.states = unflat(X[0].tolist(), self.state_widths)
+            state.values = unflat(V[0].tolist(), self.value_widths)
+        else:
+            state.states = unflat(list(X.T.copy()), self.state_widths)
+            state.values = unflat(list(V.T.copy()), self.value_widths)
+        if logs is None:
+            return
+        plan = self.sim.plan
+        for n, (_r, name, _width) in enumerate(self.recorders):
+            if name not in logs:
+                continue
+            ticks = _hits(plan, name, k0, k_stop)
+            rows = records[n][:, : len(ticks), :]
+            log = logs[name]
+            if hasattr(log, "add_block"):
+                log.add_block(ticks, rows[0] if self.members is None else rows)
+            elif self.members is None:
+                log.extend((int(k), *row) for k, row in zip(ticks, rows[0].tolist(), strict=True))
+            else:
+                log.extend((int(k), *rows[:, i, :].T) for i, k in enumerate(ticks))
+
+
+def _hits(plan: Any, name: str, k0: int, k1: int) -> np.ndarray:
+    """The ticks in [k0, k1) at which block ``name`` hits."""
+    slot = plan.slots[name]
+    first = max(k0, slot.offset)
+    first += (slot.offset - first) % slot.period
+    return np.arange(first, k1, slot.period, dtype=np.int64)
