@@ -9,6 +9,8 @@ over it, so that a small input never costs hours or the machine's memory.
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 
 #: Most YAML nodes a diagram file (or a ``--set`` value) may expand to beyond one per
 #: character of its text (aliases multiply nodes; see ``locate.node_cap``).
@@ -34,20 +36,22 @@ def tick_count(duration: float, base_step: float) -> float:
     return duration / base_step + 1
 
 
-def total_memory() -> int | None:
-    """The machine's physical memory in bytes, or None where the system does not say."""
-    try:
-        pages, page_size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):
-        return None
-    if pages <= 0 or page_size <= 0:
-        return None
-    return pages * page_size
+#: Disk a recorded value takes at most: the run's temporary file and the npz (8 bytes
+#: each) and the CSV (up to 24 characters and a comma).
+DISK_BYTES_PER_VALUE = 8 + 8 + 25
 
 
 def recorded_bytes(rows: float, components: int, members: int = 1) -> float:
-    """The memory the recorded rows take: rows × (components + the time) × 8 bytes × members."""
-    return rows * (components + 1) * BYTES_PER_VALUE * max(members, 1)
+    """The disk the recorded rows take: rows × (components + the time) × members × 41 bytes."""
+    return rows * (components + 1) * DISK_BYTES_PER_VALUE * max(members, 1)
+
+
+def free_disk() -> int | None:
+    """Bytes free where a run keeps its rows (the temporary folder), or None if unknown."""
+    try:
+        return shutil.disk_usage(tempfile.gettempdir()).free
+    except OSError:
+        return None
 
 
 def size_text(n_bytes: float) -> str:

@@ -213,7 +213,7 @@ def _run_size(
     diagram: Diagram,
     problems: Problems,
 ) -> list[str]:
-    """Weigh the run's duration (``--duration``, else the file's) against the caps and memory."""
+    """Weigh the run's duration (``--duration``, else the file's) against the caps and the disk."""
     option, in_file = durations
     duration = option if option is not None else in_file
     if duration is None:

@@ -1,10 +1,11 @@
-"""How long a diagram file asks a run to be: refused past a tick cap, warned past the memory.
+"""How long a diagram file asks a run to be: refused past a tick cap, warned past the disk.
 
 ``check`` passes a file whose run would overflow or never end unless the
 duration is weighed against the base step here: a count of ticks past
 :data:`~blocks.diagram_file.limits.MAX_TICKS` is an error at the duration's
-line; recorded rows that would not fit in the machine's memory are a warning
-there, with the estimate (rows × components × 8 bytes).
+line; recorded rows that would not fit on the disk are a warning there, with the
+estimate (rows × components × 41 bytes: the run keeps its rows in memory up to a
+budget and in a temporary file beyond it, then writes the npz and the CSV).
 """
 
 from __future__ import annotations
@@ -13,10 +14,10 @@ import math
 
 from blocks.diagram_file.limits import (
     MAX_TICKS,
+    free_disk,
     recorded_bytes,
     size_text,
     tick_count,
-    total_memory,
 )
 from blocks.diagram_file.locate import Mark
 from blocks.diagram_file.problems import Problems
@@ -31,12 +32,12 @@ def check_run_size(
     components: int,
     record_period: float | None = None,
     members: int = 1,
-    memory: int | None = None,
+    disk: int | None = None,
 ) -> str | None:
-    """Refuse (into ``problems``) a run past the tick cap; the warning for its memory, if any.
+    """Refuse (into ``problems``) a run past the tick cap; the warning for its disk, if any.
 
     ``components`` is the total width of the recorded signals (0: nothing
-    recorded); ``memory`` (bytes) defaults to the machine's.
+    recorded); ``disk`` (bytes free) defaults to the temporary folder's.
     """
     ticks = tick_count(duration, base_step)
     if not math.isfinite(ticks) or ticks > MAX_TICKS:
@@ -51,11 +52,11 @@ def check_run_size(
     step = max(record_period or base_step, base_step)
     rows = math.floor(duration / step) + 1
     needed = recorded_bytes(rows, components, members)
-    available = total_memory() if memory is None else memory
+    available = free_disk() if disk is None else disk
     if available is None or needed <= available:
         return None
     return (
         f"{where}: warning: the run records {rows:.3g} rows of {components} values "
-        f"(about {size_text(needed)}), more than this machine's memory "
+        f"(about {size_text(needed)} on disk), more than the disk has free "
         f"({size_text(available)}); record less, or every few steps (record: {{dt: ...}})"
     )

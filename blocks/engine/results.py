@@ -50,7 +50,14 @@ from blocks.engine.results_run_files import (
     is_run_file,
     link_run_files,
 )
-from blocks.engine.results_writing import csv_text, same_times, write_atomic, write_new, write_npz
+from blocks.engine.results_writing import (
+    csv_text,
+    same_times,
+    write_atomic,
+    write_csv,
+    write_new,
+    write_npz,
+)
 
 if TYPE_CHECKING:
     from blocks.engine.schedule import ExecutionPlan
@@ -145,7 +152,9 @@ class Results:
         meta = json.dumps(self.metadata | {"status": self.status}, indent=2, default=repr)
         return {
             "npz": npz,
-            "csv": write_new(folder / "results.csv", self.to_csv().encode()),
+            "csv": write_csv(
+                folder / "results.csv", self.t, self.signals, self.times, self.members
+            ),
             "metadata": write_new(folder / "metadata.json", meta.encode()),
         }
 

@@ -4,7 +4,8 @@ A save writes into a staging folder that nobody reads yet (:func:`write_new`,
 :func:`write_npz`); a file that stands alone, such as an SVG or a saved
 diagram, is written beside its target and renamed over it (:func:`write_atomic`),
 so a reader sees the old file or the new one, never half of one. The CSV is
-built here too (:func:`csv_text`): its numbers round-trip exactly.
+written here too (:func:`write_csv`), a chunk of rows at a time: its numbers
+round-trip exactly.
 """
 
 from __future__ import annotations
@@ -53,16 +54,49 @@ def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
     return path
 
 
+#: Rows of the CSV formatted at a time (bounded memory for runs of any length).
+CSV_CHUNK_ROWS = 20_000
+
+
 def csv_text(
     t: np.ndarray,
     signals: dict[str, np.ndarray],
     times: dict[str, np.ndarray],
     members: int | None,
 ) -> str:
+    """The signals on the time base ``t`` as CSV text (see :func:`write_csv`)."""
+    text = io.StringIO()
+    write_csv_rows(text, t, signals, times, members)
+    return text.getvalue()
+
+
+def write_csv(
+    path: Path,
+    t: np.ndarray,
+    signals: dict[str, np.ndarray],
+    times: dict[str, np.ndarray],
+    members: int | None,
+) -> Path:
+    """Write the CSV to ``path`` chunk by chunk and flush it to the disk."""
+    with open(path, "w", newline="") as f:
+        write_csv_rows(f, t, signals, times, members)
+        f.flush()
+        os.fsync(f.fileno())
+    return path
+
+
+def write_csv_rows(
+    stream: io.TextIOBase,
+    t: np.ndarray,
+    signals: dict[str, np.ndarray],
+    times: dict[str, np.ndarray],
+    members: int | None,
+) -> None:
     """The signals on the time base ``t`` as CSV: ``t``, then ``block.port[i]`` columns.
 
     Member runs name columns ``block.port[member][i]``. Signals on another time
-    base are left out: a CSV has one time column.
+    base are left out: a CSV has one time column. Each number is its ``repr``,
+    which round-trips exactly. Rows are formatted :data:`CSV_CHUNK_ROWS` at a time.
     """
     columns = [("t", t)]
     for name, values in signals.items():
@@ -73,13 +107,12 @@ def csv_text(
         else:
             for m in range(values.shape[0]):
                 columns += [(f"{name}[{m}][{i}]", values[m, :, i]) for i in range(values.shape[2])]
-    text = io.StringIO()
-    writer = csv.writer(text, lineterminator="\n")
+    writer = csv.writer(stream, lineterminator="\n")
     writer.writerow([c[0] for c in columns])
-    data = np.column_stack([c[1] for c in columns]) if columns else np.zeros((0, 0))
-    rows = data.astype(float).tolist()  # Python floats: repr round-trips each exactly
-    text.writelines(",".join(map(repr, row)) + "\n" for row in rows)
-    return text.getvalue()
+    for lo in range(0, len(t), CSV_CHUNK_ROWS):
+        data = np.column_stack([c[1][lo : lo + CSV_CHUNK_ROWS] for c in columns])
+        rows = data.astype(float).tolist()  # Python floats: repr round-trips each exactly
+        stream.writelines(",".join(map(repr, row)) + "\n" for row in rows)
 
 
 def same_times(a: np.ndarray, b: np.ndarray) -> bool:

@@ -60,10 +60,10 @@ def test_a_failed_save_leaves_the_old_run_whole_and_nothing_beside_it(folder, sw
     run_of(1.0).save(folder)
     before = snapshot(folder)
 
-    def disk_full(self):
+    def disk_full(*args):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(Results, "to_csv", disk_full)
+    monkeypatch.setattr("blocks.engine.results.write_csv", disk_full)
     with pytest.raises(OSError, match="No space"):
         run_of(2.0).save(folder)
     assert snapshot(folder) == before

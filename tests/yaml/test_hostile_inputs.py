@@ -94,16 +94,16 @@ def test_a_duration_option_past_the_tick_cap():
     assert message.startswith("--duration: duration 1e+300 s: more than")
 
 
-def test_records_larger_than_the_memory_are_a_warning(monkeypatch):
-    monkeypatch.setattr("blocks.diagram_file.run_size.total_memory", lambda: 2**30)
+def test_records_larger_than_the_disk_are_a_warning(monkeypatch):
+    monkeypatch.setattr("blocks.diagram_file.run_size.free_disk", lambda: 2**30)
     loaded = load_text(BASE.replace("duration: 1", "duration: 1e11"), "d.yaml")
     (warning,) = loaded.warnings
     assert warning.startswith("d.yaml:2:11: warning: the run records 1e+13 rows of 1 values")
-    assert "(about 146 TiB), more than this machine's memory (1 GiB)" in warning
+    assert "(about 746 TiB on disk), more than the disk has free (1 GiB)" in warning
     decimated = BASE.replace("duration: 1", "duration: 1e7").replace(
         "record: [g.y]", "record: {signals: [g.y], dt: 1}"
     )
-    assert load_text(decimated, "d.yaml").warnings == []  # 1e7 rows of 16 bytes
+    assert load_text(decimated, "d.yaml").warnings == []  # 1e7 rows of 82 bytes
 
 
 @pytest.mark.parametrize(
