@@ -8,7 +8,6 @@ over it, so that a small input never costs hours or the machine's memory.
 
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 
