@@ -19,13 +19,13 @@ import numpy as np
 from blocks.engine.backend import SCALAR, Backend, member_backend
 from blocks.engine.diagram import Diagram
 from blocks.engine.engines import ENGINES, EngineChoice, EngineError, choose_engine
+from blocks.engine.faults import block_failure, raise_non_finite
 from blocks.engine.record_log import RecordLog
 from blocks.engine.results import Results, build_results
 from blocks.engine.schedule import ExecutionPlan, compile_plan
 from blocks.errors import (
     BlockFailure,
     BlocksError,
-    NonFiniteError,
     SimulationError,
     StopRequested,
 )
@@ -313,61 +313,11 @@ class Simulator:
 
     def block_failure(self, k: int, stage: str, index: int, exc: Exception) -> BlockFailure:
         """The error of block ``index`` failing in ``stage`` at tick ``k``."""
-        name = self.block_name(index)
-        t = k * self.base_step
-        detail = str(exc) or type(exc).__name__
-        if index < 0:  # the generated tick failed, its interpreted replay did not
-            return BlockFailure(
-                f"t = {t:.6g} s (tick {k}): the generated loop failed with "
-                f"{type(exc).__name__}: {detail}, where the interpreted loop did not; a block "
-                "probably returns outputs that do not match its declared ports "
-                "(Simulator(..., engine='interpreted') runs without generated code)",
-                time=t,
-            )
-        return BlockFailure(
-            f"t = {t:.6g} s (tick {k}): block {name!r} failed in {stage}(): "
-            f"{type(exc).__name__}: {detail}",
-            time=t,
-            block=name,
-        )
+        return block_failure(k * self.base_step, k, stage, self.block_name(index), exc)
 
     def raise_non_finite(self, k: int, tick, values: list, states: list) -> None:
         """Name the first output port (in execution order), else state, that is not finite."""
-        t = k * self.base_step
-        names = list(self.diagram.blocks)
-        for index, _output, _get, lo, hi in tick.outputs:
-            block = self.diagram.blocks[names[index]]
-            for port, slot in zip(block.output_ports, range(lo, hi), strict=True):
-                where = self._first_non_finite(values[slot])
-                if where is not None:
-                    raise NonFiniteError(
-                        f"t = {t:.6g} s (tick {k}): block {names[index]!r} output "
-                        f"{port.name}{where} is not finite; the run stopped there",
-                        time=t,
-                        block=names[index],
-                        port=port.name,
-                    )
-        for index, _update, _get in tick.updates:
-            where = self._first_non_finite(states[index])
-            if where is not None:
-                raise NonFiniteError(
-                    f"t = {t:.6g} s (tick {k}): block {names[index]!r} state{where} is not "
-                    "finite after its update; the run stopped there",
-                    time=t,
-                    block=names[index],
-                    port="state",
-                )
-        # The sum overflowed although every component is finite: not a fault.
-
-    def _first_non_finite(self, components: tuple) -> str | None:
-        finite = self.backend.all_finite
-        for i, comp in enumerate(components):
-            if not finite(comp):
-                if self.backend.members is None:
-                    return f"[{i}] = {comp!r}"
-                bad = int(np.flatnonzero(~np.isfinite(comp))[0])
-                return f"[{i}] of member {bad} = {comp[bad]!r}"
-        return None
+        raise_non_finite(self.diagram, self.backend, k, k * self.base_step, tick, values, states)
 
     def _results(self, logs, started, status, metadata, duration, error) -> Results:
         return build_results(
