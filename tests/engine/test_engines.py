@@ -312,3 +312,17 @@ def test_a_member_that_diverges_stops_the_members_run_alike_in_every_engine():
     assert str(errors["compiled"]) == str(errors["interpreted"])
     a, b = (errors[e].results["z.y"] for e in ("compiled", "interpreted"))
     assert a.shape == b.shape and np.array_equal(a, b)
+
+
+def test_a_cache_folder_that_cannot_be_written_falls_back_to_a_private_one(tmp_path, monkeypatch):
+    in_the_way = tmp_path / "a-file"
+    in_the_way.write_bytes(b"\xff\xfe not a folder")
+    monkeypatch.setenv("BLOCKS_CACHE_DIR", str(in_the_way))
+    d = Diagram()
+    d.add("s", Sine(1.0, 1.0))
+    d.add("g", Gain(3.0))
+    d.connect("s.y", "g.u")
+    d.record("g.y")
+    run = Simulator(d, base_step=0.01, engine="compiled").run(0.5)
+    assert run.metadata["engine"] == "compiled"
+    assert run["g.y"][25, 0] == pytest.approx(3.0)

@@ -250,10 +250,11 @@ def _module(
 def _load(source: str, key: str) -> tuple[ModuleType, bool]:
     """Import the module of ``source`` from the cache folder; whether numba's cache had it."""
     folder = cache_folder()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"tick_loop_{key}.py"
-    if not path.exists() or path.read_text() != source:  # missing, or corrupt: write anew
-        _write_atomic(path, source)
+    try:
+        path = _source_file(folder, key, source)
+    except OSError:  # a cache folder that cannot be written: a private one for this process
+        folder = Path(tempfile.mkdtemp(prefix="blocks-compiled-"))
+        path = _source_file(folder, key, source)
     hit = _has_machine_code(folder, path.stem)
     name = f"blocks_compiled_{key}"
     try:
@@ -262,6 +263,19 @@ def _load(source: str, key: str) -> tuple[ModuleType, bool]:
         _drop_machine_code(folder, path.stem)
         sys.modules.pop(name, None)
         return _import(name, path), False
+
+
+def _source_file(folder: Path, key: str, source: str) -> Path:
+    """The cached source file of ``key``, written (atomically) when missing or not ``source``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"tick_loop_{key}.py"
+    try:
+        same = path.read_text() == source
+    except (OSError, UnicodeDecodeError):  # missing, or corrupt
+        same = False
+    if not same:
+        _write_atomic(path, source)
+    return path
 
 
 def _import(name: str, path: Path) -> ModuleType:
