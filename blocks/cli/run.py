@@ -79,6 +79,7 @@ def handle(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     from blocks.cli.progress import ProgressBar
     from blocks.diagram_file import load_diagram
+    from blocks.engine.engines import EngineError
     from blocks.engine.profiling import attach_profiler
     from blocks.engine.results import ResultsFolderError, check_replaceable
     from blocks.engine.simulator import Simulator
@@ -92,17 +93,21 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
         raise UsageError(f"{path} gives no duration: add `duration:` or use --duration S")
     if not loaded.recorded:
         print(f"blocks run: note: {path} records no signals", file=sys.stderr)
+    output_folder(Path(args.out), "--out", make=False)  # a file in the way: said first
+    # A profile times the blocks one by one: the interpreted loop, where each is a call.
+    engine = "interpreted" if args.profile else args.engine
+    simulator = Simulator(loaded.diagram, base_step=loaded.base_step, engine=engine)
+    try:
+        choice = simulator.prepare(simulator.ticks_for(loaded.duration))
+    except EngineError as exc:  # --engine compiled on a diagram that cannot compile
+        raise UsageError(f"--engine {engine}: {exc.message}") from None
+    if choice.note:
+        print(f"blocks run: note: {choice.note}", file=sys.stderr)
     out = output_folder(Path(args.out), "--out")
     try:
         check_replaceable(out)  # before the run, so that no run is lost to the folder
     except ResultsFolderError as exc:
         raise UsageError(f"--out {exc}") from None
-    # A profile times the blocks one by one: the interpreted loop, where each is a call.
-    engine = "interpreted" if args.profile else args.engine
-    simulator = Simulator(loaded.diagram, base_step=loaded.base_step, engine=engine)
-    choice = simulator.prepare(simulator.ticks_for(loaded.duration))
-    if choice.note:
-        print(f"blocks run: note: {choice.note}", file=sys.stderr)
     profiler = attach_profiler(simulator) if args.profile else None
     progress = ProgressBar(loaded.duration)
     failure: SimulationError | None = None

@@ -81,7 +81,10 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
     why_not = _why_not_compiled(trace) if requested != "python" else None
     if requested == "compiled":
         if why_not:
-            raise EngineError(f"the compiled engine cannot run this diagram: {why_not}")
+            raise EngineError(
+                f"the compiled engine cannot run this diagram: {why_not}; the python engine "
+                "runs it"
+            )
         return _compiled(sim, trace, started)
     if requested == "auto" and not why_not and _compiling_pays(sim, trace, n_ticks):
         return _compiled(sim, trace, started)
