@@ -69,9 +69,15 @@ class CompiledLoop:
     function: Any
     shared: np.ndarray
     member: np.ndarray
+    startup_table: np.ndarray  # the program of each start-up tick
+    phase_table: np.ndarray  # the program of each phase of the hyperperiod
     guards: list[tuple[int, Any]]
     recorders: list[int]
     cache_hit: bool
+
+    @property
+    def _tables(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.startup_table, self.phase_table
 
     def run(self, k0, k1, dt, X, V, N, records, counts, stop, threads: int = 1) -> None:
         """Advance every member from tick k0 towards k1 (see the class doc).
@@ -81,13 +87,14 @@ class CompiledLoop:
         """
         members = X.shape[0]
         if threads <= 1 or members < 2:
-            self.function(k0, k1, dt, self.shared, self.member, X, V, N, *records, counts, stop)
+            self.function(k0, k1, dt, self.shared, self.member, *self._tables, X, V, N,
+                          *records, counts, stop)  # fmt: skip
             return
         bounds = np.linspace(0, members, min(threads, members) + 1).astype(int)
         slices = [slice(a, b) for a, b in pairwise(bounds)]
 
         def run_slice(s: slice) -> None:
-            self.function(k0, k1, dt, self.shared, self.member[s], X[s], V[s], N[s],
+            self.function(k0, k1, dt, self.shared, self.member[s], *self._tables, X[s], V[s], N[s],
                           *(r[s] for r in records), counts[s], stop[s])  # fmt: skip
 
         with ThreadPoolExecutor(len(slices)) as pool:
@@ -167,6 +174,8 @@ def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
         function=module.tick_loop,
         shared=shared,
         member=member,
+        startup_table=np.asarray(trace.startup_programs, dtype=np.int64),
+        phase_table=np.asarray(trace.phase_programs, dtype=np.int64),
         guards=guards,
         recorders=recorders,
         cache_hit=hit,
@@ -206,7 +215,7 @@ def _module(
         "",
         "",
         "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def tick_loop(k0, k1, dt, C, P, X, V, N, {rec_args}CNT, STOP):",
+        f"def tick_loop(k0, k1, dt, C, P, T0, T1, X, V, N, {rec_args}CNT, STOP):",
         "    for m in range(X.shape[0]):",
     ]
     body = [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
@@ -218,9 +227,8 @@ def _module(
     gid = {(p, id(g)): n + 1 for n, (p, g) in enumerate(guards)}
     single = len(sources) == 1
     if not single:
-        startup, phases = trace.startup_programs, trace.phase_programs
-        lo = f"{tuple(startup)!r}[k]" if startup else "0"
-        body.append(f"    p = {lo} if k < {len(startup)} else {tuple(phases)!r}[k % {len(phases)}]")
+        n_startup, n_phases = len(trace.startup_programs), len(trace.phase_programs)
+        body.append(f"    p = T0[k] if k < {n_startup} else T1[k % {n_phases}]")
     for p, src in enumerate(sources):
         ind = "    " if single else "        "
         if not single:

@@ -130,11 +130,12 @@ def build_python_loop(trace: DiagramTrace) -> GeneratedLoop:
     exec(compile(source, filename, "exec"), namespace)  # generated above; see module doc
     run = namespace["tick_loop"]
     shared = tuple(constants.shared)
+    startup, phases = tuple(trace.startup_programs), tuple(trace.phase_programs)
 
     def runner(
         k0: int, k1: int, dt: float, X: list, V: list, logs: list, N: list
     ) -> tuple[int, int]:
-        return run(k0, k1, dt, X, V, logs, shared, N)
+        return run(k0, k1, dt, X, V, logs, shared, N, startup, phases)
 
     return GeneratedLoop(source, runner, guards)
 
@@ -156,7 +157,7 @@ def _function(
     vs = [f"v{j}" for j in range(n_v)]
     cs = [f"c{i}" for i in range(len(constants.shared))]
     recorders = sorted({r for tick in trace.programs for r, _ in tick.records})
-    head = ["def tick_loop(k0, k1, dt, X, V, logs, C, N):"]
+    head = ["def tick_loop(k0, k1, dt, X, V, logs, C, N, T0, T1):"]
     pre = [f"log{r} = logs[{r}].append" for r in recorders]
     pre += _unpack(cs, "C") + _unpack(xs, "X") + _unpack(vs, "V")
     pre += ["k = k0", "at = -1", "fault = 0"]
@@ -164,11 +165,8 @@ def _function(
     loop = ["for k in range(k0, k1):", "    t = k * dt"]
     single = len(trace.programs) == 1
     if not single:
-        phases, startup = trace.phase_programs, trace.startup_programs
-        loop.append(
-            f"    p = {tuple(startup)!r}[k] if k < {len(startup)} else "
-            f"{tuple(phases)!r}[k % {len(phases)}]"
-        )
+        n_startup, n_phases = len(trace.startup_programs), len(trace.phase_programs)
+        loop.append(f"    p = T0[k] if k < {n_startup} else T1[k % {n_phases}]")
     for p, src in enumerate(sources):
         ind = "    " if single else "        "
         if not single:
