@@ -35,7 +35,7 @@ from hypothesis import strategies as st
 
 from blocks import Diagram, Members, Simulator
 from blocks.engine.recorder import Recorder
-from blocks.errors import AlgebraicLoopError, BlockFailure, NonFiniteError
+from blocks.errors import AlgebraicLoopError, BlockFailure, NonFiniteError, SimulationError
 from blocks.library import (
     LTI,
     Constant,
@@ -649,6 +649,23 @@ def test_fused_equals_interpreted_bit_for_bit(spec: Spec):
     assert sa.k == sb.k
     assert np.array_equal(np.array(_flat(sa.values)), np.array(_flat(sb.values)))
     assert np.array_equal(np.array(_flat(sa.states)), np.array(_flat(sb.states)))
+
+
+@settings(max_examples=5, **SETTINGS)  # each example compiles (~2 s): a few in the suite
+@given(diagrams(multirate=True, callables=False))
+def test_compiled_equals_interpreted_bit_for_bit_faults_included(spec: Spec):
+    """Random multi-rate diagrams compiled by numba: the same rows, or the same fault."""
+    outcomes = []
+    for engine in ("compiled", "interpreted"):
+        try:
+            outcomes.append((Simulator(spec.build(), base_step=spec.base_step, engine=engine)
+                             .run(spec.duration), None))  # fmt: skip
+        except SimulationError as exc:
+            outcomes.append((exc.results, str(exc)))
+    (a, error_a), (b, error_b) = outcomes
+    assert error_a == error_b
+    for name in b.signals:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
 
 
 @settings(max_examples=60, **SETTINGS)
