@@ -19,7 +19,7 @@ from typing import Any
 from blocks.diagram_file.build_blocks import build_blocks
 from blocks.diagram_file.limits import MAX_BLOCKS
 from blocks.diagram_file.locate import Mark, Source, read_source
-from blocks.diagram_file.parameters import apply_overrides, evaluate_parameters
+from blocks.diagram_file.parameters import apply_overrides, evaluate_parameters, override_data
 from blocks.diagram_file.plots import plotted_signals, resolve_plots
 from blocks.diagram_file.problems import DiagramFileError, Problems
 from blocks.diagram_file.run_size import check_run_size
@@ -57,7 +57,7 @@ class DiagramFile:
     locations: dict[str, str] = field(default_factory=dict)
     imported: list[str] = field(default_factory=list)
     unresolved: list[str] = field(default_factory=list)
-    overrides: dict[str, str] = field(default_factory=dict)
+    overrides: dict[str, Any] = field(default_factory=dict)
     #: Things that are not mistakes but look like one (``FILE:LINE:COLUMN: warning: ...``).
     warnings: list[str] = field(default_factory=list)
 
@@ -74,14 +74,15 @@ class DiagramFile:
 def load_diagram(
     path: str | os.PathLike[str],
     *,
-    overrides: Mapping[str, str] | None = None,
+    overrides: Mapping[str, Any] | None = None,
     duration: float | None = None,
     resolve_code: bool = True,
 ) -> DiagramFile:
     """Load and check the diagram file at ``path``; DiagramFileError lists every mistake.
 
-    ``overrides`` maps ``NAME`` (a parameter) or ``block.param`` to a value
-    text, as ``--set NAME=VALUE`` does; ``duration`` (s) replaces the file's.
+    ``overrides`` maps ``NAME`` (a parameter) or ``block.param`` to a value:
+    text, read as ``--set NAME=VALUE`` reads it, or a number, a list of numbers,
+    a numpy array or ``Members``; ``duration`` (s) replaces the file's.
     ``resolve_code`` imports the modules that ``module:function`` references
     name (their code runs): the diagram can run. False imports nothing: each
     reference is checked as text and its module looked up without running it,
@@ -132,7 +133,7 @@ def load_text(
     text: str,
     filename: str = "<diagram>",
     *,
-    overrides: Mapping[str, str] | None = None,
+    overrides: Mapping[str, Any] | None = None,
     duration: float | None = None,
     folder: Path | None = None,
     resolve_code: bool = True,
@@ -152,6 +153,7 @@ def load_text(
     overrides = dict(overrides or {})
     apply_overrides(source, overrides, problems)
     problems.raise_if_any()
+    overrides = {k: override_data(v) for k, v in overrides.items()}  # as metadata.json says
 
     reader = Reader(env={}, folder=folder, resolve_code=resolve_code, hints=problems.hints)
     parameters = evaluate_parameters(source, reader, problems)

@@ -6,6 +6,8 @@ import difflib
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from blocks.diagram_file.locate import Mark, Source, TooLarge, read_source
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
@@ -31,15 +33,45 @@ def override_value(text: str, where: str = "--set") -> Any:
     return source.data
 
 
-def apply_overrides(source: Source, overrides: Mapping[str, str], problems: Problems) -> None:
-    """Put ``NAME=VALUE`` and ``block.param=VALUE`` overrides into the file's values."""
+def override_data(value: Any) -> Any:
+    """A Python value given as an override, as the data a diagram file would hold.
+
+    Text is read as ``--set`` reads it (:func:`override_value`); numbers, lists and
+    tuples of them, numpy arrays and ``Members`` become what the file would say
+    (``Members([1, 2])`` is ``{members: [1, 2]}``). Anything else is refused with
+    its type.
+    """
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool | int | float):
+        return value
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Members):
+        return {"members": [override_data(v) for v in value.values]}
+    if isinstance(value, list | tuple):
+        return [override_data(v) for v in value]
+    raise DiagramError(
+        f"an override is text, a number, a list of them or Members, not "
+        f"{type(value).__name__} {_short(repr(value))}"
+    )
+
+
+def apply_overrides(source: Source, overrides: Mapping[str, Any], problems: Problems) -> None:
+    """Put ``NAME=VALUE`` and ``block.param=VALUE`` overrides into the file's values.
+
+    A value is text (read as ``--set`` reads it) or the data of :func:`override_data`.
+    """
     data = source.data
     parameters = data.get("parameters") or {}
     blocks = data.get("blocks") or {}
-    for name, text in overrides.items():
-        mark = Mark(f"--set {name}={_short(text)}", 0, 0)
+    for name, given in overrides.items():
+        shown = given if isinstance(given, str) else _text(given)
+        mark = Mark(f"--set {name}={_short(shown)}", 0, 0)
         try:
-            value = override_value(text)
+            value = override_value(given) if isinstance(given, str) else override_data(given)
         except DiagramError as exc:
             problems.add(exc.message, mark)
             continue
@@ -79,6 +111,15 @@ def _relocate(source: Source, path: tuple, value: Any, mark: Mark) -> None:
             stack.extend(((*p, i), x) for i, x in enumerate(v))
         elif isinstance(v, dict):
             stack.extend(((*p, k), x) for k, x in v.items())
+
+
+def _text(data: Any) -> str:
+    """Override data as the file's text would write it (``[1.0, 2.0]``, ``{members: [...]}``)."""
+    if isinstance(data, dict):
+        return "{" + ", ".join(f"{k}: {_text(v)}" for k, v in data.items()) + "}"
+    if isinstance(data, list):
+        return "[" + ", ".join(_text(v) for v in data) + "]"
+    return repr(data)
 
 
 def _short(text: str) -> str:
