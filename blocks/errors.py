@@ -124,3 +124,7 @@ class SingularConfigurationError(BlocksError, ArithmeticError):
     Raised by a block's kernel; the simulator reports it as a :class:`BlockFailure`
     naming the block and the time.
     """
+
+
+class NothingRecordedWarning(UserWarning):
+    """A run of a diagram that records no signal: it computes and keeps nothing."""

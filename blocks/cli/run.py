@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -83,7 +84,7 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     from blocks.engine.profiling import attach_profiler
     from blocks.engine.results import ResultsFolderError, check_replaceable
     from blocks.engine.simulator import Simulator
-    from blocks.errors import SimulationError
+    from blocks.errors import NothingRecordedWarning, SimulationError
 
     path = Path(args.diagram) if args.diagram else shipped_diagram()
     loaded = load_diagram(path, overrides=parse_sets(args.set), duration=args.duration)
@@ -112,9 +113,11 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     progress = ProgressBar(loaded.duration)
     failure: SimulationError | None = None
     try:
-        results = simulator.run(
-            loaded.duration, progress=stop.watch(progress), metadata=loaded.metadata()
-        )
+        with warnings.catch_warnings():  # said above, in the command's own words
+            warnings.simplefilter("ignore", NothingRecordedWarning)
+            results = simulator.run(
+                loaded.duration, progress=stop.watch(progress), metadata=loaded.metadata()
+            )
     except SimulationError as exc:
         failure = exc
         results = exc.results

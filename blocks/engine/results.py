@@ -109,6 +109,18 @@ class Results:
             raise KeyError(f"no recorded signal {name!r}; recorded are {known}")
         return self.signals[name]
 
+    def __repr__(self) -> str:
+        """A short summary: status, time span, and each signal with its shape (no values)."""
+        span = (
+            f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} rows"
+            if len(self.t)
+            else "no rows"
+        )
+        members = f", {self.members} members" if self.members else ""
+        lines = [f"<Results {self.status}: {span}{members}, {len(self.signals)} signals"]
+        lines += [f"  {name}: {values.shape}" for name, values in self.signals.items()]
+        return "\n".join(lines) + ">"
+
     def __contains__(self, name: object) -> bool:
         return name in self.signals
 

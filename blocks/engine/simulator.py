@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import chain
@@ -26,6 +27,7 @@ from blocks.engine.schedule import ExecutionPlan, compile_plan
 from blocks.errors import (
     BlockFailure,
     BlocksError,
+    NothingRecordedWarning,
     SimulationError,
     StopRequested,
 )
@@ -179,6 +181,13 @@ class Simulator:
         state = self.initial_state()
         n_ticks = self.ticks_for(duration)
         logs = {name: RecordLog() for name in self.plan.recorders}
+        if not logs:
+            warnings.warn(
+                f"diagram {self.diagram.name!r} records no signal: the run keeps nothing "
+                "(diagram.record('block.port', ...) records one)",
+                NothingRecordedWarning,
+                stacklevel=2,
+            )
         choice = self.prepare(n_ticks)  # compiling is not the run's wall time
         metadata = (metadata or {}) | choice.metadata()
         started = _time.perf_counter()
