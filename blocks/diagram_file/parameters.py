@@ -137,14 +137,6 @@ def evaluate_parameters(source: Source, reader: Reader, problems: Problems) -> d
     raw = source.data.get("parameters") or {}
     values: dict[str, Any] = {}
     for name, value in raw.items():
-        if name in CONSTANTS:
-            problems.add(
-                f"parameter {name!r} would hide the constant {name} (= {CONSTANTS[name]})",
-                ("parameters", name),
-                key=True,
-            )
-            reader.failed.add(name)
-            continue
         try:
             values[name] = reader.read(value, path=("parameters", name))
         except ValueProblem as exc:
@@ -163,6 +155,15 @@ def evaluate_parameters(source: Source, reader: Reader, problems: Problems) -> d
             reader.failed.add(name)
             continue
         reader.env[name] = values[name]
+        if name in CONSTANTS:  # below here the name means the parameter
+            reader.shadowed.add(name)
+            reader.notes.append(
+                (
+                    f"parameter {name!r} hides the constant {name} (= {CONSTANTS[name]:.6g}) "
+                    "in the expressions below it",
+                    ("parameters", name),
+                )
+            )
     _check_member_counts(values, problems)
     return values
 

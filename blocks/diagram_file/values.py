@@ -42,6 +42,7 @@ from blocks.diagram_file.code_reference import (
 )
 from blocks.diagram_file.hints import Hints
 from blocks.diagram_file.lti_literals import build_system, is_lti_literal
+from blocks.diagram_file.shadowing import with_parameters
 from blocks.engine.members import Members
 from blocks.errors import DiagramError
 from blocks.expressions import ExpressionError, Guard, parse_expression
@@ -80,6 +81,8 @@ class Reader:
     failed: set[str] = field(default_factory=set)
     #: Names that some expression has used (to find parameters nothing uses).
     used: set[str] = field(default_factory=set)
+    #: Constants (``tau``, ...) that a parameter of the same name hides from here on.
+    shadowed: set[str] = field(default_factory=set)
 
     def read(self, raw: Any, annotation: Annotations = ANY, path: Path = ()) -> Any:
         """The constructor value of YAML value ``raw``; ValueProblem with the failing path."""
@@ -120,7 +123,7 @@ class Reader:
     ) -> Any:
         expression = None
         try:
-            expression = parse_expression(text)
+            expression = with_parameters(parse_expression(text), self.shadowed)
             self.used |= expression.names
             if expression.names & self.failed:
                 raise ValueProblem("", path)  # already reported where the parameter is defined
@@ -155,7 +158,7 @@ class Reader:
 
     def function_of_time(self, text: str, path: Path) -> Any:
         try:
-            expression = parse_expression(text)
+            expression = with_parameters(parse_expression(text), self.shadowed)
             self.used |= expression.names
             constants = {
                 k: self.env[k]
