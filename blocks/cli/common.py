@@ -26,6 +26,13 @@ def shipped_diagram(name: str = DEFAULT_DIAGRAM) -> Path:
     raise UsageError(f"the shipped diagram {name} is not installed; give a diagram file")
 
 
+def default_diagram(name: str = DEFAULT_DIAGRAM) -> Path:
+    """The diagram a command runs when none is given: the working folder's ``diagrams/NAME``
+    (a checkout, where the user edits it), else the copy shipped with the package."""
+    local = Path("diagrams") / name
+    return local if local.is_file() else shipped_diagram(name)
+
+
 def parse_sets(items: list[str] | None) -> dict[str, str]:
     """``["k=5", "arm.m1=2"]`` as ``{"k": "5", "arm.m1": "2"}``; UsageError for other shapes."""
     result: dict[str, str] = {}

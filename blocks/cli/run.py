@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from blocks.cli.common import add_diagram_argument, output_folder, parse_sets, shipped_diagram
+from blocks.cli.common import add_diagram_argument, default_diagram, output_folder, parse_sets
 from blocks.cli.main import (
     EXIT_INTERRUPTED,
     EXIT_OK,
@@ -86,7 +86,9 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     from blocks.engine.simulator import Simulator
     from blocks.errors import NothingRecordedWarning, SimulationError
 
-    path = Path(args.diagram) if args.diagram else shipped_diagram()
+    path = Path(args.diagram) if args.diagram else default_diagram()
+    if not args.diagram:
+        print(f"blocks run: no diagram given: running {path}", file=sys.stderr)
     loaded = load_diagram(path, overrides=parse_sets(args.set), duration=args.duration)
     for warning in loaded.warnings:
         print(warning, file=sys.stderr)

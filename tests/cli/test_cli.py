@@ -351,3 +351,19 @@ def test_an_xy_plot_and_a_bad_component(tmp_path, capsys):
     path.write_text(XY.replace('x: "w.y[0]"', "x: w.y"))
     code, _, err = run_cli(capsys, "check", path)
     assert code == 2 and "x: w.y has width 2; an axis is one component" in err
+
+
+def test_run_without_a_diagram_says_which_file_and_prefers_the_working_folder_s(
+    tmp_path, monkeypatch, capsys
+):
+    from blocks.cli.main import main
+
+    (tmp_path / "diagrams").mkdir()
+    (tmp_path / "diagrams" / "figure1.yaml").write_text(
+        "base_step: 0.1\nduration: 0.2\nblocks:\n  c: {type: constant, value: 3}\nrecord: [c.y]\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--no-plots", "--out", "out"]) == 0
+    err = capsys.readouterr().err
+    assert "blocks run: no diagram given: running diagrams/figure1.yaml" in err
+    assert (tmp_path / "out" / "results.csv").read_text().splitlines()[1] == "0.0,3.0"
