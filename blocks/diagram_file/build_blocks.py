@@ -7,12 +7,12 @@ parameters and values the constructor refuses are reported at their lines.
 
 from __future__ import annotations
 
-import difflib
 import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from blocks.diagram_file.annotations import Annotations, constructor_annotations
+from blocks.diagram_file.hints import similar
 from blocks.diagram_file.limits import MAX_WIDTH
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
@@ -22,6 +22,36 @@ from blocks.errors import BlocksError, DiagramError, SampleTimeError
 
 if TYPE_CHECKING:
     from blocks.library.registry import BlockTypeInfo, ParameterInfo
+
+#: What other tools call a block type (Simulink, bdsim, python-control), by the block type
+#: here that does it: ``type: transfer_fcn`` is answered with ``lti``. Aliases whose block
+#: type is not installed are not offered.
+ALIASES = {
+    "pid": "pid",
+    "pid_controller": "pid",
+    "transfer_fcn": "lti",
+    "transferfcn": "lti",
+    "transfer_function": "lti",
+    "tf": "lti",
+    "state_space": "lti",
+    "statespace": "lti",
+    "ss": "lti",
+    "integrator": "integrator",
+    "discrete_integrator": "integrator",
+    "product": "product",
+    "multiply": "product",
+    "lookup": "lookup_table",
+    "lookup_table": "lookup_table",
+    "1_d_lookup_table": "lookup_table",
+    "delay": "unit_delay",
+    "unitdelay": "unit_delay",
+    "zoh": "zero_order_hold",
+    "saturate": "saturation",
+    "limiter": "saturation",
+    "add": "sum",
+    "subtract": "sum",
+    "scope": "recorder",
+}
 
 
 def build_blocks(
@@ -72,8 +102,12 @@ def _build_one(
 ) -> Block | None:
     type_name = spec["type"]
     if type_name not in known_types:
-        close = difflib.get_close_matches(type_name, known_types, n=3)
-        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        alias = ALIASES.get(type_name.casefold().replace("-", "_"))
+        if alias in known_types:
+            hint = f"; the block type that does it is {alias!r}"
+        else:
+            close = similar(type_name, known_types, n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
         problems.add(
             f"block {name!r}: unknown block type {type_name!r}{hint} (see `blocks list`)",
             ("blocks", name, "type"),
@@ -88,7 +122,7 @@ def _build_one(
         if key == "type":
             continue
         if key not in params:
-            close = difflib.get_close_matches(key, list(params), n=1)
+            close = similar(key, list(params), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             listing = ", ".join(params) or "(none)"
             problems.add(

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from blocks.diagram_file.hints import similar
 from blocks.diagram_file.locate import Mark, Source, TooLarge, read_source
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
@@ -128,7 +128,7 @@ def _short(text: str) -> str:
 
 
 def _close(name: str, known: Mapping[str, Any]) -> str:
-    close = difflib.get_close_matches(name, [str(k) for k in known], n=3)
+    close = similar(name, [str(k) for k in known], n=3)
     return f"; did you mean {', '.join(close)}?" if close else ""
 
 
