@@ -19,6 +19,12 @@ from matplotlib.figure import Figure
 
 from blocks.analysis.channels import channel_system
 from blocks.analysis.figures import save_figure, square_up, unit_circle, xy, zoom_on
+from blocks.analysis.frequency_response import (
+    frequency_response,
+    magnitude_db,
+    phase_deg,
+    response,
+)
 from blocks.analysis.lti_report import ChannelReport, LTIReport
 
 #: At most this many channels are drawn in one figure (legends stay readable).
@@ -28,20 +34,20 @@ MAX_CHANNELS = 6
 def bode_figure(report: LTIReport) -> Figure:
     """Magnitude and phase of each channel: as written (solid) and as simulated (dashed)."""
     nyquist = report.nyquist_frequency
-    reference = report.written if report.written is not None else report.simulated
-    low = _lowest_frequency(reference, report.simulated, report.dt)
-    omega = np.logspace(np.log10(low), np.log10(nyquist), 600)
+    distinct = distinct_channels(report)[:MAX_CHANNELS]
+    bode = frequency_response(report, [channel for channel, _ in distinct])
+    omega = bode.omega
     fig = Figure(figsize=(8, 7.5), layout="constrained")
     mag_ax, phase_ax = fig.subplots(2, 1, sharex=True)
-    for n, (channel, label) in enumerate(distinct_channels(report)[:MAX_CHANNELS]):
+    for n, ((_channel, label), curve) in enumerate(zip(distinct, bode.channels, strict=True)):
         color = f"C{n}"
-        if report.written is not None:
-            h = _response(channel_system(report.written, channel.channel), omega)
-            mag_ax.semilogx(omega, _db(h), color=color, label=f"{label} written")
-            phase_ax.semilogx(omega, _phase(h), color=color)
-        hd = _response(channel_system(report.simulated, channel.channel), omega)
-        mag_ax.semilogx(omega, _db(hd), "--", color=color, label=f"{label} simulated")
-        phase_ax.semilogx(omega, _phase(hd), "--", color=color)
+        if curve.written is not None:
+            h = curve.written
+            mag_ax.semilogx(omega, magnitude_db(h), color=color, label=f"{label} written")
+            phase_ax.semilogx(omega, phase_deg(h), color=color)
+        hd = curve.simulated
+        mag_ax.semilogx(omega, magnitude_db(hd), "--", color=color, label=f"{label} simulated")
+        phase_ax.semilogx(omega, phase_deg(hd), "--", color=color)
     for ax in (mag_ax, phase_ax):
         ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
         ax.grid(True, which="both", alpha=0.3)
@@ -155,7 +161,7 @@ def distinct_channels(report: LTIReport) -> list[tuple[ChannelReport, str]]:
     for ch in report.channels:
         sig = np.concatenate(
             [
-                _response(channel_system(sys, ch.channel), probe)
+                response(channel_system(sys, ch.channel), probe)
                 for sys in (report.written, report.simulated)
                 if sys is not None
             ]
@@ -174,34 +180,6 @@ def distinct_channels(report: LTIReport) -> list[tuple[ChannelReport, str]]:
 
 
 # -- helpers --------------------------------------------------------------------------------
-
-
-def _response(system: control.StateSpace, omega: np.ndarray) -> np.ndarray:
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
-    discrete = control.isdtime(system, strict=True)
-    points = np.exp(1j * omega * system.dt) if discrete else 1j * omega
-    n = A.shape[0]
-    out = np.empty(points.size, dtype=complex)
-    for k, p in enumerate(points):
-        out[k] = (C @ np.linalg.solve(p * np.eye(n) - A, B) + D)[0, 0] if n else D[0, 0]
-    return out
-
-
-def _db(h: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore"):
-        return 20 * np.log10(np.abs(h))
-
-
-def _phase(h: np.ndarray) -> np.ndarray:
-    return np.degrees(np.unwrap(np.angle(h)))
-
-
-def _lowest_frequency(reference, simulated, dt: float) -> float:
-    rates = [abs(p) for p in np.atleast_1d(reference.poles()) if abs(p) > 0]
-    if control.isdtime(reference, strict=True):
-        rates = [abs(np.log(p)) / dt for p in np.atleast_1d(reference.poles()) if p != 0]
-    low = min(rates, default=1.0) / 100
-    return max(min(low, np.pi / dt / 1e3), 1e-6)
 
 
 def _note_omitted(fig: Figure, report: LTIReport) -> None:

@@ -185,7 +185,12 @@ def _blocks(diagram, names: list[str], out: Path | None):
 
         for report in reports:
             figures += write_lti_figures(report, out, prefix="analysis-")
-    document = {"diagram": diagram.name, "blocks": [r.to_json() for r in reports]}
+    from blocks.analysis.frequency_response import frequency_response
+
+    document = {
+        "diagram": diagram.name,
+        "blocks": [r.to_json() | {"bode": frequency_response(r).to_json()} for r in reports],
+    }
     return document, "\n\n".join(r.table() for r in reports), figures
 
 
