@@ -43,3 +43,23 @@ def test_the_commands_of_section_4_run_as_written(tmp_path, capsys, monkeypatch)
         argv = shlex.split(line.split("#")[0])
         assert argv[0] == "blocks"
         assert main(argv[1:]) == 0, (line, capsys.readouterr().err)
+
+
+def test_the_python_version_of_the_example_gives_the_yaml_run(tmp_path, capsys, monkeypatch):
+    text = PAGE.read_text()
+    yaml_text = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
+    (python_text,) = [
+        block
+        for block in re.findall(r"```python\n(.*?)```", text, re.S)
+        if 'Diagram("mass")' in block
+    ]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(python_text, "getting-started.md", "exec"), namespace)  # the page's code
+    printed = capsys.readouterr().out
+    assert printed.startswith("<Results completed: t = 0 .. 3 s, 3001 rows, 3 signals")
+    Path("mass.yaml").write_text(yaml_text)
+    assert main(["run", "mass.yaml", "--out", "mass", "--no-plots"]) == 0
+    from_file = Results.load("mass")
+    for name in ("target.y", "mass.y", "controller.y"):
+        assert (namespace["results"][name] == from_file[name]).all(), name
