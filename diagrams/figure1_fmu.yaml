@@ -36,8 +36,8 @@ blocks:
     type: fmu
     # Build it first, from the repository root:
     #   blocks fmu export diagrams/figure1.yaml arm -o build/arm.fmu
-    # (the path is relative to the working directory)
-    path: build/arm.fmu
+    # (the path is relative to this file's folder)
+    path: ../build/arm.fmu
     dt: dt                  # s, the communication step
     inputs: [Fa]            # Fa[1], Fa[2] -> port Fa (2)
     outputs: [q, qd, x, x_dot, F]   # the native two_link_arm's output names

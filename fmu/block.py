@@ -15,6 +15,7 @@ FMU's code. The binary is loaded when a run starts (or by :meth:`FMUBlock.prepar
 
 from __future__ import annotations
 
+import os
 import weakref
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -35,8 +36,9 @@ class FMUBlock(Block):
 
     Parameters
     ----------
-    path : str
-        The FMU file (``.fmu``), FMI 2.0 or 3.0.
+    path
+        The FMU file (``.fmu``), FMI 2.0 or 3.0; in a diagram file, a relative path is
+        relative to the diagram file's folder.
     dt
         Communication step, s: the block's sample period. Each hit sets the
         inputs, reads the outputs, then advances the FMU by ``dt``.
@@ -80,7 +82,7 @@ class FMUBlock(Block):
 
     def __init__(
         self,
-        path: str,
+        path: str | os.PathLike,
         dt: float,
         inputs: Sequence[str] | Mapping[str, Sequence[str]] | None = None,
         outputs: Sequence[str] | Mapping[str, Sequence[str]] | None = None,

@@ -104,6 +104,11 @@ def wants_text_only(alternatives: Annotations) -> bool:
     return names(alternatives) - {"None"} == {"str"}
 
 
+def wants_file_path(alternatives: Annotations) -> bool:
+    """A file path (``PathLike``/``Path``): a relative one is relative to the diagram file."""
+    return bool({"PathLike", "Path", "os.PathLike"} & names(alternatives))
+
+
 def wants_callable(alternatives: Annotations) -> bool:
     return "Callable" in names(alternatives)
 

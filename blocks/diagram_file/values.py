@@ -19,6 +19,7 @@ Rules (docs/yaml-reference.md, "Values"):
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
@@ -30,6 +31,7 @@ from blocks.diagram_file.annotations import (
     element_annotation,
     value_annotation,
     wants_callable,
+    wants_file_path,
     wants_integer_only,
     wants_literal_string,
     wants_text_only,
@@ -113,6 +115,10 @@ class Reader:
             if looks_like_reference(text):
                 return self.code(text, path)
             return self.function_of_time(text, path)
+        if wants_file_path(annotation):  # as every tool reads a file that names another file
+            if self.folder is None or FilePath(text).is_absolute():
+                return text
+            return os.path.normpath(FilePath(self.folder) / text)
         if wants_literal_string(annotation):
             return text
         value = self.expression(text, {}, path)

@@ -82,15 +82,14 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
     if requested == "compiled":
         if why_not:
             raise EngineError(
-                f"the compiled engine cannot run this diagram: {why_not}; the python engine "
-                "runs it"
+                f"the compiled engine cannot run this diagram: {why_not}; the python engine runs it"
             )
         return _compiled(sim, trace, started)
-    if requested == "auto" and not why_not and _compiling_pays(sim, trace, n_ticks):
+    pays = requested == "auto" and _compiling_pays(sim, trace, n_ticks)
+    if pays and not why_not:
         return _compiled(sim, trace, started)
-    note = None
-    if requested == "auto" and why_not and n_ticks is not None:
-        note = f"not compiled: {why_not}"
+    # Said only where compiling would have paid: a short run is not slowed by it.
+    note = f"not compiled: {why_not}" if pays and why_not else None
     if members is not None:
         return EngineChoice("interpreted", note, time.perf_counter() - started), None
     from blocks.engine.python_runner import PythonRunner

@@ -175,10 +175,12 @@ def test_a_block_that_cannot_be_traced_keeps_a_run_from_compiling_and_says_which
     d.record("f.y")
     with pytest.raises(EngineError, match="block 'f' cannot be traced"):
         Simulator(d, base_step=0.1, engine="compiled").prepare(10)
-    sim = Simulator(d, base_step=0.1)  # auto
-    results = sim.run(10_000.0)  # long enough that compiling would pay
-    assert results.metadata["engine"] == "python"
-    assert "not compiled: block 'f' cannot be traced" in results.metadata["engine_note"]
+    long = Simulator(d, base_step=0.1).prepare(10**8)  # auto, a run long enough to compile
+    assert long.name == "python"
+    assert long.note.startswith("not compiled: block 'f' cannot be traced: FunctionBlock")
+    assert long.metadata()["engine_note"] == long.note
+    short = Simulator(d, base_step=0.1).run(1.0)  # compiling would not pay: nothing to say
+    assert short.metadata["engine"] == "python" and "engine_note" not in short.metadata
 
 
 def test_the_compiled_program_is_cached_by_structure_not_values(tmp_path, monkeypatch):

@@ -28,16 +28,18 @@ def test_output_inside_a_file(capsys, tmp_path):
 
 
 def test_running_figure1_fmu_before_the_export(tmp_path, capsys, monkeypatch):
-    """The first thing a new user tries: one line at the ``path`` line, saying how to make it."""
+    """The first thing a new user tries: one line at the ``path`` line, saying how to make it.
+
+    The path is relative to the diagram file's folder, wherever the command runs."""
     monkeypatch.chdir(tmp_path)
     diagram = FIGURE1.parent / "figure1_fmu.yaml"
     line = next(i for i, text in enumerate(diagram.read_text().splitlines(), 1) if "path:" in text)
     code = main(["run", str(diagram), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2
+    expected = (diagram.parent.parent / "build" / "arm.fmu").resolve()  # ../build/arm.fmu
     assert err == (
-        f"{diagram}:{line}:11: block 'arm': FMU build/arm.fmu: no such file (the path is "
-        f"relative to the working directory, {tmp_path}); "
+        f"{diagram}:{line}:11: block 'arm': FMU {expected}: no such file at that path; "
         "`blocks fmu export DIAGRAM BLOCK -o FILE` makes one\n"
     )
     assert not (tmp_path / "out").exists()

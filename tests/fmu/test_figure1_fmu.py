@@ -10,6 +10,7 @@ so the trajectories agree to rounding (required: 1e-9 m).
 from __future__ import annotations
 
 import argparse
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,10 @@ def test_the_co_simulation_equals_the_native_run(tmp_path, monkeypatch, capsys):
     )
     assert "wrote build/arm.fmu" in capsys.readouterr().out
     native = run(load_diagram(DIAGRAMS / "figure1.yaml"))
-    loaded = load_diagram(DIAGRAMS / "figure1_fmu.yaml")
+    # The README's layout: diagrams/figure1_fmu.yaml names ../build/arm.fmu, relative to itself.
+    (tmp_path / "diagrams").mkdir()
+    shutil.copy(DIAGRAMS / "figure1_fmu.yaml", tmp_path / "diagrams")
+    loaded = load_diagram(tmp_path / "diagrams" / "figure1_fmu.yaml")
     assert isinstance(loaded.diagram.blocks["arm"], FMUBlock)
     co = run(loaded)
     assert native["arm.F"][:, 0].min() < -3.0  # the run reaches the wall
