@@ -105,7 +105,9 @@ def _caption(diagram: Diagram, name: str) -> str:
 def _box_width(diagram: Diagram, name: str) -> float:
     """Wide enough for the caption and for an input and an output label side by side."""
     block = diagram.blocks[name]
-    labels = [f"{p.name} [{p.width}]" for p in (*block.input_ports, *block.output_ports)]
+    signs = [f"{sign} " for sign in _input_signs(block)] or [""] * len(block.input_ports)
+    labels = [f"{s}{p.name} [{p.width}]" for s, p in zip(signs, block.input_ports, strict=True)]
+    labels += [f"{p.name} [{p.width}]" for p in block.output_ports]
     widest_port = max((len(t) for t in labels), default=0)
     chars = max(len(name) * 1.15, len(_caption(diagram, name)), 2 * widest_port + 4)
     return max(BOX_W, CHAR_W * chars + 16)
@@ -122,11 +124,14 @@ def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) ->
         f'<text x="{x + w / 2:.1f}" y="{y + 29:.1f}" text-anchor="middle" fill="#556">'
         f"{escape(_caption(diagram, name))}</text>",
     ]
+    signs = _input_signs(block)
     for i, port in enumerate(block.input_ports):
         py = y + HEAD + PORT_GAP * (i + 0.5)
         out.append(f'<circle cx="{x:.1f}" cy="{py:.1f}" r="2.5" fill="#335"/>')
+        sign = f'<tspan font-weight="bold">{signs[i]}</tspan> ' if signs else ""
         out.append(
-            f'<text x="{x + 6:.1f}" y="{py + 4:.1f}">{escape(port.name)} [{port.width}]</text>'
+            f'<text x="{x + 6:.1f}" y="{py + 4:.1f}">{sign}{escape(port.name)} '
+            f"[{port.width}]</text>"
         )
     for i, port in enumerate(block.output_ports):
         py = y + HEAD + PORT_GAP * (i + 0.5)
@@ -136,6 +141,14 @@ def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) ->
             f"{escape(port.name)} [{port.width}]</text>"
         )
     return out
+
+
+def _input_signs(block) -> list[str]:
+    """The sign of each input of a sum (``+``, ``−``), drawn beside its port; else none."""
+    signs = getattr(block, "signs", None) if block.type_name == "sum" else None
+    if not isinstance(signs, str) or len(signs) != len(block.input_ports):
+        return []
+    return ["+" if c == "+" else "\u2212" for c in signs]
 
 
 def _port_xy(diagram: Diagram, boxes: dict, block: str, port: str, *, output: bool):

@@ -48,3 +48,15 @@ def test_a_type_in_the_wrong_case_is_found():
 def test_set_finds_a_parameter_in_another_case():
     message = one_error(BASE.replace("TYPE", "gain"), overrides={"kp": "4"})
     assert "no parameter called 'kp'; did you mean Kp?" in message
+
+
+def test_the_drawing_shows_the_signs_of_a_sum():
+    from blocks.diagram_file.drawing import diagram_svg
+
+    text = BASE.replace("TYPE", "sum, signs: '+-'").replace("c.y -> g.u", "c.y -> g.u1")
+    text = text.replace("record: [g.y]", "record: [g.y]\n").replace(
+        "connections:\n", "connections:\n  - c.y -> g.u2\n"
+    )
+    svg = diagram_svg(load_text(text, "d.yaml").diagram)
+    assert '<tspan font-weight="bold">+</tspan> u1' in svg
+    assert '<tspan font-weight="bold">\u2212</tspan> u2' in svg
