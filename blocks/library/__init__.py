@@ -13,9 +13,13 @@ from blocks.library.delay import UnitDelay
 from blocks.library.gain import Gain
 from blocks.library.hold import ZeroOrderHold
 from blocks.library.impedance_filter import ImpedanceFilter
+from blocks.library.integrator import DiscreteIntegrator
 from blocks.library.lambda_filter import LambdaFilter
+from blocks.library.lookup_table import LookupTable
 from blocks.library.lti import LTI
 from blocks.library.mux import Demux, Mux
+from blocks.library.pid import PID
+from blocks.library.product import Product
 from blocks.library.registry import block_class, block_types, describe, register
 from blocks.library.saturation import Saturation
 from blocks.library.sine import Sine
@@ -28,15 +32,19 @@ register("recorder")(Recorder)
 
 __all__ = [
     "LTI",
+    "PID",
     "AdaptiveImpedanceController",
     "Constant",
     "Demux",
     "DiscreteCallable",
+    "DiscreteIntegrator",
     "FunctionBlock",
     "Gain",
     "ImpedanceFilter",
     "LambdaFilter",
+    "LookupTable",
     "Mux",
+    "Product",
     "Recorder",
     "Saturation",
     "Sine",
