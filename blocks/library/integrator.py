@@ -130,7 +130,10 @@ class DiscreteIntegrator(Block):
         self._c = check_method(name, method)
         if not isinstance(reset, bool):
             raise ParameterError(f"{name}: reset must be true or false, got {reset!r}")
-        self._h = tuple(period * k for k in vector(name, "K", K, n))
+        gains = vector(name, "K", K, n)
+        if not all(np.all(np.isfinite(k)) for k in gains):
+            raise ParameterError(f"{name}: K must be finite, got {K!r}")
+        self._h = tuple(period * k for k in gains)
         self._lo = vector(name, "lower", lower, n)
         self._hi = vector(name, "upper", upper, n)
         self._x0 = vector(name, "initial", initial, n)

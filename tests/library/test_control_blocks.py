@@ -267,6 +267,7 @@ def test_integrator_reset_returns_the_state_to_initial(method):
         ({"dt": -0.1}, r"integrator: dt must be a positive"),
         ({"K": [1.0, 2.0, 3.0], "width": 2}, r"integrator: K: expected 2 values, got 3"),
         ({"width": 1.5}, r"integrator: width must be a positive integer"),
+        ({"K": Members([1.0, float("inf")])}, r"integrator: K must be finite"),
     ],
 )
 def test_integrator_refuses_bad_parameters(kwargs, message):

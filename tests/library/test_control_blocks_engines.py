@@ -58,7 +58,7 @@ def control_loop(Kp=4.0, K=2.0, values=(0.0, 0.4, 1.0, 1.2), upper=1.5, width=2)
                 K, dt=0.01, method="forward_euler", lower=-2.0, upper=2.0, reset=True, width=width
             ),
         )
-        d.add(f"int_{m}", DiscreteIntegrator(0.5, dt=0.02, method=m, upper=0.3, width=width))
+        d.add(f"int_{m}", DiscreteIntegrator(0.5, dt=0.01, method=m, upper=0.3, width=width))
         d.connect("r.y", f"err_{m}.u1")
         d.connect(f"plant_{m}.y", f"err_{m}.u2")
         d.connect(f"err_{m}.y", f"pid_{m}.e")
@@ -100,7 +100,7 @@ MEMBERS = {"Kp": [2.0, 4.0, 8.0], "K": [1.0, 2.0, 3.0], "upper": [0.5, 1.5, 3.0]
 TABLES = [(0.0, 0.4, 1.0, 1.2), (1.0, 1.0, 1.0, 1.0), (0.2, 0.1, 2.0, 0.0)]
 
 
-@pytest.mark.parametrize("engine", ["interpreted", "compiled"])
+@pytest.mark.parametrize("engine", ["interpreted", "compiled"])  # python runs members interpreted
 def test_a_members_run_equals_the_single_runs(engine):
     batch = run(
         control_loop(
@@ -112,6 +112,7 @@ def test_a_members_run_equals_the_single_runs(engine):
         engine,
     )
     assert batch.members == 3
+    assert batch.metadata["engine"] == engine
     for i in range(3):
         single = run(
             control_loop(
@@ -214,3 +215,26 @@ def test_a_diagram_file_refusal_names_the_block_and_parameter():
     text = DIAGRAM.replace("method: trapezoidal", "method: tustin")
     with pytest.raises(DiagramFileError, match=r"block 'ctrl': pid: method must be one of"):
         load_text(text, "control.yaml")
+
+
+def test_the_shipped_multi_rate_example_gives_the_same_bits_in_every_engine():
+    """diagrams/pid_lookup.yaml: the PID at 50 ms, the tank at 10 ms."""
+    from pathlib import Path
+
+    from blocks.diagram_file import load_diagram
+
+    path = Path(__file__).resolve().parents[2] / "diagrams" / "pid_lookup.yaml"
+    loaded = load_diagram(path)
+    results = {
+        e: Simulator(loaded.diagram, base_step=loaded.base_step, engine=e).run(loaded.duration)
+        for e in ENGINES
+    }
+    ref = results["interpreted"]
+    for e, res in results.items():
+        for name in ref.signals:
+            assert np.array_equal(res[name], ref[name]), (e, name)
+    level, opening = ref["tank.y"][:, 0], ref["pid.u"][:, 0]
+    assert abs(level[-1] - 1.5) < 0.02  # the level reaches the reference
+    assert opening.max() == 1.0 and opening.min() == 0.0  # the valve's limits are met
+    # Clamping: once the valve leaves its upper limit, the level never overshoots much.
+    assert level.max() < 1.52
