@@ -13,9 +13,11 @@ from blocks.errors import ParameterError
 from blocks.library.integrator import check_width, vector
 from blocks.library.registry import register
 
-#: The most breakpoints a table may have: the table is written out as a chain of
-#: comparisons (4 operations a breakpoint in the traced program of a tick).
-MAX_BREAKPOINTS = 1000
+#: The most breakpoints a table may have. The table is a chain of comparisons, one select
+#: per breakpoint and component, and each select is a branch in the compiled tick loop:
+#: numba's compile time grows with the square of their number (on the 2-core development
+#: machine about 4 s for 100 breakpoints, 21 s for 300, 60 s for 450).
+MAX_BREAKPOINTS = 256
 
 EXTRAPOLATIONS = ("clip", "linear")
 
@@ -33,8 +35,9 @@ class LookupTable(Block):
     Parameters
     ----------
     breakpoints
-        b_0 < b_1 < ... < b_{n−1}, in the units of u: 2 to 1000 strictly increasing
-        finite numbers (may be ``Members``, one table per member).
+        b_0 < b_1 < ... < b_{n−1}, in the units of u: 2 to 256 strictly increasing
+        finite numbers (may be ``Members``, one table per member); resample a longer
+        table (each breakpoint is a branch of the compiled code).
     values
         v_0, ..., v_{n−1}, in the units of y: one finite number per breakpoint
         (may be ``Members``).
@@ -100,14 +103,14 @@ class LookupTable(Block):
     def _lookup(self, u):
         b = self._b
         x = ops.clip(u, b[0], b[-1]) if self.extrapolation == "clip" else u
+        # Each segment's line, then one select per breakpoint from the top down: a chain of
+        # n − 1 selects (each a branch in compiled code), the fewest a traced search needs.
         start, value, slope = self._segments[-1]
-        for i in range(len(self._segments) - 2, -1, -1):  # from the top down
-            below = x < b[i + 1]
-            seg_start, seg_value, seg_slope = self._segments[i]
-            start = ops.where(below, seg_start, start)
-            value = ops.where(below, seg_value, value)
-            slope = ops.where(below, seg_slope, slope)
-        return value + slope * (x - start)
+        y = value + slope * (x - start)
+        for i in range(len(self._segments) - 2, -1, -1):
+            start, value, slope = self._segments[i]
+            y = ops.where(x < b[i + 1], value + slope * (x - start), y)
+        return y
 
 
 def _length(block: str, name: str, value: Any) -> int:

@@ -343,8 +343,8 @@ def test_lookup_linear_extrapolation_extends_the_end_segments():
 
 def test_lookup_many_breakpoints_and_members():
     rng = np.random.default_rng(7)
-    b = np.cumsum(rng.uniform(0.01, 1.0, size=1000))
-    v = rng.normal(size=1000)
+    b = np.cumsum(rng.uniform(0.01, 1.0, size=256))
+    v = rng.normal(size=256)
     u = rng.uniform(b[0] - 1, b[-1] + 1, size=50)
     np.testing.assert_allclose(table(LookupTable(b, v), u), np.interp(u, b, v), atol=1e-12)
     block = LookupTable(Members([BREAKS, [0, 1, 2, 3, 4]]), Members([VALUES, [0, 1, 4, 9, 16]]))
@@ -358,8 +358,8 @@ def test_lookup_many_breakpoints_and_members():
     [
         (([0.0, 0.0], [1.0, 2.0]), {}, r"lookup_table: breakpoints must be strictly increasing"),
         (([0.0, 1.0, 2.0], [1.0, 2.0]), {}, r"lookup_table: values must have one entry per"),
-        (([0.0], [1.0]), {}, r"lookup_table: breakpoints must have 2 to 1000 entries, got 1"),
-        ((list(range(1001)), list(range(1001))), {}, r"breakpoints must have 2 to 1000 entries"),
+        (([0.0], [1.0]), {}, r"lookup_table: breakpoints must have 2 to 256 entries, got 1"),
+        ((list(range(257)), list(range(257))), {}, r"breakpoints must have 2 to 256 entries, got"),
         (([0.0, 1.0], [0.0, 1.0]), {"extrapolation": "hold"}, r"lookup_table: extrapolation"),
         (([0.0, math.inf], [0.0, 1.0]), {}, r"lookup_table: breakpoints and values must be fin"),
         (([[0.0, 1.0]], [0.0, 1.0]), {}, r"lookup_table: breakpoints must be a list of numbers"),
