@@ -139,14 +139,17 @@ class PID(Block):
         return (0.0,) * (2 * self.width)
 
     def _terms(self, state, e):
-        """Per component: the unlimited sum v, the derivative D and the limits."""
+        """Per component: the unlimited sum v and the derivative D (None without one)."""
         n = self.width
         xi, xd = state[:n], state[n:]
         for i in range(n):
-            d = (self._kd[i] * e[i] - xd[i]) / self._den[i] if self._has_d[i] else 0.0
             integral = xi[i] if self._ci is None else xi[i] + self._ci[i] * e[i]
-            v = self._kp[i] * e[i] + integral + d
-            yield v, d
+            v = self._kp[i] * e[i] + integral
+            if not self._has_d[i]:
+                yield v, None
+                continue
+            d = (self._kd[i] * e[i] - xd[i]) / self._den[i]
+            yield v + d, d
 
     def output(self, t, state, inputs):
         return (
@@ -167,5 +170,5 @@ class PID(Block):
             step = self._gi[i] * e[i]
             winding = ((v > self._hi[i]) & (step > 0.0)) | ((v < self._lo[i]) & (step < 0.0))
             integrals.append(ops.where(winding, xi[i], xi[i] + step))
-            filters.append(xd[i] + self._T * d if self._has_d[i] else xd[i])
+            filters.append(xd[i] if d is None else xd[i] + self._T * d)
         return (*integrals, *filters)

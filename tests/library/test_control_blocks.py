@@ -373,3 +373,19 @@ def test_lookup_many_breakpoints_and_members():
 def test_lookup_refuses_bad_tables(args, kwargs, message):
     with pytest.raises(ParameterError, match=message):
         LookupTable(*args, **kwargs)
+
+
+def test_the_docstring_examples():
+    pid = PID(Kp=2.0, Ki=1.0, Kd=0.1, Tf=0.02, dt=0.01, lower=-5, upper=5)
+    state = pid.initial_state()
+    assert pid.output(0.0, state, [(1.0,)]) == ((5.0,),)  # 2 + 0.1/0.02 = 7, limited
+    state = pid.update(0.0, state, [(1.0,)])
+    assert state[0] == 0.0  # the integral held still at the limit
+    assert pid.output(0.0, state, [(1.0,)]) == ((4.5,),)  # the filter decays: 2 + 2.5
+    assert pid.update(0.0, state, [(1.0,)])[0] == 0.01  # and the integral moves again
+    ramp = drive(DiscreteIntegrator(K=2.0, dt=0.1, upper=0.5), [[(1.0,)]] * 6)[:, 0]
+    np.testing.assert_allclose(ramp, [0.0, 0.2, 0.4, 0.5, 0.5, 0.5])
+    assert ramp[3] == 0.5
+    lookup = LookupTable([0, 1, 2], [0, 10, 15])
+    assert table(lookup, [0.5, 1.5, 3.0]).tolist() == [5.0, 12.5, 15.0]
+    assert table(LookupTable([0, 1, 2], [0, 10, 15], "linear"), [3.0]).tolist() == [20.0]
