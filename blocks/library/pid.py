@@ -33,7 +33,8 @@ class PID(Block):
       else xi[k+1] = xi[k] + Ki·T·e[k]
 
     D is the derivative through the first-order filter Kd·s/(Tf·s + 1) = Kd·N·s/(s + N),
-    N = 1/Tf, discretized by the chosen rule; both states start at 0. The filter's
+    N = 1/Tf, discretized by the chosen rule; both states start at 0. It acts on the
+    error, so a step of the reference kicks u (by Kd/(Tf + c·T) per unit step). The filter's
     discrete pole, 1 − T/(Tf + c·T), must lie inside the unit circle: forward Euler
     needs Tf > dt/2 and the trapezoidal rule Tf > 0; backward Euler also takes Tf = 0,
     which is then the exact unfiltered backward difference D[k] = Kd·(e[k] − e[k−1])/T
