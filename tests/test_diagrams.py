@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +22,12 @@ def test_there_are_diagrams():
     assert any(p.name == "pid_multirate.yaml" for p in DIAGRAMS)
 
 
-def _export_arm_fmu(folder: Path) -> None:
-    """figure1_fmu.yaml runs the arm as an FMU exported from figure1.yaml (see its comment)."""
+def _export_arm_fmu(folder: Path) -> Path:
+    """figure1_fmu.yaml runs the arm as an FMU exported from figure1.yaml (see its comment):
+    the README's layout, ``diagrams/figure1_fmu.yaml`` naming ``../build/arm.fmu``."""
+    (folder / "diagrams").mkdir()
+    copy = folder / "diagrams" / "figure1_fmu.yaml"
+    shutil.copy(DIAGRAMS[0].parent / "figure1_fmu.yaml", copy)
     code = main(
         [
             "fmu",
@@ -34,9 +39,10 @@ def _export_arm_fmu(folder: Path) -> None:
         ]
     )
     assert code == 0
+    return copy
 
 
-#: Diagrams that need an artefact built first, from the working directory the test runs in.
+#: Diagrams that need an artefact built first; they return the diagram to run.
 PREPARE = {"figure1_fmu.yaml": _export_arm_fmu}
 
 
@@ -44,7 +50,7 @@ PREPARE = {"figure1_fmu.yaml": _export_arm_fmu}
 def test_diagram_checks_and_runs(path, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     if path.name in PREPARE:
-        PREPARE[path.name](tmp_path)
+        path = PREPARE[path.name](tmp_path)
     assert main(["check", str(path)]) == 0, capsys.readouterr().err
     probe = load_diagram(path)
     step = Simulator(probe.diagram, base_step=probe.base_step).base_step
