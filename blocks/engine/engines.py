@@ -26,7 +26,7 @@ the fault from what the tick computed, and never calls a block twice.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from blocks.engine.trace.diagram_trace import DiagramTrace, trace_plan
@@ -57,7 +57,6 @@ class EngineChoice:
     note: str | None = None
     prepare_s: float = 0.0
     cache_hit: bool | None = None
-    details: dict[str, Any] = field(default_factory=dict)
 
     def metadata(self) -> dict[str, Any]:
         """What metadata.json records of the engine."""
