@@ -11,6 +11,8 @@ from __future__ import annotations
 import shutil
 import tempfile
 
+from blocks.engine.simulator import MAX_TICKS as ENGINE_MAX_TICKS
+
 #: Most YAML nodes a diagram file (or a ``--set`` value) may expand to beyond one per
 #: character of its text (aliases multiply nodes; see ``locate.node_cap``).
 MAX_NODES = 200_000
@@ -20,8 +22,9 @@ MAX_DEPTH = 50
 MAX_BLOCKS = 100_000
 #: Widest port (components of one signal).
 MAX_WIDTH = 1_000_000
-#: Most base ticks of a run (10^15: years of computing at any speed).
-MAX_TICKS = 10**15
+#: Most base ticks of a run (10^15: years of computing at any speed): the engine's own cap,
+#: checked here at the duration's line.
+MAX_TICKS = ENGINE_MAX_TICKS
 #: Highest order of an LTI literal (degree of a transfer function, states of a state space).
 MAX_LTI_ORDER = 200
 #: Name comparisons a file's "did you mean" suggestions may cost in all (see ``hints``).

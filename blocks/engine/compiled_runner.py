@@ -41,8 +41,6 @@ class CompiledRunner:
         self.loop = loop
         self.members = sim.backend.members
         blocks = list(sim.diagram.blocks.values())
-        self.value_widths = [p.width for b in blocks for p in b.output_ports]
-        self.state_widths = [len(b.initial_state()) for b in blocks]
         names = list(sim.diagram.blocks)
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
         nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
@@ -50,8 +48,7 @@ class CompiledRunner:
         # and record buffers of at most about 32 MB.
         row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
         work = 1e8 / (nodes * (self.members or 1))
-        self.chunk = int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work)))
-        self.chunk = max(1, self.chunk)
+        self.chunk = max(1, int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work))))
 
     @property
     def source(self) -> str:
@@ -66,46 +63,46 @@ class CompiledRunner:
             X0 = as_array(state.states, m, self.trace.state_count)
             V0 = as_array(state.values, m, self.trace.value_count)
             X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
-            records, counts, stop = self._buffers(k0, k1, m)
+            hits, records, counts, stop = self._buffers(k0, k1, m)
             threads = (sim.threads or compute_threads()) if self.members else 1
             self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads)
             first = int(stop[:, 0].min())
             if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
                 # Members ran on past the first fault: run them all again up to it.
                 X, V = X0.copy(), V0.copy()
-                records, counts, stop = self._buffers(k0, first, m)
+                hits, records, counts, stop = self._buffers(k0, first, m)
                 self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads)
-                counts[:] = counts.min(axis=0)
-            self._keep(state, X, V, records, counts, logs, k0, first)
+            self._keep(state, X, V, hits, records, logs, first)
             state.k = first
             if first < k1:
                 sim.replay_tick(state, logs)  # raises the fault, or carries on past a false alarm
 
-    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, np.ndarray, np.ndarray]:
+    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, list, np.ndarray, np.ndarray]:
+        """Each recorder's hits in [k0, k1) and its row buffer; the row counts and stop table."""
         plan = self.sim.plan
-        records = []
-        for _r, name, width in self.recorders:
-            rows = _hits(plan, name, k0, k1)
-            records.append(np.empty((m, len(rows), width)))  # every kept row is written
+        hits = [_hits(plan, name, k0, k1) for _r, name, _w in self.recorders]
+        # Every row kept is written by the loop: no need to zero the buffers.
+        records = [
+            np.empty((m, len(h), w)) for h, (_r, _n, w) in zip(hits, self.recorders, strict=True)
+        ]
         counts = np.zeros((m, len(self.recorders)), dtype=np.int64)
         stop = np.zeros((m, 2), dtype=np.int64)
-        return records, counts, stop
+        return hits, records, counts, stop
 
-    def _keep(self, state, X, V, records, counts, logs, k0: int, k_stop: int) -> None:
-        """Store the run state and hand the rows of ticks k0 .. k_stop - 1 to the logs."""
+    def _keep(self, state, X, V, hits, records, logs, k_stop: int) -> None:
+        """Store the run state and hand the rows of the ticks before ``k_stop`` to the logs."""
         if self.members is None:
-            state.states = unflat(X[0].tolist(), self.state_widths)
-            state.values = unflat(V[0].tolist(), self.value_widths)
+            state.states = unflat(X[0].tolist(), self.trace.state_widths)
+            state.values = unflat(V[0].tolist(), self.trace.value_widths)
         else:
-            state.states = unflat(list(X.T.copy()), self.state_widths)
-            state.values = unflat(list(V.T.copy()), self.value_widths)
+            state.states = unflat(list(X.T.copy()), self.trace.state_widths)
+            state.values = unflat(list(V.T.copy()), self.trace.value_widths)
         if logs is None:
             return
-        plan = self.sim.plan
         for n, (_r, name, _width) in enumerate(self.recorders):
             if name not in logs:
                 continue
-            ticks = _hits(plan, name, k0, k_stop)
+            ticks = hits[n][: int(np.searchsorted(hits[n], k_stop))]
             rows = records[n][:, : len(ticks), :]
             log = logs[name]
             if hasattr(log, "add_block"):

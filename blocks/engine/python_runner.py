@@ -30,8 +30,6 @@ class PythonRunner:
         self.loop = build_python_loop(trace)
         blocks = list(sim.diagram.blocks.values())
         self.rewindable = all(b.rewindable for b in blocks)
-        self.value_widths = [p.width for b in blocks for p in b.output_ports]
-        self.state_widths = [len(b.initial_state()) for b in blocks]
 
     @property
     def source(self) -> str:
@@ -62,8 +60,8 @@ class PythonRunner:
                 sim.explain_guard(state, guard.block, guard.stage)
 
     def _store(self, state: RunState, X: list, V: list) -> None:
-        state.states = unflat(X, self.state_widths)
-        state.values = unflat(V, self.value_widths)
+        state.states = unflat(X, self.trace.state_widths)
+        state.values = unflat(V, self.trace.value_widths)
 
     def _interrupted(self, state: RunState, exc: Exception, logs: dict | None) -> None:
         from blocks.engine.trace.python_source import TickInterrupted
@@ -92,7 +90,7 @@ class PythonRunner:
         new_flat = flat(state.states)
         for i, value in pending:
             new_flat[i] = value
-        new_states = unflat(new_flat, self.state_widths)
+        new_states = unflat(new_flat, self.trace.state_widths)
         sim.raise_non_finite(k, sim.plan.plan_at(k), state.values, new_states)
         state.states = new_states  # every value is finite: the check's sum overflowed
         state.k = k + 1

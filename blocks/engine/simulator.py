@@ -38,7 +38,8 @@ CHUNK_TICKS = 2000
 
 Progress = Callable[[int, int], None]
 
-#: The most ticks a run may have (the diagram file's loader caps durations the same way).
+#: The most ticks a run may have (10^15: years of computing at any speed); the diagram
+#: file's loader checks durations against it at their line.
 MAX_TICKS = 10**15
 
 

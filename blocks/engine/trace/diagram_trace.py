@@ -17,7 +17,7 @@ says which block kept it from compiling, and why).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import count
+from itertools import accumulate, count
 from typing import Any
 
 from blocks.engine.block import Block
@@ -53,8 +53,8 @@ class TickProgram:
 class DiagramTrace:
     """Every tick program of a plan, with the layout of the flat value and state vectors.
 
-    ``value_offset[slot]`` is the first flat index of an output slot's components;
-    ``state_offset[b]`` that of block b's state; ``phase_programs[p]`` and
+    ``value_offset[slot]`` is the first flat index of an output slot's components
+    (from ``value_widths``); ``state_offset[b]`` that of block b's state; ``phase_programs[p]`` and
     ``startup_programs[k]`` index :attr:`programs`. ``opaque`` maps each block
     that runs as an opaque call to the reason it could not be traced.
     """
@@ -63,23 +63,41 @@ class DiagramTrace:
     programs: list[TickProgram]
     phase_programs: list[int]
     startup_programs: list[int]
-    value_offset: list[int]
-    value_count: int
-    state_offset: list[int]
-    state_count: int
+    value_widths: list[int]  # of each output port, in slot order
+    state_widths: list[int]  # of each block's state, in block order
     opaque: dict[str, str]
 
     @property
-    def compilable(self) -> bool:
-        """Whether every block was traced (no opaque call): the compiled engine can run it."""
-        return not self.opaque
+    def value_offset(self) -> list[int]:
+        """The flat index of each output slot's first component."""
+        return offsets(self.value_widths)
+
+    @property
+    def state_offset(self) -> list[int]:
+        """The flat index of each block's first state component."""
+        return offsets(self.state_widths)
+
+    @property
+    def value_count(self) -> int:
+        """Components of all output slots."""
+        return sum(self.value_widths)
+
+    @property
+    def state_count(self) -> int:
+        """Components of all states."""
+        return sum(self.state_widths)
+
+
+def offsets(widths: list[int]) -> list[int]:
+    """Where each of consecutive parts of these widths starts in the flat vector."""
+    return [0, *accumulate(widths)][:-1]
 
 
 def traceable(block: Block) -> str | None:
     """None if ``block`` may be traced, else why not (it runs user code or outside state)."""
     if not block.rewindable:
         return f"{type(block).__name__} keeps state outside the run (it cannot be rewound)"
-    if not getattr(block, "traceable", True):
+    if not block.traceable:
         return f"{type(block).__name__} runs Python code that is not traced"
     return None
 
@@ -89,17 +107,10 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
     diagram = plan.diagram
     names = list(diagram.blocks)
     blocks = [diagram.blocks[n] for n in names]
-    value_offset, width = [], 0
-    for name in names:
-        for port in diagram.blocks[name].output_ports:
-            value_offset.append(width)
-            width += port.width
-    state_offset, n_state = [], 0
-    for block in blocks:
-        state_offset.append(n_state)
-        n_state += len(block.initial_state())
+    value_widths = [p.width for b in blocks for p in b.output_ports]
+    state_widths = [len(b.initial_state()) for b in blocks]
     opaque = {n: why for n, b in zip(names, blocks, strict=True) if (why := traceable(b))}
-    layout = _Layout(plan, value_offset, state_offset)
+    layout = _Layout(plan, [0, *accumulate(value_widths)][:-1], [0, *accumulate(state_widths)][:-1])
 
     # A block found opaque in a later tick makes earlier traces stale: trace until stable.
     while True:
@@ -112,10 +123,8 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
         programs=programs,
         phase_programs=phases,
         startup_programs=startup,
-        value_offset=value_offset,
-        value_count=width,
-        state_offset=state_offset,
-        state_count=n_state,
+        value_widths=value_widths,
+        state_widths=state_widths,
         opaque=opaque,
     )
 
