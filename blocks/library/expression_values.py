@@ -14,6 +14,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from blocks.engine import ops
 from blocks.expressions.evaluate import BINARY, COMPARE
 from blocks.expressions.nodes import Bin, Call, Compare, IfElse, Logic, Neg, Node, Not, Num, Var
@@ -53,10 +55,10 @@ def expression_value(node: Node, env: Mapping[str, Any]) -> Any:
         return result
     if isinstance(node, Not):
         value = _truth(expression_value(node.operand, env))
-        return ~value if ops.is_traced(value) else not value
+        return ~value if _elementwise(value) else not value
     if isinstance(node, IfElse):
         condition = expression_value(node.condition, env)
-        if ops.is_traced(condition) or hasattr(condition, "shape"):
+        if _elementwise(condition):
             then = expression_value(node.then, env)
             otherwise = expression_value(node.otherwise, env)
             return ops.where(condition, then, otherwise)
@@ -79,19 +81,22 @@ def _call(name: str, args: list[Any]) -> Any:
     return _FUNCTIONS[name](*args)
 
 
+def _elementwise(value: Any) -> bool:
+    """Whether ``value`` stands for many numbers or an unknown one (members, or traced):
+    its logic is elementwise (``&``, ``|``, ``~``, ``where``), never Python's ``if``."""
+    return ops.is_traced(value) or isinstance(value, np.ndarray)
+
+
 def _truth(value: Any) -> Any:
-    if ops.is_traced(value) or hasattr(value, "shape"):
-        return value != 0.0 if getattr(value, "dtype", "b") not in ("b", bool) else value
-    return bool(value)
+    if not _elementwise(value):
+        return bool(value)
+    is_bool = value.dtype == "b" if ops.is_traced(value) else value.dtype == bool
+    return value if is_bool else value != 0.0
 
 
 def _and(a: Any, b: Any) -> Any:
-    if ops.is_traced(a) or ops.is_traced(b) or hasattr(a, "shape") or hasattr(b, "shape"):
-        return a & b
-    return a and b
+    return a & b if _elementwise(a) or _elementwise(b) else a and b
 
 
 def _or(a: Any, b: Any) -> Any:
-    if ops.is_traced(a) or ops.is_traced(b) or hasattr(a, "shape") or hasattr(b, "shape"):
-        return a | b
-    return a or b
+    return a | b if _elementwise(a) or _elementwise(b) else a or b
