@@ -4,10 +4,10 @@ A :class:`Program` is a list of :class:`Node` in the order they were recorded;
 a node's arguments are indices of earlier nodes, so the list is already in an
 order that can be computed top to bottom. Leaves are the time ``t``, a
 component of a block's state, a component of a held signal (its value from the
-previous hit), or a constant. Constants are kept apart from the structure: a
-:class:`Program`'s :meth:`Program.structure` names them by position only, so
-that two runs that differ in parameter values have the same structure and share
-one compiled program, with the values passed in as arguments.
+previous hit), or a constant. Constants are kept apart from the structure: the
+generators name them by position in a table passed in as an argument, so two
+runs that differ in parameter values generate the same source and share one
+compiled program.
 
 Every operation is one IEEE double operation (or a libm call) in the order the
 block wrote it; nothing is reassociated, so a generated program computes the
@@ -73,24 +73,7 @@ class Program:
     block_of: list[int] = field(default_factory=list)
     stage_of: list[str] = field(default_factory=list)
 
-    def structure(self) -> tuple:
-        """The program without constant values: equal for runs that differ only in values."""
-        return tuple(
-            (n.op, n.args, _const_kind(n.attr) if n.op == "const" else _hashable(n.attr), n.dtype)
-            for n in self.nodes
-        ) + tuple((g.node, g.block, g.stage, g.kind) for g in self.guards)
-
 
 def is_member_constant(value: Any) -> bool:
     """Whether a constant holds one value per member (an array) rather than one for all."""
     return isinstance(value, np.ndarray)
-
-
-def _const_kind(value: Any) -> str:
-    return "member" if is_member_constant(value) else "shared"
-
-
-def _hashable(value: Any) -> Any:
-    if isinstance(value, list):
-        return tuple(value)
-    return value

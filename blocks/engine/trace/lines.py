@@ -77,7 +77,6 @@ class Dialect:
     record: Callable[[int, list[str]], list[str]]  # recorder index, component names -> lines
     divide_guards: bool  # whether division by zero is a guard (numba: Python would raise)
     track_block: bool  # whether to keep ``at`` = the block computing (Python: names exceptions)
-    indent: str = "    "
 
 
 def live_nodes(tick: TickProgram, divide_guards: bool) -> list[bool]:
