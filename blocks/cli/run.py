@@ -99,7 +99,9 @@ def _run(args: argparse.Namespace, stop: StopSignals) -> int:
     output_folder(Path(args.out), "--out", make=False)  # a file in the way: said first
     # A profile times the blocks one by one: the interpreted loop, where each is a call.
     engine = "interpreted" if args.profile else args.engine
-    simulator = Simulator(loaded.diagram, base_step=loaded.base_step, engine=engine)
+    simulator = Simulator(
+        loaded.diagram, base_step=loaded.base_step, engine=engine, solver=loaded.solver
+    )
     try:
         choice = simulator.prepare(simulator.ticks_for(loaded.duration))
     except EngineError as exc:  # --engine compiled on a diagram that cannot compile

@@ -31,8 +31,9 @@ from blocks.diagram_file.wiring import (
     connect_all,
     record_all,
 )
+from blocks.engine.continuous.options import SolverOptions
 from blocks.engine.diagram import Diagram, jsonable
-from blocks.errors import DiagramError
+from blocks.errors import DiagramError, ParameterError
 
 
 @dataclass
@@ -60,6 +61,8 @@ class DiagramFile:
     overrides: dict[str, Any] = field(default_factory=dict)
     #: Things that are not mistakes but look like one (``FILE:LINE:COLUMN: warning: ...``).
     warnings: list[str] = field(default_factory=list)
+    #: The ``solver:`` section (None: the engine's default solver).
+    solver: SolverOptions | None = None
 
     def metadata(self) -> dict[str, Any]:
         """What a run's metadata.json should say about the file (JSON-ready)."""
@@ -158,6 +161,7 @@ def load_text(
     reader = Reader(env={}, folder=folder, resolve_code=resolve_code, hints=problems.hints)
     parameters = evaluate_parameters(source, reader, problems)
     base_step = _seconds(data, "base_step", reader, problems)
+    solver = _solver_section(data.get("solver"), reader, problems)
     file_duration = _seconds(data, "duration", reader, problems)
     if duration is not None and not (duration > 0 and math.isfinite(duration)):
         problems.add(f"the duration must be positive, got {duration!r}", Mark("--duration", 0, 0))
@@ -203,7 +207,30 @@ def load_text(
         unresolved=[f"{source.at(path)}: {ref}" for ref, path in reader.unresolved],
         overrides=overrides,
         warnings=warnings,
+        solver=solver,
     )
+
+
+def _solver_section(section: Any, reader: Reader, problems: Problems) -> SolverOptions | None:
+    """The ``solver:`` section as SolverOptions (None when absent or wrong)."""
+    if section is None:
+        return None
+    values: dict[str, Any] = {}
+    for key in ("rtol", "atol", "max_step", "step"):
+        if key in section:
+            unit = " s" if key in ("max_step", "step") else ""
+            value = _seconds(section, key, reader, problems, ("solver",), unit)
+            if value is None:
+                return None
+            values[key] = value
+    for key in ("method", "max_steps"):
+        if key in section:
+            values[key] = section[key]
+    try:
+        return SolverOptions(**values)
+    except ParameterError as exc:
+        problems.add(exc.message, ("solver",))
+        return None
 
 
 def _run_size(
@@ -257,9 +284,17 @@ def _width(diagram: Diagram, signal: str) -> int:
 
 
 def _seconds(
-    data: dict[str, Any], key: str, reader: Reader, problems: Problems, base: tuple = ()
+    data: dict[str, Any],
+    key: str,
+    reader: Reader,
+    problems: Problems,
+    base: tuple = (),
+    unit: str = " s",
 ) -> float | None:
-    """A positive, finite time in seconds at ``key`` (None when absent or wrong)."""
+    """A positive, finite time in seconds at ``key`` (None when absent or wrong).
+
+    ``unit`` "" reads a positive number of no unit (a tolerance) the same way.
+    """
     if key not in data:
         return None
     path = (*base, key)
@@ -269,10 +304,11 @@ def _seconds(
         problems.add(exc.message and f"{key}: {exc.message}", exc.path)
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        problems.add(f"{key} must be a number of seconds, got {value!r}", path)
+        kind = "a number of seconds" if unit else "a number"
+        problems.add(f"{key} must be {kind}, got {value!r}", path)
         return None
     if not (value > 0 and math.isfinite(value)):
-        problems.add(f"{key} must be positive and finite, got {value!r} s", path)
+        problems.add(f"{key} must be positive and finite, got {value!r}{unit}", path)
         return None
     return float(value)
 

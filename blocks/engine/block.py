@@ -10,6 +10,22 @@ A :class:`Block` describes; it holds no run values. Its life in a run is
 ``update(t, state, inputs)``
     the state at the block's next hit, from the state and inputs at this hit.
 
+A *continuous* block (``continuous_states > 0``, or zero crossings) runs at every
+tick, and between ticks the solver integrates the first ``continuous_states``
+components of its state with
+
+``derivatives(t, state, inputs)``
+    their time derivatives (units of the state per second);
+``zero_crossings(t, state, inputs)``
+    surfaces whose sign changes are events, located in time by the solver;
+``on_crossing(t, state, inputs, crossed)``
+    the state just after an event (a reset, a mode change): ``crossed[i]`` is
+    +1.0 where surface i rose through zero, -1.0 where it fell, 0.0 elsewhere.
+
+The components after the continuous ones are discrete (modes): they change only
+in ``update`` (at ticks) and ``on_crossing`` (at events), so the right-hand side
+is smooth between events and the solver never steps across a switch.
+
 ``inputs`` is a sequence with one entry per input port, in declaration order,
 each a sequence of ``width`` components. A component is a Python float in a
 single run, or a 1-D numpy array with one entry per member in a members run
@@ -154,7 +170,13 @@ class Block:
         none does (outputs depend on the state alone).
     sample_time
         A :class:`SampleTime`, a period in seconds, or ``None`` for a block that
-        runs at every tick of the base step (stateless blocks, sources).
+        runs at every tick of the base step (stateless blocks, sources, and
+        continuous blocks).
+    continuous_states
+        How many leading components of the state are continuous (integrated by
+        the solver between ticks from :meth:`derivatives`); 0 for a discrete block.
+    zero_crossings
+        How many zero-crossing surfaces :meth:`zero_crossings` returns.
 
     Subclasses store each constructor argument under an attribute of the same
     name, so that :meth:`parameters` can rebuild the block (diagram files,
@@ -181,7 +203,19 @@ class Block:
         outputs: Mapping[str, int] | Sequence[Port] = (),
         feedthrough: bool | Mapping[str, Iterable[str]] = True,
         sample_time: SampleTime | float | None = None,
+        continuous_states: int = 0,
+        zero_crossings: int = 0,
     ) -> None:
+        for what, count in (
+            ("continuous_states", continuous_states),
+            ("zero_crossings", zero_crossings),
+        ):
+            if not isinstance(count, int) or isinstance(count, bool) or count < 0:
+                raise DiagramError(f"{what} must be a whole number >= 0, got {count!r}")
+        #: Leading components of the state that the solver integrates between ticks.
+        self.continuous_states: int = continuous_states
+        #: Number of zero-crossing surfaces (events the solver locates in time).
+        self.zero_crossing_count: int = zero_crossings
         self.input_ports: tuple[Port, ...] = _ports(inputs)
         self.output_ports: tuple[Port, ...] = _ports(outputs)
         _check_unique(self.input_ports, "input")
@@ -192,6 +226,11 @@ class Block:
         if sample_time is not None and not isinstance(sample_time, SampleTime):
             sample_time = SampleTime(float(sample_time))
         self.sample_time: SampleTime | None = sample_time
+        if self.is_continuous and sample_time is not None:
+            raise SampleTimeError(
+                f"{self._kind()} has continuous states or zero crossings and a sample time of "
+                f"{sample_time.period!r} s; a continuous block runs at every tick (no sample time)"
+            )
 
     # -- declared structure -------------------------------------------------------------------
 
@@ -220,6 +259,11 @@ class Block:
     def has_direct_feedthrough(self) -> bool:
         """True when some output depends directly on some input."""
         return any(self.feedthrough_map.values())
+
+    @property
+    def is_continuous(self) -> bool:
+        """True when the solver integrates part of the state or locates events of the block."""
+        return self.continuous_states > 0 or self.zero_crossing_count > 0
 
     @property
     def has_state(self) -> bool:
@@ -260,6 +304,22 @@ class Block:
 
     def update(self, t: float, state: State, inputs: Sequence[PortValue]) -> State:
         """The state at the next hit. Stateless blocks keep the default."""
+        return state
+
+    # -- continuous time ----------------------------------------------------------------------
+
+    def derivatives(self, t: float, state: State, inputs: Sequence[PortValue]) -> tuple:
+        """d/dt of the first ``continuous_states`` state components at time ``t`` (s)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define derivatives()")
+
+    def zero_crossings(self, t: float, state: State, inputs: Sequence[PortValue]) -> tuple:
+        """The event surfaces at time ``t``: an event happens where one changes sign."""
+        return ()
+
+    def on_crossing(
+        self, t: float, state: State, inputs: Sequence[PortValue], crossed: Sequence[Component]
+    ) -> State:
+        """The state just after the event at ``t``; ``crossed[i]`` is +1, -1 or 0 (see above)."""
         return state
 
     # -- helpers ------------------------------------------------------------------------------

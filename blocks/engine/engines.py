@@ -98,6 +98,9 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
 
 
 def _why_not_compiled(trace: DiagramTrace) -> str | None:
+    continuous = [n for n, b in trace.plan.diagram.blocks.items() if b.is_continuous]
+    if continuous:
+        return f"block {continuous[0]!r} is continuous, and the compiled engine integrates none yet"
     if trace.opaque:
         name, reason = next(iter(trace.opaque.items()))
         more = len(trace.opaque) - 1

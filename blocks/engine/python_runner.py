@@ -36,6 +36,16 @@ class PythonRunner:
         return self.loop.source
 
     def advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
+        if self.sim.continuous is None:
+            self._advance(state, k_end, logs)
+            return
+        # A hybrid diagram: each tick's generated code, then the solver up to the next tick.
+        while state.k < k_end:
+            k = state.k
+            self._advance(state, k + 1, logs)
+            self.sim.integrate_interval(k, state.states, state.values)
+
+    def _advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
         sim = self.sim
         sinks = sim.sinks(logs)
         dt = sim.plan.base_step

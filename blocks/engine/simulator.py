@@ -18,6 +18,7 @@ from itertools import chain
 import numpy as np
 
 from blocks.engine.backend import SCALAR, Backend, member_backend
+from blocks.engine.continuous import ContinuousPart, SolverOptions, continuous_part
 from blocks.engine.diagram import Diagram
 from blocks.engine.engines import ENGINES, EngineChoice, EngineError, choose_engine
 from blocks.engine.faults import block_failure, raise_non_finite
@@ -71,6 +72,10 @@ class Simulator:
     threads
         Threads over which the compiled engine spreads the members of a members
         run; by default ``$BLOCKS_THREADS``, else the cores the process may use.
+    solver
+        How the continuous states are integrated between ticks
+        (:class:`~blocks.engine.continuous.SolverOptions`: method, rtol, atol, ...);
+        used only by diagrams with continuous blocks.
     fused
         The former switch of the generated Python loop: True means
         ``engine="python"``, False ``engine="interpreted"``.
@@ -85,6 +90,7 @@ class Simulator:
         engine: str = "auto",
         fused: bool | None = None,
         threads: int | None = None,
+        solver: SolverOptions | None = None,
     ) -> None:
         if fused is not None:
             engine = "python" if fused else "interpreted"
@@ -99,6 +105,16 @@ class Simulator:
         self.backend: Backend = SCALAR if count is None else member_backend(count)
         self.diagram = diagram
         self.plan: ExecutionPlan = compile_plan(diagram, self.backend, base_step)
+        #: The continuous part (None for a discrete diagram) and how it is integrated.
+        self.continuous: ContinuousPart | None = continuous_part(self.plan)
+        self.solver_options = solver or SolverOptions()
+        self._interval = None
+        if self.continuous is not None:
+            from blocks.engine.continuous.interval_solver import IntervalSolver
+
+            self._interval = IntervalSolver(
+                self.plan, self.continuous, self.solver_options, self.backend.members
+            )
         self.engine_requested = engine
         #: Threads the compiled engine runs members on (None: $BLOCKS_THREADS, else the cores).
         self.threads = threads
@@ -191,6 +207,7 @@ class Simulator:
             )
         choice = self.prepare(n_ticks)  # compiling is not the run's wall time
         metadata = (metadata or {}) | choice.metadata()
+        self._reset_solver()
         started = _time.perf_counter()
         status = "completed"
         chunk = getattr(self._runner, "chunk", CHUNK_TICKS)
@@ -279,6 +296,7 @@ class Simulator:
                 recorder_logs[plan.slots[name].index] = logs[name]
         finite = self.backend.all_finite
         flat = chain.from_iterable
+        interval = self._interval
         k = state.k
         stage = "output"
         index = -1
@@ -298,6 +316,9 @@ class Simulator:
                     states[index] = update(t, states[index], get(values))
                 if not finite(sum(flat(values)) + sum(flat(states))):
                     self.raise_non_finite(k, tick, values, states)
+                if interval is not None:
+                    stage = "derivatives"
+                    interval.advance(k, states, values, dt)
         except StopRequested as stop:  # a normal end after this tick's rows
             stop.block = stop.block or self.block_name(index)
             state.k = k + 1
@@ -329,7 +350,28 @@ class Simulator:
         """Name the first output port (in execution order), else state, that is not finite."""
         raise_non_finite(self.diagram, self.backend, k, k * self.base_step, tick, values, states)
 
+    def _reset_solver(self) -> None:
+        """A run starts: the continuous solver forgets its step size, work and events."""
+        if self._interval is not None:
+            self._interval.reset()
+        if self._runner is not None and hasattr(self._runner, "reset_solver"):
+            self._runner.reset_solver()
+
+    def solver_metadata(self) -> dict | None:
+        """The continuous solver's options, steps and events of the last run (None: none)."""
+        if self._runner is not None and hasattr(self._runner, "solver_metadata"):
+            return self._runner.solver_metadata()
+        return self._interval.metadata() if self._interval is not None else None
+
+    def integrate_interval(self, k: int, states: list, values: list) -> None:
+        """Integrate the continuous states from tick ``k`` to ``k + 1`` (in place)."""
+        if self._interval is not None:
+            self._interval.advance(k, states, values, self.plan.base_step)
+
     def _results(self, logs, started, status, metadata, duration, error) -> Results:
+        solver = self.solver_metadata()
+        if solver is not None:
+            metadata = (metadata or {}) | {"solver": solver}
         return build_results(
             plan=self.plan,
             logs=logs,

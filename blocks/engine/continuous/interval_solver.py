@@ -1,0 +1,111 @@
+"""The continuous part of an interpreted (or generated-Python) run, integrated tick by tick.
+
+Between tick k and k + 1 the solver integrates the run's continuous states with
+the blocks' own functions (:mod:`.interpreted`), stops at every located event,
+applies the blocks' ``on_crossing`` there and goes on. The run state is changed
+in place, as a tick changes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from blocks.engine.continuous.interpreted import InterpretedFunctions
+from blocks.engine.continuous.interval import bind_interval
+from blocks.engine.continuous.options import SolverOptions
+from blocks.engine.continuous.part import ContinuousPart
+from blocks.engine.continuous.solver_faults import solver_failure
+from blocks.engine.faults import block_failure
+from blocks.engine.schedule import ExecutionPlan
+from blocks.engine.solver import METHODS
+from blocks.errors import BlocksError
+
+#: Events a run keeps (time, surface, direction); all are counted.
+MAX_EVENTS_KEPT = 100_000
+
+
+class IntervalSolver:
+    """Advances the continuous states of a run from one tick to the next."""
+
+    def __init__(
+        self,
+        plan: ExecutionPlan,
+        part: ContinuousPart,
+        options: SolverOptions,
+        members: int | None,
+    ) -> None:
+        self.plan = plan
+        self.part = part
+        self.options = options
+        self.functions = InterpretedFunctions(plan, part, members)
+        width = part.surfaces * (members or 1)
+        self._g = np.zeros(width)
+        self._crossed = np.zeros(width)
+        if options.in_engine:
+            self._integrate = bind_interval(
+                self.functions.rhs, self.functions.crossings, self._apply_events
+            )
+        else:
+            from blocks.engine.continuous.scipy_interval import scipy_interval
+
+            self._integrate = scipy_interval(self.functions, self._apply_events, options)
+        self.stats = np.zeros(4, dtype=np.int64)
+        self.events = np.zeros((MAX_EVENTS_KEPT, 3))
+        self.event_count = np.zeros(1, dtype=np.int64)
+        self.h = 0.0
+
+    def reset(self) -> None:
+        """Forget the step size, the statistics and the events (a new run starts)."""
+        self.h = 0.0
+        self.stats[:] = 0
+        self.event_count[:] = 0
+
+    def _apply_events(self, t: float, y: np.ndarray, args: tuple, crossed: np.ndarray) -> None:
+        states = self.functions.on_crossing(t, y, args, crossed)
+        args[0][:] = states
+        y[:] = self.functions.gather(states)
+
+    def advance(self, k: int, states: list, values: list, dt: float) -> None:
+        """Integrate from tick ``k`` to tick ``k + 1`` (``states`` changed in place)."""
+        o = self.options
+        t0, t1 = k * dt, (k + 1) * dt
+        y = self.functions.gather(states)
+        args = (states, values)
+        h = (o.step or dt) if o.method == "rk4" else self.h
+        try:
+            status, t, h = self._integrate(
+                METHODS.get(o.method, -1), t0, t1, y, h, args, o.rtol, o.atol, o.max_step,
+                self._g, self._crossed, self.stats, o.max_steps, self.events, self.event_count,
+            )  # fmt: skip
+        except BlocksError:
+            raise
+        except Exception as exc:  # a block's own code failed between ticks: name it
+            index, stage = self.functions.current
+            name = list(self.plan.diagram.blocks)[index] if index >= 0 else "?"
+            raise block_failure(t0, k, stage, name, exc) from exc
+        self.functions.scatter(y, states)
+        if o.method != "rk4":
+            self.h = h
+        if status != 0:
+            raise solver_failure(self, status, t, y, args)
+
+    def metadata(self) -> dict:
+        """The solver's options, work and events, for metadata.json."""
+        kept = int(min(self.event_count[0], MAX_EVENTS_KEPT))
+        events = [
+            {
+                "t": float(t),
+                "surface": self.part.surface_name(int(i) // (self.functions.members or 1)),
+                "direction": int(d),
+            }
+            for t, i, d in self.events[:kept]
+        ]
+        return {
+            **self.options.metadata(),
+            "steps": int(self.stats[0]),
+            "rejected_steps": int(self.stats[1]),
+            "rhs_evaluations": int(self.stats[2]),
+            "crossing_evaluations": int(self.stats[3]),
+            "event_count": int(self.event_count[0]),
+            "events": events,
+        }

@@ -1,0 +1,118 @@
+"""Stiff continuous parts: one tick interval integrated by scipy's implicit methods.
+
+``radau`` and ``bdf`` step :class:`scipy.integrate.Radau` / :class:`~scipy.integrate.BDF`
+(interpreted runs only: each stage is a Python call). Events follow the engine's
+rule (:mod:`blocks.engine.solver`): after each step the surfaces are evaluated;
+where one changed sign the earliest crossing is bracketed on the step's dense
+output to 1e-12 s and the state is taken at the bracket's right end, where the
+surface already has its new sign, so an event is never seen twice.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.continuous.options import SCIPY_METHODS, SolverOptions
+
+#: Width (s, relative to max(1, |t|)) to which a crossing is bracketed.
+EVENT_BRACKET = 1e-12
+
+
+def scipy_interval(functions: Any, apply_events: Callable, options: SolverOptions) -> Callable:
+    """A function with the signature of :func:`.interval.integrate_interval`, run by scipy."""
+    import scipy.integrate
+
+    solver_class = getattr(scipy.integrate, SCIPY_METHODS[options.method])
+
+    def surfaces(t: float, y: np.ndarray, args: tuple, stats: np.ndarray) -> np.ndarray:
+        g = np.zeros_like(crossed_template[0])
+        functions.crossings(t, y, args, g)
+        stats[3] += 1
+        return g
+
+    crossed_template: list[np.ndarray] = [np.zeros(0)]
+
+    def integrate(method, t0, t1, y, h, args, rtol, atol, max_step, g, crossed, stats,
+                  max_steps, events, counts):  # fmt: skip
+        del method, h
+        crossed_template[0] = g
+        if g.shape[0]:
+            g[:] = surfaces(t0, y, args, stats)
+        t = t0
+        steps = 0
+
+        def fun(tt: float, yy: np.ndarray) -> np.ndarray:
+            out = np.zeros_like(yy)
+            functions.rhs(tt, yy, args, out)
+            stats[2] += 1
+            return out
+
+        while t < t1:
+            solver = solver_class(fun, t, y.copy(), t1, rtol=rtol, atol=atol, max_step=max_step)
+            while solver.status == "running":
+                message = solver.step()
+                steps += 1
+                if message is not None or solver.status == "failed":
+                    return -1, solver.t, 0.0
+                if steps > max_steps:
+                    return -4, solver.t, 0.0
+                if not np.all(np.isfinite(solver.y)):
+                    return -3, solver.t, 0.0
+                stats[0] += 1
+                ta, tb = solver.t_old, solver.t
+                if not g.shape[0]:
+                    continue
+                g_new = surfaces(tb, solver.y, args, stats)
+                changed = _changed(g, g_new)
+                if not np.any(changed):
+                    g[:] = g_new
+                    continue
+                dense = solver.dense_output()
+                t_star, g_star = _earliest(dense, ta, tb, g, changed, args, surfaces, stats)
+                y[:] = dense(t_star)
+                crossed[:] = np.where(changed & _new_sign(g, g_star), np.sign(g_star - g), 0.0)
+                crossed[:] = np.sign(crossed)
+                _log(events, counts, t_star, crossed)
+                apply_events(t_star, y, args, crossed)
+                g[:] = surfaces(t_star, y, args, stats)
+                t = t_star
+                break
+            else:
+                y[:] = solver.y
+                t = t1
+        return 0, t1, 0.0
+
+    return integrate
+
+
+def _changed(g_old: np.ndarray, g_new: np.ndarray) -> np.ndarray:
+    return ((g_old < 0) & (g_new >= 0)) | ((g_old > 0) & (g_new <= 0))
+
+
+def _new_sign(g_old: np.ndarray, g: np.ndarray) -> np.ndarray:
+    return _changed(g_old, g)
+
+
+def _earliest(dense, ta, tb, g_old, changed, args, surfaces, stats) -> tuple[float, np.ndarray]:
+    """The earliest time in (ta, tb] where a changed surface has its new sign, bracketed."""
+    lo, hi = ta, tb
+    g_hi = surfaces(hi, dense(hi), args, stats)
+    while hi - lo > EVENT_BRACKET * max(1.0, abs(hi)):
+        mid = 0.5 * (lo + hi)
+        g_mid = surfaces(mid, dense(mid), args, stats)
+        if np.any(changed & _new_sign(g_old, g_mid)):
+            hi, g_hi = mid, g_mid
+        else:
+            lo = mid
+    return hi, g_hi
+
+
+def _log(events: np.ndarray, counts: np.ndarray, t: float, crossed: np.ndarray) -> None:
+    for i in np.flatnonzero(crossed):
+        n = int(counts[0])
+        if n < events.shape[0]:
+            events[n] = (t, i, crossed[i])
+        counts[0] = n + 1
