@@ -49,6 +49,65 @@ class CompiledRunner:
         row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
         work = 1e8 / (nodes * (self.members or 1))
         self.chunk = max(1, int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work))))
+        self._solver: tuple = ()
+        self.reset_solver()
+
+    #: Events each member may keep per call of the compiled loop (all are counted).
+    EVENTS_PER_CALL = 4096
+
+    def reset_solver(self) -> None:
+        """A run starts: fresh step sizes, counts and events of the continuous solver."""
+        from blocks.engine.trace.numba_source import solver_buffers
+
+        sim = self.sim
+        m = self.members or 1
+        self._solver = solver_buffers(self.trace, m, self.EVENTS_PER_CALL, sim.solver_options)
+        if self._solver and sim.solver_options.method == "rk4":
+            self._solver[0][:] = sim.solver_options.step or sim.plan.base_step
+        self._events: list[tuple[float, int, float, int]] = []  # t, surface, direction, member
+        self._event_count = 0
+
+    def _collect_events(self) -> None:
+        if not self._solver:
+            return
+        _H, _S, EV, EVC, _SO, _SI = self._solver
+        for member in range(EV.shape[0]):
+            n = int(EVC[member, 0])
+            self._event_count += n
+            kept = min(n, EV.shape[1])
+            self._events += [(*map(float, row), member) for row in EV[member, :kept]]
+        EVC[:] = 0
+
+    def solver_metadata(self) -> dict | None:
+        """The solver's options, counts and events of the run so far (None: no solver)."""
+        if not self._solver:
+            return None
+        from blocks.engine.continuous.interval_solver import MAX_EVENTS_KEPT
+
+        part = self.trace.continuous.part
+        stats = self._solver[1].sum(axis=0)
+        events = sorted(self._events, key=lambda e: (e[3], e[0]))[:MAX_EVENTS_KEPT]
+        shown = []
+        for t, i, d, member in events:
+            event = {"t": t, "surface": part.surface_name(int(i)), "direction": int(d)}
+            if self.members is not None:
+                event["member"] = member
+            shown.append(event)
+        meta = {
+            **self.sim.solver_options.metadata(),
+            "steps": int(stats[0]),
+            "rejected_steps": int(stats[1]),
+            "rhs_evaluations": int(stats[2]),
+            "crossing_evaluations": int(stats[3]),
+            "event_count": self._event_count,
+            "events": shown,
+        }
+        interval = getattr(self.sim, "_interval", None)
+        if interval is not None and interval.stats.any():  # ticks replayed interpreted
+            for key, n in zip(("steps", "rejected_steps", "rhs_evaluations",
+                               "crossing_evaluations"), interval.stats, strict=True):  # fmt: skip
+                meta[key] += int(n)
+        return meta
 
     @property
     def source(self) -> str:
@@ -65,13 +124,18 @@ class CompiledRunner:
             X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
             hits, records, counts, stop = self._buffers(k0, k1, m)
             threads = (sim.threads or compute_threads()) if self.members else 1
-            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads)
+            saved = tuple(a.copy() for a in self._solver[:2])
+            self.loop.run(k0, k1, dt, X, V, N, records, counts, stop, threads, self._solver)
             first = int(stop[:, 0].min())
             if first < k1 and m > 1 and not np.all(stop[:, 0] == first):
                 # Members ran on past the first fault: run them all again up to it.
                 X, V = X0.copy(), V0.copy()
+                if self._solver:
+                    self._solver[0][:], self._solver[1][:] = saved
+                    self._solver[3][:] = 0
                 hits, records, counts, stop = self._buffers(k0, first, m)
-                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads)
+                self.loop.run(k0, first, dt, X, V, N, records, counts, stop, threads, self._solver)
+            self._collect_events()
             self._keep(state, X, V, hits, records, logs, first)
             state.k = first
             if first < k1:

@@ -77,7 +77,8 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
     started = time.perf_counter()
     trace = trace_plan(sim.plan)
     members = sim.backend.members
-    why_not = _why_not_compiled(trace) if requested != "python" else None
+    in_engine = sim.solver_options.in_engine
+    why_not = _why_not_compiled(trace, in_engine) if requested != "python" else None
     if requested == "compiled":
         if why_not:
             raise EngineError(
@@ -97,10 +98,11 @@ def choose_engine(sim: Simulator, requested: str, n_ticks: int | None) -> tuple[
     return EngineChoice("python", note, time.perf_counter() - started), runner
 
 
-def _why_not_compiled(trace: DiagramTrace) -> str | None:
-    continuous = [n for n, b in trace.plan.diagram.blocks.items() if b.is_continuous]
-    if continuous:
-        return f"block {continuous[0]!r} is continuous, and the compiled engine integrates none yet"
+def _why_not_compiled(trace: DiagramTrace, solver_in_engine: bool = True) -> str | None:
+    if trace.continuous_untraced:
+        return f"the continuous part cannot be traced: {trace.continuous_untraced}"
+    if trace.continuous is not None and not solver_in_engine:
+        return "the solver method is scipy's (radau, bdf), which runs interpreted"
     if trace.opaque:
         name, reason = next(iter(trace.opaque.items()))
         more = len(trace.opaque) - 1

@@ -66,6 +66,10 @@ class DiagramTrace:
     value_widths: list[int]  # of each output port, in slot order
     state_widths: list[int]  # of each block's state, in block order
     opaque: dict[str, str]
+    #: The traced continuous part (None: the diagram has none, or it did not trace).
+    continuous: Any = None
+    #: Why the continuous part did not trace (None: it did, or there is none).
+    continuous_untraced: str | None = None
 
     @property
     def value_offset(self) -> list[int]:
@@ -118,6 +122,7 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
         programs, phases, startup = _trace_ticks(plan, layout, opaque)
         if len(opaque) == known:
             break
+    continuous, untraced = _trace_continuous_part(plan)
     return DiagramTrace(
         plan=plan,
         programs=programs,
@@ -126,7 +131,23 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
         value_widths=value_widths,
         state_widths=state_widths,
         opaque=opaque,
+        continuous=continuous,
+        continuous_untraced=untraced,
     )
+
+
+def _trace_continuous_part(plan: ExecutionPlan) -> tuple[Any, str | None]:
+    """The traced continuous part of ``plan`` (None if none), or why it does not trace."""
+    from blocks.engine.continuous.part import continuous_part
+    from blocks.engine.trace.continuous_trace import trace_continuous
+
+    part = continuous_part(plan)
+    if part is None:
+        return None, None
+    try:
+        return trace_continuous(plan, part), None
+    except TracingError as exc:
+        return None, str(exc)
 
 
 def _trace_ticks(

@@ -33,7 +33,7 @@ LOGIC = ("and", "or")
 class Node:
     """One value of the program.
 
-    ``op`` is a leaf kind (``const``, ``time``, ``state``, ``held``, ``opaque``),
+    ``op`` is a leaf kind (``const``, ``time``, ``state``, ``held``, ``arg``, ``opaque``),
     an arithmetic op, a comparison, ``and``/``or``/``not``, ``neg``, ``b2f`` (a
     bool as 0.0 or 1.0), ``select`` (condition, if true, if false) or ``call``
     (a function of :mod:`blocks.engine.ops` named by ``attr``). ``dtype`` is

@@ -1,7 +1,8 @@
 """The body of one tick program as lines of source, shared by the Python and numba generators.
 
 Names are made up here and nowhere else: ``t`` the time, ``x<i>`` the flat
-state, ``v<j>`` the held values, ``c<i>``/``p<i>`` a shared/per-member
+state, ``v<j>`` the held values, ``a<i>`` an argument (the event flags of the
+continuous part), ``c<i>``/``p<i>`` a shared/per-member
 constant, ``n<p>_<i>`` the value of node i of program p. No text of a
 diagram file reaches a generated line: constants are passed in tables
 (:class:`ConstantTable`) and functions are named from the fixed list of
@@ -142,6 +143,9 @@ def tick_lines(
             continue
         if node.op == "held":
             names[i] = f"v{node.attr}"
+            continue
+        if node.op == "arg":  # an argument of a function other than the tick (an event flag)
+            names[i] = f"a{node.attr}"
             continue
         if dialect.track_block:
             where = (tick.program.block_of[i], tick.program.stage_of[i])

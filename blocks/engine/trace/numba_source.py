@@ -74,32 +74,47 @@ class CompiledLoop:
     guards: list[tuple[int, Any]]
     recorders: list[int]
     cache_hit: bool
+    #: The continuous part's constants (shared, members × per-member), or None.
+    continuous_constants: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def _tables(self) -> tuple[np.ndarray, np.ndarray]:
         return self.startup_table, self.phase_table
 
-    def run(self, k0, k1, dt, X, V, N, records, counts, stop, threads: int = 1) -> None:
+    def run(self, k0, k1, dt, X, V, N, records, counts, stop, threads: int = 1,
+            solver: tuple = ()) -> None:  # fmt: skip
         """Advance every member from tick k0 towards k1 (see the class doc).
 
         With ``threads`` > 1 the members are cut into that many slices, each run by
         the same compiled function on a thread of its own (it releases the GIL).
+        ``solver`` is, for a diagram with continuous blocks, (H, STATS, EV, EVC, SO,
+        SI): each member's step size, solver counts, events and event count, and the
+        solver's float and int options.
         """
         members = X.shape[0]
+        extra = self._solver_args(solver, slice(None))
         if threads <= 1 or members < 2:
             self.function(k0, k1, dt, self.shared, self.member, *self._tables, X, V, N,
-                          *records, counts, stop)  # fmt: skip
+                          *records, counts, stop, *extra)  # fmt: skip
             return
         bounds = np.linspace(0, members, min(threads, members) + 1).astype(int)
         slices = [slice(a, b) for a, b in pairwise(bounds)]
 
         def run_slice(s: slice) -> None:
             self.function(k0, k1, dt, self.shared, self.member[s], *self._tables, X[s], V[s], N[s],
-                          *(r[s] for r in records), counts[s], stop[s])  # fmt: skip
+                          *(r[s] for r in records), counts[s], stop[s],
+                          *self._solver_args(solver, s))  # fmt: skip
 
         with ThreadPoolExecutor(len(slices)) as pool:
             for done in [pool.submit(run_slice, s) for s in slices]:
                 done.result()
+
+    def _solver_args(self, solver: tuple, s: slice) -> tuple:
+        if self.continuous_constants is None:
+            return ()
+        shared, member = self.continuous_constants
+        H, STATS, EV, EVC, SO, SI = solver
+        return (shared, member[s], H[s], STATS[s], EV[s], EVC[s], SO, SI)
 
 
 def numba_available() -> str | None:
@@ -139,7 +154,23 @@ def _key(source: str) -> str:
 
 def _source(trace: DiagramTrace) -> tuple[str, ConstantTable, list, list[int]]:
     constants = ConstantTable.of(trace)
-    dialect = Dialect(
+    dialect = _dialect()
+    sources = [
+        tick_lines(tick, p, constants, dialect, _no_opaque) for p, tick in enumerate(trace.programs)
+    ]
+    guards = [(p, g) for p, tick in enumerate(trace.programs) for g in tick.program.guards]
+    recorders = sorted({r for tick in trace.programs for r, _ in tick.records})
+    continuous = None
+    if trace.continuous is not None:
+        from blocks.engine.trace.continuous_source import continuous_source
+
+        continuous = continuous_source(trace.continuous, dialect)
+    source = _module(trace, constants, sources, guards, recorders, continuous)
+    return source, constants, guards, recorders
+
+
+def _dialect() -> Dialect:
+    return Dialect(
         call=_numba_call,
         record=lambda r, comps: [
             *(f"R{r}[m, r{r}, {i}] = {c}" for i, c in enumerate(comps)),
@@ -148,13 +179,6 @@ def _source(trace: DiagramTrace) -> tuple[str, ConstantTable, list, list[int]]:
         divide_guards=True,
         track_block=False,
     )
-    sources = [
-        tick_lines(tick, p, constants, dialect, _no_opaque) for p, tick in enumerate(trace.programs)
-    ]
-    guards = [(p, g) for p, tick in enumerate(trace.programs) for g in tick.program.guards]
-    recorders = sorted({r for tick in trace.programs for r, _ in tick.records})
-    source = _module(trace, constants, sources, guards, recorders)
-    return source, constants, guards, recorders
 
 
 def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
@@ -168,7 +192,19 @@ def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
         member = np.ascontiguousarray(np.stack(constants.member, axis=1), dtype=np.float64)
     else:
         member = np.zeros((members, 0))
+    continuous_constants = None
+    if trace.continuous is not None:
+        from blocks.engine.trace.continuous_source import continuous_source
+
+        table = continuous_source(trace.continuous, _dialect()).constants
+        continuous_constants = (
+            np.asarray(table.shared, dtype=np.float64),
+            np.ascontiguousarray(np.stack(table.member, axis=1), dtype=np.float64)
+            if table.member
+            else np.zeros((members, 0)),
+        )
     loop = CompiledLoop(
+        continuous_constants=continuous_constants,
         source=source,
         key=key,
         function=module.tick_loop,
@@ -191,7 +227,29 @@ def _compile_now(loop: CompiledLoop, trace: DiagramTrace, members: int) -> None:
     records = [np.zeros((members, 0, 1)) for _ in loop.recorders]
     counts = np.zeros((members, len(loop.recorders)), dtype=np.int64)
     stop = np.zeros((members, 2), dtype=np.int64)
-    loop.run(0, 0, 1.0, X, V, X.copy(), records, counts, stop)
+    loop.run(
+        0, 0, 1.0, X, V, X.copy(), records, counts, stop, solver=solver_buffers(trace, members)
+    )
+
+
+def solver_buffers(
+    trace: DiagramTrace, members: int, events: int = 1, options: Any = None
+) -> tuple:
+    """Fresh per-member solver arrays (H, STATS, EV, EVC) and the options (SO, SI), or ()."""
+    if trace.continuous is None:
+        return ()
+    from blocks.engine.continuous.options import SolverOptions
+    from blocks.engine.solver import METHODS
+
+    o = options or SolverOptions()
+    return (
+        np.zeros(members),
+        np.zeros((members, 4), dtype=np.int64),
+        np.zeros((members, events, 3)),
+        np.zeros((members, 1), dtype=np.int64),
+        np.array([o.rtol, o.atol, o.max_step]),
+        np.array([METHODS[o.method], o.max_steps], dtype=np.int64),
+    )
 
 
 def _no_opaque(*args: Any) -> list[str]:
@@ -204,9 +262,11 @@ def _module(
     sources: list[TickSource],
     guards: list[tuple[int, Any]],
     recorders: list[int],
+    continuous: Any = None,
 ) -> str:
     n_x, n_v = trace.state_count, trace.value_count
     rec_args = "".join(f"R{r}, " for r in recorders)
+    solver_args = ", CC, CP, H, STATS, EV, EVC, SO, SI" if continuous is not None else ""
     lines = [
         '"""A tick loop generated by blocks from a traced diagram (see blocks.engine.trace)."""',
         "import math",
@@ -214,8 +274,12 @@ def _module(
         "from numba import njit",
         "",
         "",
+    ]
+    if continuous is not None:
+        lines += [continuous.functions, ""]
+    lines += [
         "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def tick_loop(k0, k1, dt, C, P, T0, T1, X, V, N, {rec_args}CNT, STOP):",
+        f"def tick_loop(k0, k1, dt, C, P, T0, T1, X, V, N, {rec_args}CNT, STOP{solver_args}):",
         "    for m in range(X.shape[0]):",
     ]
     body = [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
@@ -223,6 +287,16 @@ def _module(
     body += [f"x{i} = X[m, {i}]" for i in range(n_x)]
     body += [f"v{j} = V[m, {j}]" for j in range(n_v)]
     body += [f"r{r} = 0" for r in recorders]
+    part = trace.continuous.part if continuous is not None else None
+    if part is not None:
+        body += [
+            f"XS = np.empty({n_x})",
+            f"VS = np.empty({n_v})",
+            f"YC = np.empty({part.size})",
+            f"G = np.zeros({part.surfaces})",
+            f"CR = np.zeros({part.surfaces})",
+            "hh = H[m]",
+        ]
     body += ["k = k0", "fault = 0", "while k < k1:", "    t = k * dt"]
     gid = {(p, id(g)): n + 1 for n, (p, g) in enumerate(guards)}
     single = len(sources) == 1
@@ -244,15 +318,48 @@ def _module(
         tick.append("if fault != 0 or not math.isfinite(acc):")
         tick += [f"    N[m, {i}] = {name}" for i, name in src.commits]
         tick += ["    if fault == 0:", "        fault = -1", "    break"]
+        if part is not None:
+            tick += _integration_lines(part, src.commits, n_x, n_v)
         tick += simultaneous_commit(src.commits)
+        if part is not None:
+            tick += [f"x{i} = XS[{i}]" for i in _continuous_components(trace)]
+            tick += [f"x{i} = YC[{j}]" for j, i in enumerate(part.y_index)]
         body += [ind + line for line in tick]
     body.append("    k += 1")
+    if part is not None:
+        body.append("H[m] = hh")
     body += [f"X[m, {i}] = x{i}" for i in range(n_x)]
     body += [f"V[m, {j}] = v{j}" for j in range(n_v)]
     body += [f"CNT[m, {n}] = r{r}" for n, r in enumerate(recorders)]
     body += ["STOP[m, 0] = k", "STOP[m, 1] = fault"]
     lines += ["        " + line for line in body]
     return "\n".join(lines) + "\n"
+
+
+def _integration_lines(part: Any, commits: list[tuple[int, str]], n_x: int, n_v: int) -> list[str]:
+    """The solver's interval after a tick: from the tick's new states to the next tick."""
+    new = dict(commits)
+    lines = [f"XS[{i}] = {new.get(i, f'x{i}')}" for i in range(n_x)]
+    lines += [f"VS[{j}] = v{j}" for j in range(n_v)]
+    lines += [f"YC[{j}] = XS[{i}]" for j, i in enumerate(part.y_index)]
+    lines += [
+        "st, tr, hh = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m]),",
+        "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m])",
+        "if st != 0:",
+        *(f"    N[m, {i}] = {name}" for i, name in commits),
+        "    fault = -2",
+        "    break",
+    ]
+    return lines
+
+
+def _continuous_components(trace: DiagramTrace) -> list[int]:
+    """Flat state indices of every component of the continuous blocks (modes included)."""
+    part = trace.continuous.part
+    out: list[int] = []
+    for b in part.blocks:
+        out += range(b.state_offset, b.state_offset + trace.state_widths[b.index])
+    return out
 
 
 def _load(source: str, key: str) -> tuple[ModuleType, bool]:

@@ -1,0 +1,90 @@
+"""The continuous part as numba source: right-hand side, surfaces, event handler and solver.
+
+The generated module holds, beside the tick loop, three functions generated
+from :mod:`.continuous_trace` with the solver's signatures
+(``rhs(t, y, args, out)``, ``crossings(t, y, args, out)``,
+``apply_events(t, y, args, crossed)``; ``args`` is ``(X, V, C, P)``: the flat
+states after the tick, the held values, the shared and this member's constants
+of the continuous part), followed by the solver's own source
+(:func:`blocks.engine.continuous.interval.interval_source`), compiled with them.
+A guard of a block (or a division by zero) makes the function write a NaN, so
+the solver stops as at a non-finite value and the tick is run again interpreted,
+which names the fault.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+from blocks.engine.continuous.interval import interval_source
+from blocks.engine.trace.continuous_trace import ContinuousPrograms
+from blocks.engine.trace.lines import ConstantTable, Dialect, tick_lines
+
+_DECORATOR = "@njit(cache=True, nogil=True, error_model='numpy')"
+
+
+@dataclass
+class ContinuousSource:
+    """The functions' source and the constant table they read (``CC``, ``CP``)."""
+
+    functions: str
+    constants: ConstantTable
+
+
+def continuous_source(programs: ContinuousPrograms, dialect: Dialect) -> ContinuousSource:
+    """The numba source of the continuous part's three functions and of the solver."""
+    constants = ConstantTable.of(SimpleNamespace(programs=programs.programs))  # type: ignore[arg-type]
+    y_of = {flat: j for j, flat in enumerate(programs.part.y_index)}
+    functions = [
+        ("rhs", "out", programs.rhs),
+        ("crossings", "out", programs.crossings),
+        ("apply_events", "crossed", programs.events),
+    ]
+    parts = [
+        _function(name, last, tick, i, constants, dialect, y_of)
+        for i, (name, last, tick) in enumerate(functions)
+    ]
+    parts.append(interval_source(_DECORATOR))
+    return ContinuousSource("\n\n".join(parts), constants)
+
+
+def _function(
+    name: str,
+    last: str,
+    tick: Any,
+    index: int,
+    constants: ConstantTable,
+    dialect: Dialect,
+    y_of: dict[int, int],
+) -> str:
+    outputs = "out" if last == "out" else "state"
+    src = tick_lines(tick, index, constants, dialect, _no_opaque)
+    nodes = tick.program.nodes
+    lines = ["X, V, C, P = args"]
+    lines += [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
+    lines += [f"p{i} = P[{i}]" for i in range(len(constants.member))]
+    states = sorted({n.attr for n in nodes if n.op == "state"})
+    lines += [f"x{i} = y[{y_of[i]}]" if i in y_of else f"x{i} = X[{i}]" for i in states]
+    lines += [f"v{j} = V[{j}]" for j in sorted({n.attr for n in nodes if n.op == "held"})]
+    lines += [f"a{i} = crossed[{i}]" for i in sorted({n.attr for n in nodes if n.op == "arg"})]
+    lines += src.body
+    for target, value in src.commits:
+        if outputs == "out":
+            lines.append(f"out[{target}] = {value}")
+        else:
+            lines.append(f"X[{target}] = {value}")
+            if target in y_of:
+                lines.append(f"y[{y_of[target]}] = {value}")
+    nan_target = "out[0]" if outputs == "out" else "y[0]"
+    for guard in src.guards:
+        lines += [f"if {guard}:", f"    {nan_target} = np.nan"]
+    if not src.commits and outputs == "out":
+        lines.append("pass")
+    body = "\n".join("    " + line for line in lines)
+    return f"{_DECORATOR}\ndef {name}(t, y, args, {last}):\n{body}\n"
+
+
+def _no_opaque(*args: Any) -> list[str]:
+    raise ValueError("a compiled continuous part has no opaque blocks")

@@ -1,0 +1,131 @@
+"""Tracing the continuous part: its right-hand side, its surfaces and its event handler.
+
+Each is one program over the same leaves as a tick's (``time``, ``state`` by
+flat index, ``held`` by value index, constants) and, for the event handler, the
+event flags (``arg`` i: crossed[i]). The blocks evaluated at minor steps compute
+their outputs in schedule order, as at a tick, then the continuous blocks give
+their derivatives, surfaces or new states. The programs are
+:class:`~.diagram_trace.TickProgram` s whose ``state_writes`` are the results:
+(y index, node) for the right-hand side, (g index, node) for the surfaces and
+(flat state index, node) for the event handler.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from blocks.engine.continuous.part import ContinuousPart
+from blocks.engine.schedule import ExecutionPlan
+from blocks.engine.trace.diagram_trace import TickProgram, offsets
+from blocks.engine.trace.tracer import Recording, Traced, TracingError
+
+
+@dataclass
+class ContinuousPrograms:
+    """The traced right-hand side, surfaces and event handler of a continuous part."""
+
+    part: ContinuousPart
+    rhs: TickProgram
+    crossings: TickProgram
+    events: TickProgram
+
+    @property
+    def programs(self) -> list[TickProgram]:
+        """The three programs, in the order their constants are numbered."""
+        return [self.rhs, self.crossings, self.events]
+
+
+def trace_continuous(plan: ExecutionPlan, part: ContinuousPart) -> ContinuousPrograms:
+    """Trace the three functions of ``part``; TracingError names a block that does not trace."""
+    return ContinuousPrograms(
+        part,
+        _trace(plan, part, "derivatives"),
+        _trace(plan, part, "zero_crossings"),
+        _trace(plan, part, "on_crossing"),
+    )
+
+
+def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram:
+    diagram = plan.diagram
+    blocks = list(diagram.blocks.values())
+    value_offset = offsets([p.width for b in blocks for p in b.output_ports])
+    state_offset = offsets([len(b.initial_state()) for b in blocks])
+    rec = Recording()
+    t = rec.leaf("time", None)
+    current: dict[int, Any] = {}
+
+    def value(j: int) -> Any:
+        if j not in current:
+            current[j] = rec.leaf("held", j)
+        return current[j]
+
+    def state_of(index: int) -> tuple:
+        n = len(blocks[index].initial_state())
+        return tuple(rec.leaf("state", state_offset[index] + i) for i in range(n))
+
+    def inputs_of(name: str) -> tuple:
+        slot = plan.slots[name]
+        ports = diagram.blocks[name].input_ports
+        return tuple(
+            tuple(value(value_offset[s] + i) for i in range(p.width))
+            for s, p in zip(slot.inputs, ports, strict=True)
+        )
+
+    program = TickProgram(active=tuple(s.name for s in part.minor), program=rec.program)
+    for slot in part.minor:
+        block = diagram.blocks[slot.name]
+        if not block.output_ports:
+            continue
+        rec.block, rec.stage = slot.index, "output"
+        out = _call(block, slot.name, "output", t, state_of(slot.index), inputs_of(slot.name))
+        for port, s, comps in zip(block.output_ports, slot.outputs, out, strict=True):
+            if len(comps) != port.width:
+                raise TracingError(f"block {slot.name!r}: output {port.name} has the wrong width")
+            for i, v in enumerate(comps):
+                current[value_offset[s] + i] = v
+    results: list[tuple[int, int]] = []
+    for b in part.blocks:
+        block = diagram.blocks[b.name]
+        rec.block, rec.stage = b.index, stage
+        args: tuple = (t, state_of(b.index), inputs_of(b.name))
+        if stage == "derivatives":
+            if not b.y:
+                continue
+            targets = list(b.y)
+        elif stage == "zero_crossings":
+            if not b.g:
+                continue
+            targets = list(b.g)
+        else:
+            if not b.g:
+                continue
+            args = (*args, tuple(rec.leaf("arg", i) for i in b.g))
+            targets = list(range(b.state_offset, b.state_offset + len(block.initial_state())))
+        out = tuple(_call(block, b.name, stage, *args))
+        if len(out) != len(targets):
+            raise TracingError(
+                f"block {b.name!r}: {stage}() returned {len(out)} values, not {len(targets)}"
+            )
+        results += [(i, _node(rec, v)) for i, v in zip(targets, out, strict=True)]
+    program.state_writes = results
+    program.new_states = [(-1, [n for _, n in results])]
+    program.checked = [n for _, n in results]
+    return program
+
+
+def _call(block: Any, name: str, stage: str, *args: Any) -> Any:
+    if not block.traceable or not block.rewindable:
+        raise TracingError(f"block {name!r} runs code that is not traced")
+    try:
+        return getattr(block, stage)(*args)
+    except TracingError as exc:
+        raise TracingError(f"block {name!r}: {stage}(): {exc}") from exc
+    except Exception as exc:
+        raise TracingError(f"block {name!r}: {stage}() failed on traced values: {exc}") from exc
+
+
+def _node(rec: Recording, v: Any) -> int:
+    if isinstance(v, Traced):
+        return v.index if v.dtype == "f" else rec.add("b2f", (v.index,), None, "f")
+    return rec.constant(v)
