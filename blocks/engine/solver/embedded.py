@@ -1,0 +1,241 @@
+"""The adaptive embedded pairs Dormand–Prince 5(4) and DOP853 (part of the integrator source).
+
+One trial step per method (``_dopri5_trial``, ``_dop853_trial``) and the shared
+loop ``advance_embedded`` of step-size control, stiffness detection and zero
+crossings; ``stepping`` documents the rules.
+"""
+
+import math
+
+import numpy as np
+
+from blocks.engine.solver.constants import (
+    CROSSED,
+    D853_EXPONENT,
+    D853_FAC_MAX,
+    D853_FAC_MIN,
+    D853_STIFF_BOUND,
+    DOP853,
+    DOPRI5,
+    DP5_EXPONENT,
+    DP5_FAC_MAX,
+    DP5_FAC_MIN,
+    DP5_STIFF_BOUND,
+    EPS,
+    MIN_STEP_EPS,
+    N_WORK,
+    NONFINITE_SHRINK,
+    NONSTIFF_RESET,
+    NOT_FINITE,
+    REACHED,
+    SAFETY,
+    STEP_TOO_SMALL,
+    STIFF,
+    STIFF_STEPS,
+    STRETCH,
+    TOO_MANY_STEPS,
+    W_SCRATCH,
+    W_SQUARES,
+    W_STAGE,
+    W_YNEW,
+)
+from blocks.engine.solver.dense import prepare_dop853_dense
+from blocks.engine.solver.events import any_crossed, settle_crossing
+from blocks.engine.solver.hooks import crossings, rhs
+from blocks.engine.solver.initial_step import initial_step
+from blocks.engine.solver.rows import all_finite, combine, copy_rows, distance_ratio, scaled_squares
+from blocks.engine.solver.tableaus import D8_A, D8_C, D8_E3, D8_E5, DP_A, DP_C, DP_E
+
+
+def _dopri5_trial(
+    t: float,
+    tb: float,
+    h: float,
+    y: np.ndarray,
+    W: np.ndarray,
+    args: object,
+    rtol: float,
+    atol: float,
+    stats: np.ndarray,
+) -> float:
+    """One Dormand–Prince step of size h from (t, y), k1 = W[0]; returns the error norm.
+
+    Leaves k2..k7 in W[1..6] (k7 = f(tb, y_new), first same as last), the new state
+    in W[W_YNEW] and the stage-6 state (at tb) in W[W_STAGE]. 6 rhs calls.
+    """
+    ys = W[W_STAGE]
+    ynew = W[W_YNEW]
+    for s in range(1, 6):
+        combine(ys, y, h, DP_A[s, :s], W)
+        ts = tb if s == 5 else t + DP_C[s] * h
+        rhs(ts, ys, args, W[s])
+    combine(ynew, y, h, DP_A[6, :6], W)
+    rhs(tb, ynew, args, W[6])
+    stats[2] += 6
+    sq = W[W_SQUARES]
+    scaled_squares(sq, y, ynew, W, DP_E, rtol, atol)
+    return abs(h) * math.sqrt(np.sum(sq) / y.size)
+
+
+def _dop853_trial(
+    t: float,
+    tb: float,
+    h: float,
+    y: np.ndarray,
+    W: np.ndarray,
+    args: object,
+    rtol: float,
+    atol: float,
+    stats: np.ndarray,
+) -> float:
+    """One DOP853 step of size h from (t, y), k1 = W[0]; returns the error norm.
+
+    Leaves k2..k12 in W[1..11], the new state in W[W_YNEW] and the stage-12 state
+    (at tb) in W[W_STAGE]. 11 rhs calls (f at the new state comes after acceptance).
+    The error is Hairer's blend of the 5th and 3rd-order estimates,
+    |h| e5² / sqrt(N (e5² + 0.01 e3²)) with e5², e3² the sums of scaled squares.
+    """
+    ys = W[W_STAGE]
+    ynew = W[W_YNEW]
+    for s in range(1, 12):
+        combine(ys, y, h, D8_A[s, :s], W)
+        ts = tb if s == 11 else t + D8_C[s] * h
+        rhs(ts, ys, args, W[s])
+    combine(ynew, y, h, D8_A[12, :12], W)
+    stats[2] += 11
+    sq5 = W[W_SQUARES]
+    sq3 = W[W_SCRATCH]
+    scaled_squares(sq5, y, ynew, W, D8_E5, rtol, atol)
+    scaled_squares(sq3, y, ynew, W, D8_E3, rtol, atol)
+    e5 = np.sum(sq5)
+    e3 = np.sum(sq3)
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt(y.size * (e5 + 0.01 * e3))
+
+
+def advance_embedded(
+    method: int,
+    t0: float,
+    t1: float,
+    y: np.ndarray,
+    h: float,
+    args: object,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    g: np.ndarray,
+    crossed: np.ndarray,
+    stats: np.ndarray,
+    max_steps: int,
+) -> tuple[int, float, float]:
+    """Integrate y in place from t0 toward t1 with DOPRI5 or DOP853 (see ``advance``)."""
+    nz = g.shape[0]
+    W = np.empty((N_WORK, *y.shape))
+    G = np.empty((4, nz))
+    ynew = W[W_YNEW]
+    t = t0
+    rhs(t, y, args, W[0])
+    stats[2] += 1
+    if not all_finite(W[0]):
+        return NOT_FINITE, t, h
+    if not t1 > t0:
+        return REACHED, t, h
+    if method == DOPRI5:
+        exponent = DP5_EXPONENT
+        fac_min = DP5_FAC_MIN
+        fac_max = DP5_FAC_MAX
+        stiff_bound = DP5_STIFF_BOUND
+        k_end = 6
+        k_last = 5
+    else:
+        exponent = D853_EXPONENT
+        fac_min = D853_FAC_MIN
+        fac_max = D853_FAC_MAX
+        stiff_bound = D853_STIFF_BOUND
+        k_end = 12
+        k_last = 11
+    h_max = min(max_step, t1 - t0)
+    if not h > 0.0:
+        h = initial_step(t, y, W, args, rtol, atol, h_max, exponent, stats)
+    h = max(min(h, max_step), MIN_STEP_EPS * EPS * max(1.0, abs(t)))
+    steps = 0
+    rejected = False
+    nonfinite = False
+    stiff_count = 0
+    nonstiff_count = 0
+    while True:
+        if h < MIN_STEP_EPS * EPS * max(1.0, abs(t)):
+            return (NOT_FINITE if nonfinite else STEP_TOO_SMALL), t, h
+        if steps >= max_steps:
+            return TOO_MANY_STEPS, t, h
+        remaining = t1 - t
+        last = remaining <= STRETCH * h and remaining <= max_step
+        if last:
+            hs = remaining
+            tb = t1
+        else:
+            hs = h
+            tb = t + h
+        steps += 1
+        if method == DOPRI5:
+            err = _dopri5_trial(t, tb, hs, y, W, args, rtol, atol, stats)
+        else:
+            err = _dop853_trial(t, tb, hs, y, W, args, rtol, atol, stats)
+        ok = math.isfinite(err) and all_finite(ynew)
+        if ok and err <= 1.0 and method == DOP853 and not last:
+            rhs(tb, ynew, args, W[12])
+            stats[2] += 1
+            ok = all_finite(W[12])
+        if not ok:
+            stats[1] += 1
+            rejected = True
+            nonfinite = True
+            h = hs * NONFINITE_SHRINK
+            continue
+        nonfinite = False
+        if err > 1.0:
+            stats[1] += 1
+            rejected = True
+            h = hs * max(fac_min, SAFETY * err**-exponent)
+            continue
+        stats[0] += 1
+        fac = fac_max if err == 0.0 else min(fac_max, max(fac_min, SAFETY * err**-exponent))
+        if rejected:
+            fac = min(1.0, fac)
+        rejected = False
+        h_new = hs * fac
+        if last and fac >= 1.0 and h > h_new:
+            # The step was cut to land on t1: keep proposing the uncut step.
+            h_new = h
+        if method == DOPRI5 or not last:
+            rho = distance_ratio(W[k_end], W[k_last], ynew, W[W_STAGE], W)
+            if hs * rho > stiff_bound:
+                nonstiff_count = 0
+                stiff_count += 1
+            else:
+                nonstiff_count += 1
+                if nonstiff_count == NONSTIFF_RESET:
+                    stiff_count = 0
+        if nz > 0:
+            crossings(tb, ynew, args, G[0])
+            stats[3] += 1
+            if any_crossed(g, G[0]):
+                if method == DOP853:
+                    if last:
+                        rhs(tb, ynew, args, W[12])
+                        stats[2] += 1
+                        if not all_finite(W[12]):
+                            return NOT_FINITE, t, h_new
+                    prepare_dop853_dense(t, hs, y, W, args, stats)
+                t_star = settle_crossing(method, t, tb, hs, y, W, args, g, G, crossed, stats)
+                return CROSSED, t_star, h_new
+            copy_rows(g, G[0])
+        copy_rows(y, ynew)
+        t = tb
+        if stiff_count >= STIFF_STEPS:
+            return STIFF, t, h_new
+        if last:
+            return REACHED, t, h_new
+        copy_rows(W[0], W[k_end])
+        h = min(h_new, max_step)

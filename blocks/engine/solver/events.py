@@ -1,0 +1,155 @@
+"""Zero-crossing detection and location inside one accepted step (part of the integrator source).
+
+A surface i with reference value g_i (its value at the start of the step, as
+the caller or the previous step left it) *has crossed* at a later time where
+its value v satisfies g_i < 0 <= v or g_i > 0 >= v. A reference of exactly 0
+never crosses; it takes its sign from the first non-zero value after it (the
+caller copies the new values in after every step without a crossing).
+
+Location: the bracket [tlo, thi] starts as the step; at tlo no surface has
+crossed, at thi some have. Each pass proposes a time by the secant rule of the
+crossed surface whose secant root is earliest, with the Illinois weighting of
+the stuck end (the "modified secant" of Hiebert & Shampine as CVODE uses it:
+weight α on g(tlo), 1 on the first two passes, then halved or doubled after two
+moves of the same end, reset to 1 otherwise). A proposal within half the
+tolerance of an end is moved to half the tolerance from it (as Brent's method
+steps at least the tolerance), so that a converged estimate closes the bracket
+in one more pass; a bisection replaces the proposal when three passes shrank
+the bracket by less than half. The surfaces are evaluated on the step's dense
+output there, and whichever end the crossings fall on moves. The loop ends when
+the bracket is at most ROOT_TOL * max(1, |t|) wide (1e-12 s near t = 1 s); the
+crossing time is its right end, where the surfaces that crossed already have
+their new sign.
+"""
+
+import numpy as np
+
+from blocks.engine.solver.constants import (
+    ROOT_MAX_PASSES,
+    ROOT_TOL,
+    W_SCRATCH,
+    W_YNEW,
+)
+from blocks.engine.solver.dense import dense_state
+from blocks.engine.solver.hooks import crossings
+from blocks.engine.solver.rows import copy_rows
+
+
+def has_crossed(ref: float, value: float) -> bool:
+    """Whether a surface with reference value ``ref`` has crossed zero at ``value``."""
+    return (ref < 0.0 and value >= 0.0) or (ref > 0.0 and value <= 0.0)
+
+
+def any_crossed(ref: np.ndarray, values: np.ndarray) -> bool:
+    """Whether any surface has crossed (see ``has_crossed``)."""
+    for i in range(ref.shape[0]):  # noqa: SIM110 (numba compiles no generators into any())
+        if has_crossed(ref[i], values[i]):
+            return True
+    return False
+
+
+def _secant_fraction(ref: np.ndarray, glo: np.ndarray, ghi: np.ndarray, alpha: float) -> float:
+    """Largest distance, as a fraction of the bracket back from thi, of a crossed surface's root.
+
+    Per crossed surface, the weighted secant root is at thi - width * ghi / (ghi - α glo);
+    glo and ghi have opposite signs (or ghi = 0), so each fraction is in [0, 1].
+    """
+    best = 0.0
+    for i in range(ref.shape[0]):
+        if has_crossed(ref[i], ghi[i]):
+            frac = ghi[i] / (ghi[i] - alpha * glo[i])
+            if frac > best:
+                best = frac
+    return best
+
+
+def settle_crossing(
+    method: int,
+    ta: float,
+    tb: float,
+    h: float,
+    y: np.ndarray,
+    W: np.ndarray,
+    args: object,
+    g: np.ndarray,
+    G: np.ndarray,
+    crossed: np.ndarray,
+    stats: np.ndarray,
+) -> float:
+    """Locate the earliest crossing in the step (ta, y) -> (tb, W[W_YNEW]) and stop there.
+
+    On entry ``g`` holds the reference values at ta and ``G[0]`` the values at tb
+    (some crossed). On return ``y`` is the dense-output state at the crossing
+    time t*, ``g`` the surface values there, ``crossed[i]`` +1.0 / -1.0 for a
+    surface that went up / down through zero by t*, else 0.0; returns t* (s).
+    The dense output must be ready (DOP853: ``prepare_dop853_dense``).
+    """
+    glo = G[1]
+    ghi = G[2]
+    gmid = G[3]
+    copy_rows(glo, g)
+    copy_rows(ghi, G[0])
+    y1 = W[W_YNEW]
+    ym = W[W_SCRATCH]
+    tlo = ta
+    thi = tb
+    alpha = 1.0
+    side = 0
+    side_prev = 0
+    width_1 = thi - tlo  # the bracket's width at the start of the pass before, ...
+    width_2 = width_1  # ... two passes before
+    width_3 = width_1  # ... and three passes before
+    passes = 0
+    while passes < ROOT_MAX_PASSES:
+        width = thi - tlo
+        tol = ROOT_TOL * max(1.0, abs(thi))
+        if width <= tol:
+            break
+        if passes >= 2:
+            if side != side_prev:
+                alpha = 1.0
+            elif side == 2:
+                alpha = 2.0 * alpha
+            else:
+                alpha = 0.5 * alpha
+        frac = _secant_fraction(g, glo, ghi, alpha)
+        if frac <= 0.0:
+            # The crossed surfaces are exactly zero at thi: the crossing is thi itself.
+            break
+        tmid = thi - width * frac
+        if passes >= 3 and width > 0.5 * width_3:
+            tmid = tlo + 0.5 * width
+        if tmid - tlo < 0.5 * tol:
+            tmid = tlo + 0.5 * tol
+        elif thi - tmid < 0.5 * tol:
+            tmid = thi - 0.5 * tol
+        dense_state(method, (tmid - ta) / h, h, y, y1, W, ym)
+        crossings(tmid, ym, args, gmid)
+        stats[3] += 1
+        side_prev = side
+        if any_crossed(g, gmid):
+            thi = tmid
+            copy_rows(ghi, gmid)
+            side = 1
+        else:
+            tlo = tmid
+            copy_rows(glo, gmid)
+            side = 2
+        width_3 = width_2
+        width_2 = width_1
+        width_1 = width
+        passes += 1
+    for i in range(g.shape[0]):
+        if g[i] < 0.0 and ghi[i] >= 0.0:
+            crossed[i] = 1.0
+        elif g[i] > 0.0 and ghi[i] <= 0.0:
+            crossed[i] = -1.0
+        else:
+            crossed[i] = 0.0
+    if thi == tb:
+        copy_rows(y, y1)
+    else:
+        dense_state(method, (thi - ta) / h, h, y, y1, W, ym)
+        copy_rows(y, ym)
+    copy_rows(g, ghi)
+    return thi

@@ -1,0 +1,86 @@
+"""Row-wise array kernels shared by the integrators (part of the integrator source).
+
+Every kernel loops over the first axis of its arrays and writes ``out[i]`` from
+``y[i]``, ``W[j, i]``: compiled by numba on a 1-D state these are scalars and the
+loop is a plain fused loop without temporaries; in Python on an (n, members)
+state, or on the (1, n) row view ``bind_python`` passes, each ``y[i]`` is a row
+and the same expressions broadcast over it.
+
+``W`` is the work array of one ``advance`` call: ``W[j]`` (j = 0..15) holds the
+stage derivative k_{j+1}; the other rows are named in ``constants``.
+"""
+
+import math
+
+import numpy as np
+
+from blocks.engine.solver.constants import W_SCRATCH, W_SQUARES
+
+
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of ``x`` is finite (an inf or NaN makes the sum non-finite)."""
+    return math.isfinite(np.sum(x))
+
+
+def copy_rows(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst[i] = src[i] for every i (an explicit loop compiles faster than slice assignment)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+def combine(out: np.ndarray, y: np.ndarray, h: float, coefs: np.ndarray, W: np.ndarray) -> None:
+    """out = y + h * Σ_j coefs[j] k_j: a stage state, with coefs a row A[s, :s] of the tableau.
+
+    (A row, not the matrix and s: numba would compile once more per literal s.)
+    """
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for j in range(coefs.shape[0]):
+            a = coefs[j]
+            if a != 0.0:
+                acc = acc + a * W[j, i]
+        out[i] = y[i] + h * acc
+
+
+def scaled_squares(
+    out: np.ndarray,
+    y: np.ndarray,
+    ynew: np.ndarray,
+    W: np.ndarray,
+    E: np.ndarray,
+    rtol: float,
+    atol: float,
+) -> None:
+    """out = (Σ_j E[j] k_j / scale)², scale = atol + rtol * max(|y|, |ynew|), per entry.
+
+    The error of the step is h times Σ_j E[j] k_j; the caller applies |h| once.
+    """
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for j in range(E.shape[0]):
+            e = E[j]
+            if e != 0.0:
+                acc = acc + e * W[j, i]
+        scale = atol + rtol * np.maximum(np.abs(y[i]), np.abs(ynew[i]))
+        r = acc / scale
+        out[i] = r * r
+
+
+def distance_ratio(
+    fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarray, W: np.ndarray
+) -> float:
+    """‖fa - fb‖ / ‖ya - yb‖ (Euclidean), an estimate of the dominant |eigenvalue| of ∂f/∂y.
+
+    0 when ya = yb. Uses the rows W[W_SQUARES] and W[W_SCRATCH] as scratch.
+    """
+    num = W[W_SQUARES]
+    den = W[W_SCRATCH]
+    for i in range(ya.shape[0]):
+        df = fa[i] - fb[i]
+        dy = ya[i] - yb[i]
+        num[i] = df * df
+        den[i] = dy * dy
+    sum_den = np.sum(den)
+    if sum_den <= 0.0:
+        return 0.0
+    return math.sqrt(np.sum(num) / sum_den)
