@@ -39,41 +39,38 @@ def dense_state(
     """Write the state at fraction ``theta`` of the step (ta, y0) -> (ta + h, y1) into ``out``.
 
     ``out`` may not be ``y0`` or ``y1``. For DOP853, ``prepare_dop853_dense`` must
-    have run on this step.
+    have run on this step. (One function for the three methods: numba compiles
+    each function separately, at a cost per function.)
     """
-    if method == DOPRI5:
-        _dense_dopri5(theta, h, y0, W, out)
-    elif method == DOP853:
-        _dense_dop853(theta, h, y0, y1, W, out)
-    else:
-        _dense_hermite(theta, h, y0, y1, W, out)
-
-
-def _dense_hermite(
-    theta: float, h: float, y0: np.ndarray, y1: np.ndarray, W: np.ndarray, out: np.ndarray
-) -> None:
-    """Cubic Hermite interpolant through (y0, k1 = W[0]) and (y1, f1 = W[4])."""
     s = theta
     s1 = 1.0 - theta
-    h00 = (1.0 + 2.0 * s) * s1 * s1
-    h01 = s * s * (3.0 - 2.0 * s)
-    h10 = h * s * s1 * s1
-    h11 = -h * s * s * s1
-    for i in range(y0.shape[0]):
-        out[i] = h00 * y0[i] + h01 * y1[i] + (h10 * W[0, i] + h11 * W[4, i])
-
-
-def _dense_dopri5(theta: float, h: float, y0: np.ndarray, W: np.ndarray, out: np.ndarray) -> None:
-    """Shampine's continuous extension of the Dormand–Prince step (stages W[0..6])."""
-    for i in range(y0.shape[0]):
-        acc = 0.0
-        for j in range(7):
-            b = theta * (
-                DP_P[j, 0] + theta * (DP_P[j, 1] + theta * (DP_P[j, 2] + theta * DP_P[j, 3]))
-            )
-            if b != 0.0:
-                acc = acc + b * W[j, i]
-        out[i] = y0[i] + h * acc
+    if method == DOPRI5:
+        for i in range(y0.shape[0]):
+            acc = 0.0
+            for j in range(7):
+                b = s * (DP_P[j, 0] + s * (DP_P[j, 1] + s * (DP_P[j, 2] + s * DP_P[j, 3])))
+                if b != 0.0:
+                    acc = acc + b * W[j, i]
+            out[i] = y0[i] + h * acc
+    elif method == DOP853:
+        r4 = W[W_DENSE_COEF]
+        r5 = W[W_DENSE_COEF + 1]
+        r6 = W[W_DENSE_COEF + 2]
+        r7 = W[W_DENSE_COEF + 3]
+        for i in range(y0.shape[0]):
+            r1 = y1[i] - y0[i]
+            hf0 = h * W[0, i]
+            r2 = hf0 - r1
+            r3 = 2.0 * r1 - (hf0 + h * W[12, i])
+            inner = r4[i] + s * (r5[i] + s1 * (r6[i] + s * r7[i]))
+            out[i] = y0[i] + s * (r1 + s1 * (r2 + s * (r3 + s1 * inner)))
+    else:
+        h00 = (1.0 + 2.0 * s) * s1 * s1
+        h01 = s * s * (3.0 - 2.0 * s)
+        h10 = h * s * s1 * s1
+        h11 = -h * s * s * s1
+        for i in range(y0.shape[0]):
+            out[i] = h00 * y0[i] + h01 * y1[i] + (h10 * W[0, i] + h11 * W[4, i])
 
 
 def prepare_dop853_dense(
@@ -97,22 +94,3 @@ def prepare_dop853_dense(
                 if d != 0.0:
                     acc = acc + d * W[j, i]
             r[i] = h * acc
-
-
-def _dense_dop853(
-    theta: float, h: float, y0: np.ndarray, y1: np.ndarray, W: np.ndarray, out: np.ndarray
-) -> None:
-    """Hairer's 7th-order DOP853 continuous extension (see the module docstring)."""
-    s = theta
-    s1 = 1.0 - theta
-    r4 = W[W_DENSE_COEF]
-    r5 = W[W_DENSE_COEF + 1]
-    r6 = W[W_DENSE_COEF + 2]
-    r7 = W[W_DENSE_COEF + 3]
-    for i in range(y0.shape[0]):
-        r1 = y1[i] - y0[i]
-        hf0 = h * W[0, i]
-        r2 = hf0 - r1
-        r3 = 2.0 * r1 - (hf0 + h * W[12, i])
-        inner = r4[i] + s * (r5[i] + s1 * (r6[i] + s * r7[i]))
-        out[i] = y0[i] + s * (r1 + s1 * (r2 + s * (r3 + s1 * inner)))

@@ -35,32 +35,12 @@ from blocks.engine.solver.hooks import crossings
 from blocks.engine.solver.rows import copy_rows
 
 
-def has_crossed(ref: float, value: float) -> bool:
-    """Whether a surface with reference value ``ref`` has crossed zero at ``value``."""
-    return (ref < 0.0 and value >= 0.0) or (ref > 0.0 and value <= 0.0)
-
-
 def any_crossed(ref: np.ndarray, values: np.ndarray) -> bool:
-    """Whether any surface has crossed (see ``has_crossed``)."""
-    for i in range(ref.shape[0]):  # noqa: SIM110 (numba compiles no generators into any())
-        if has_crossed(ref[i], values[i]):
+    """Whether any surface with reference values ``ref`` has crossed zero at ``values``."""
+    for i in range(ref.shape[0]):
+        if (ref[i] < 0.0 and values[i] >= 0.0) or (ref[i] > 0.0 and values[i] <= 0.0):
             return True
     return False
-
-
-def _secant_fraction(ref: np.ndarray, glo: np.ndarray, ghi: np.ndarray, alpha: float) -> float:
-    """Largest distance, as a fraction of the bracket back from thi, of a crossed surface's root.
-
-    Per crossed surface, the weighted secant root is at thi - width * ghi / (ghi - α glo);
-    glo and ghi have opposite signs (or ghi = 0), so each fraction is in [0, 1].
-    """
-    best = 0.0
-    for i in range(ref.shape[0]):
-        if has_crossed(ref[i], ghi[i]):
-            frac = ghi[i] / (ghi[i] - alpha * glo[i])
-            if frac > best:
-                best = frac
-    return best
 
 
 def settle_crossing(
@@ -112,7 +92,13 @@ def settle_crossing(
                 alpha = 2.0 * alpha
             else:
                 alpha = 0.5 * alpha
-        frac = _secant_fraction(g, glo, ghi, alpha)
+        # The crossed surface whose weighted secant root, at thi - width * frac with
+        # frac = ghi / (ghi - alpha glo) in [0, 1] (glo, ghi of opposite signs or
+        # ghi = 0), lies earliest.
+        frac = 0.0
+        for i in range(g.shape[0]):
+            if (g[i] < 0.0 and ghi[i] >= 0.0) or (g[i] > 0.0 and ghi[i] <= 0.0):
+                frac = max(frac, ghi[i] / (ghi[i] - alpha * glo[i]))
         if frac <= 0.0:
             # The crossed surfaces are exactly zero at thi: the crossing is thi itself.
             break

@@ -25,26 +25,6 @@ from blocks.engine.solver.hooks import crossings, rhs
 from blocks.engine.solver.rows import all_finite, copy_rows
 
 
-def _rk4_step(t: float, tb: float, dt: float, y: np.ndarray, W: np.ndarray, args: object) -> None:
-    """One RK4 step from (t, y) with k1 = W[0]; stages in W[1..3], the new state in W[W_YNEW]."""
-    ys = W[W_STAGE]
-    ynew = W[W_YNEW]
-    half = 0.5 * dt
-    tm = t + half
-    for i in range(y.shape[0]):
-        ys[i] = y[i] + half * W[0, i]
-    rhs(tm, ys, args, W[1])
-    for i in range(y.shape[0]):
-        ys[i] = y[i] + half * W[1, i]
-    rhs(tm, ys, args, W[2])
-    for i in range(y.shape[0]):
-        ys[i] = y[i] + dt * W[2, i]
-    rhs(tb, ys, args, W[3])
-    sixth = dt / 6.0
-    for i in range(y.shape[0]):
-        ynew[i] = y[i] + sixth * ((W[0, i] + W[3, i]) + 2.0 * (W[1, i] + W[2, i]))
-
-
 def advance_rk4(
     method: int,
     t0: float,
@@ -76,6 +56,7 @@ def advance_rk4(
     step = min(step, max_step)
     n = max(1, math.ceil((t1 - t0) / step - 1e-9))
     dt = (t1 - t0) / n
+    ys = W[W_STAGE]
     ynew = W[W_YNEW]
     t = t0
     for k in range(n):
@@ -83,7 +64,18 @@ def advance_rk4(
             return TOO_MANY_STEPS, t, h
         last = k == n - 1
         tb = t1 if last else t0 + (k + 1) * dt
-        _rk4_step(t, tb, dt, y, W, args)
+        half = 0.5 * dt
+        for i in range(y.shape[0]):
+            ys[i] = y[i] + half * W[0, i]
+        rhs(t + half, ys, args, W[1])
+        for i in range(y.shape[0]):
+            ys[i] = y[i] + half * W[1, i]
+        rhs(t + half, ys, args, W[2])
+        for i in range(y.shape[0]):
+            ys[i] = y[i] + dt * W[2, i]
+        rhs(tb, ys, args, W[3])
+        for i in range(y.shape[0]):
+            ynew[i] = y[i] + (dt / 6.0) * ((W[0, i] + W[3, i]) + 2.0 * (W[1, i] + W[2, i]))
         stats[2] += 3
         if not all_finite(ynew):
             return NOT_FINITE, t, h
