@@ -24,7 +24,11 @@ component).
 
 The window is run by a copy of the simulator's tick loop that can touch a
 value slot after its block computed it; the tests check that without a touch
-it reproduces :meth:`Simulator.advance` exactly.
+it reproduces :meth:`Simulator.advance` exactly. In a hybrid diagram the
+solver integrates the continuous states between ticks as in a run, and the
+signal must be one that holds between ticks (the output of a discrete block):
+a signal the solver recomputes at its minor steps would be touched at the
+ticks alone.
 """
 
 from __future__ import annotations
@@ -105,6 +109,7 @@ def run_window(
                 touch(k, index, values)
         for index, update, get in tick.updates:
             states[index] = update(t, states[index], get(values))
+        sim.integrate_interval(k, states, values)  # continuous states, if any
     state.k = k_end
 
 
@@ -160,6 +165,13 @@ def _io_system(
             "choose a time at one of its samples",
             block=source.block,
         )
+    if sim.continuous is not None and source.block in {s.name for s in sim.continuous.minor}:
+        raise DiagramError(
+            f"{source.block}.{source.port} is recomputed between ticks by the solver: in a "
+            "hybrid diagram take a signal held between ticks (the output of a discrete "
+            "block); a continuous diagram's loop is continuous_io.continuous_loop_transfer",
+            block=source.block,
+        )
     layout: StateLayout = layout_for(sim, k0)
     x0 = layout.flatten(start)
     n, m = x0.size, len(source.components)
@@ -185,6 +197,8 @@ def _io_system(
             if k == k0:
                 seen["target"] = np.array([values[target.slot][i] for i in target.components])
 
+        if sim.continuous is not None:
+            sim._reset_solver()  # the step size must not carry over from the last evaluation
         run_window(sim, run, k0 + window, measure)
         y = seen["computed"] if replace and target == source else seen["target"]
         return layout.flatten(run), y, seen["computed"]

@@ -1,11 +1,21 @@
 """Closed-loop linearization of the sampled loop: the Jacobian of the diagram's tick map.
 
 A diagram run by the simulator is a discrete-time system on the flat vector x
-of all block states (continuous plants are integrated over the tick inside
-their blocks): x[k+1] = f_k(x[k]). Around a point of a run, at tick k, the
-map over one window of N ticks, x[k+N] = F(x[k]), has the Jacobian
-A = dF/dx; its eigenvalues are the closed-loop poles of the digital loop, and
-``control.ss(A, ...)`` with dt = N·base_step is the linearized loop.
+of all block states: x[k+1] = f_k(x[k]). A plant that integrates its dynamics
+over the tick inside its block is part of f_k; so are the continuous states of
+a hybrid diagram (continuous blocks and discrete ones), which the engine's
+solver integrates from tick to tick: the map over the window then includes the
+solver between ticks, and its Jacobian is the exact sampled (zero-order-hold)
+loop of the continuous plant, to the solver's tolerance. Every evaluation of
+the map starts the solver afresh (no step size carried over from the previous
+one), so that F depends on x alone. (A diagram whose states are all continuous
+has an exact continuous linearization instead:
+:mod:`blocks.analysis.continuous_linearization`.)
+
+Around a point of a run, at tick k, the map over one window of N ticks,
+x[k+N] = F(x[k]), has the Jacobian A = dF/dx; its eigenvalues are the
+closed-loop poles of the digital loop, and ``control.ss(A, ...)`` with
+dt = N·base_step is the linearized loop.
 
 * The window N is the plan's hyperperiod: with blocks slower than the base
   step, the one-tick map changes from tick to tick (periodic), and only the
@@ -22,8 +32,10 @@ A = dF/dx; its eigenvalues are the closed-loop poles of the digital loop, and
   h_i = eps^(1/3)·max(1, |x_i|) ≈ 6e-6·max(1, |x_i|), which balances the
   O(h²) truncation error against the eps/h round-off of the map. A complex
   step would be exact but cannot pass through the engine's Python-float kernels
-  (``math`` functions refuse complex numbers), and an automatic derivative
-  would need every block's kernel rewritten.
+  (``math`` functions refuse complex numbers); the exact derivative of a traced
+  program (:mod:`blocks.engine.trace.jacobian`) serves continuous loops, whose
+  right-hand side is such a program, but not a window with opaque blocks or the
+  solver's adaptive steps inside.
 * The one-sided differences come for free; where they disagree (a contact that
   opens within the step, a saturation at its limit) the map is not smooth at
   that point and the state is listed in ``nonsmooth``.
@@ -117,6 +129,8 @@ def linearize_loop(
 
     def window_map(x: np.ndarray) -> np.ndarray:
         run = layout.unflatten(x, start)
+        if sim.continuous is not None:
+            sim._reset_solver()  # the step size must not carry over from the last evaluation
         sim.advance(run, start.k + window)
         return layout.flatten(run)
 

@@ -9,6 +9,11 @@ crossovers, not the single smallest margin that ``control.stability_margins``
 returns: a loop around a robot arm crosses several times, and an open loop
 with unstable poles makes the smallest margin meaningless on its own. One Bode
 figure shows all the component loops.
+
+A continuous loop (python-control dt = 0, from
+:mod:`blocks.analysis.continuous_io`) is read the same way on s = jω: its grid
+runs up to where the loop has rolled off instead of up to Nyquist, and its
+unstable open-loop poles are those with Re s > 0.
 """
 
 from __future__ import annotations
@@ -45,15 +50,29 @@ class Crossings:
     (ω rad/s, gain margin dB); ``unstable_open_loop`` counts the open-loop poles
     with |z| > 1 and ``marginal_open_loop`` those on the unit circle (within
     1e-9): the Nyquist criterion needs them; with any, a margin alone does not
-    say whether the closed loop is stable.
+    say whether the closed loop is stable. For a ``continuous`` loop they are the
+    poles with Re s > 0 and those on the imaginary axis (|Re s| ≤ 1e-9).
     """
 
     gain_crossovers: list[tuple[float, float]]
     phase_crossovers: list[tuple[float, float]]
     unstable_open_loop: int
     marginal_open_loop: int = 0
+    continuous: bool = False
 
     def to_json(self) -> dict:
+        """The crossovers and open-loop pole counts as plain data."""
+        if self.continuous:
+            return {
+                "gain_crossovers": [
+                    {"frequency": w, "phase_margin_deg": pm} for w, pm in self.gain_crossovers
+                ],
+                "phase_crossovers": [
+                    {"frequency": w, "gain_margin_db": gm} for w, gm in self.phase_crossovers
+                ],
+                "unstable_open_loop_poles": self.unstable_open_loop,
+                "open_loop_poles_on_imaginary_axis": self.marginal_open_loop,
+            }
         return {
             "gain_crossovers": [
                 {"frequency": w, "phase_margin_deg": pm} for w, pm in self.gain_crossovers
@@ -67,8 +86,8 @@ class Crossings:
 
 
 def crossings(loop: control.StateSpace, points: int = 20000) -> Crossings:
-    """All crossovers of ``loop`` between 1e-3 rad/s and the Nyquist frequency π/T."""
-    omega = np.logspace(-3, math.log10(math.pi / loop.dt), points)
+    """All crossovers of ``loop`` between 1e-3 rad/s and :func:`top_frequency`."""
+    omega = np.logspace(-3, math.log10(top_frequency(loop)), points)
     h = frequency_response(loop, omega)
     mag = np.abs(h)
     gain, phase = [], []
@@ -81,6 +100,10 @@ def crossings(loop: control.StateSpace, points: int = 20000) -> Crossings:
         if hk.real < 0:
             phase.append((w, -20.0 * math.log10(abs(hk))))
     poles = np.linalg.eigvals(np.asarray(loop.A, dtype=float)) if loop.nstates else np.zeros(0)
+    if not loop.dt:
+        outside = int(np.sum(poles.real > 1e-9))
+        on_axis = int(np.sum(np.abs(poles.real) <= 1e-9))
+        return Crossings(gain, phase, outside, on_axis, continuous=True)
     radius = np.abs(poles)
     outside = int(np.sum(radius > 1.0 + 1e-9))
     on_circle = int(np.sum(np.abs(radius - 1.0) <= 1e-9))
@@ -88,11 +111,29 @@ def crossings(loop: control.StateSpace, points: int = 20000) -> Crossings:
 
 
 def frequency_response(loop: control.StateSpace, omega: np.ndarray) -> np.ndarray:
-    """L(e^{jωT}) of a SISO discrete loop at the frequencies ``omega`` (rad/s)."""
+    """L(e^{jωT}) of a SISO discrete loop (L(jω) of a continuous one) at ``omega`` (rad/s)."""
     A, B, C, D = (np.asarray(m, dtype=float) for m in (loop.A, loop.B, loop.C, loop.D))
     eye = np.eye(A.shape[0])
-    z = np.exp(1j * omega * loop.dt)
+    z = np.exp(1j * omega * loop.dt) if loop.dt else 1j * omega
     return np.array([(C @ np.linalg.solve(zk * eye - A, B) + D)[0, 0] for zk in z])
+
+
+def top_frequency(loop: control.StateSpace) -> float:
+    """The top of a loop's frequency grid, rad/s.
+
+    The Nyquist frequency π/T of a discrete loop; for a continuous one, 100 times
+    its fastest pole (at least 100 rad/s), raised by decades (up to 1e9 rad/s)
+    until the strictly proper part of L has fallen below 1e-3.
+    """
+    if loop.dt:
+        return math.pi / loop.dt
+    A = np.asarray(loop.A, dtype=float)
+    fastest = float(np.max(np.abs(np.linalg.eigvals(A)), initial=0.0)) if A.size else 0.0
+    top = 100.0 * max(1.0, fastest)
+    D = np.asarray(loop.D, dtype=float)[0, 0]
+    while top < 1e9 and abs(frequency_response(loop, np.array([top]))[0] - D) > 1e-3:
+        top *= 10.0
+    return top
 
 
 def _interpolate(omega, h, i, f0, f1) -> tuple[float, complex]:
@@ -103,9 +144,9 @@ def _interpolate(omega, h, i, f0, f1) -> tuple[float, complex]:
 
 
 def loop_bode_figure(loops: dict[str, control.StateSpace], time: float) -> Figure:
-    """|L| and arg L of each component loop, up to the Nyquist frequency."""
+    """|L| and arg L of each component loop, up to the Nyquist frequency (or the roll-off)."""
     dt = next(iter(loops.values())).dt
-    nyquist = math.pi / dt
+    nyquist = math.pi / dt if dt else max(top_frequency(loop) for loop in loops.values())
     omega = np.logspace(-2, math.log10(nyquist), 800)
     fig = Figure(figsize=(8, 6.5), layout="constrained")
     mag_ax, phase_ax = fig.subplots(2, 1, sharex=True)
@@ -117,12 +158,15 @@ def loop_bode_figure(loops: dict[str, control.StateSpace], time: float) -> Figur
         phase_ax.semilogx(omega, phase, color=f"C{n}")
     mag_ax.axhline(0, color="0.4", lw=0.8)
     for ax in (mag_ax, phase_ax):
-        ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
+        if dt:
+            ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
         ax.grid(True, which="both", alpha=0.3)
     phase_ax.axhline(-180, color="0.4", lw=0.8)
     mag_ax.set_ylabel("|L| (dB)")
     phase_ax.set_ylabel("arg L (deg)")
-    phase_ax.set_xlabel("frequency (rad/s); dotted line: Nyquist π/T")
+    phase_ax.set_xlabel(
+        "frequency (rad/s); dotted line: Nyquist π/T" if dt else "frequency (rad/s), L(jω)"
+    )
     mag_ax.legend(fontsize=8)
     mag_ax.set_title(
         f"Loop transfer, loop broken one component at a time, t = {time:g} s", fontsize=10
@@ -130,14 +174,34 @@ def loop_bode_figure(loops: dict[str, control.StateSpace], time: float) -> Figur
     return fig
 
 
-def loop_report(sim: Simulator, start: RunState, signal: str, out: Path | None):
-    """(JSON summary, text table, written figures) for the loop broken at ``signal``."""
-    loops = component_loops(sim, start, signal)
+def loop_report(
+    sim: Simulator,
+    start: RunState,
+    signal: str,
+    out: Path | None,
+    loops: dict[str, control.StateSpace] | None = None,
+    note: str | None = None,
+):
+    """(JSON summary, text table, written figures) for the loop broken at ``signal``.
+
+    ``loops`` are the component loops when they are known already (a continuous
+    loop's, from :mod:`blocks.analysis.continuous_io`); by default those of the
+    sampled loop. ``note`` is a line saying how they were found.
+    """
+    loops = component_loops(sim, start, signal) if loops is None else loops
     time = start.k * sim.base_step
     lines = [
         f"Loop transfer L = -G, the loop broken at {signal} one component at a time "
         f"(the others closed), t = {time:g} s",
     ]
+    if note:
+        lines.append(f"  ({note})")
+    continuous = not next(iter(loops.values())).dt
+    unstable, marginal, outside = (
+        ("with Re s > 0", "on the imaginary axis", "in the right half plane")
+        if continuous
+        else ("with |z| > 1", "on the unit circle", "outside the unit circle")
+    )
     summary = {}
     for name, loop in loops.items():
         found = crossings(loop)
@@ -155,14 +219,14 @@ def loop_report(sim: Simulator, start: RunState, signal: str, out: Path | None):
             or "none"
         )
         lines += [
-            f"  {name}: open-loop poles: {found.unstable_open_loop} with |z| > 1, "
-            f"{found.marginal_open_loop} on the unit circle",
+            f"  {name}: open-loop poles: {found.unstable_open_loop} {unstable}, "
+            f"{found.marginal_open_loop} {marginal}",
             f"    |L| = 1 at   {gains}",
             f"    arg L = -180 deg at {phases}",
         ]
     if any(found_json["unstable_open_loop_poles"] for found_json in summary.values()):
         lines.append(
-            "  with open-loop poles outside the unit circle, stability follows from the "
+            f"  with open-loop poles {outside}, stability follows from the "
             "encirclements of -1 (Nyquist), not from a margin alone"
         )
     text = "\n".join(lines)

@@ -7,6 +7,11 @@
     blocks analyze DIAGRAM --closed-loop --at T --transfer FROM TO
                                                   ... and the response from FROM to TO
 
+With --closed-loop a diagram whose states are all continuous gets its
+continuous loop (A = df/dy, the exact Jacobian of the traced right-hand side,
+poles s; loop transfers L(jω)); a hybrid one (discrete and continuous blocks)
+its sampled loop over one hyperperiod, the solver integrating between ticks.
+
 Without BLOCK every LTI block of the diagram is analysed. Tables go to
 standard output (``--json``: one JSON document instead); figures are written
 as PNG into ``--out`` (default ``DIAGRAM-analysis/`` next to the working
@@ -98,14 +103,13 @@ def run(args: argparse.Namespace) -> int:
         if args.at is not None and not (math.isfinite(args.at) and args.at >= 0):
             raise _Usage(f"--at {args.at:g}: the time to linearize at must be >= 0 s")
         # LTI analysis runs nothing of the diagram: its code is imported only to run the loop
-        diagram, base_step = load_diagram(
-            args.diagram, _overrides(args.set), resolve_code=args.closed_loop
-        )
+        loaded = _load(args.diagram, _overrides(args.set), resolve_code=args.closed_loop)
+        diagram, base_step = loaded.diagram, loaded.base_step
         out = None if args.no_plots else Path(args.out or f"{Path(args.diagram).stem}-analysis")
         if out is not None:
             output_folder(out, "--out", make=False)  # made when the first figure is written
         if args.closed_loop:
-            document, text, figures = _closed_loop(diagram, base_step, args, out)
+            document, text, figures = _closed_loop(diagram, base_step, args, out, loaded.solver)
         else:
             document, text, figures = _blocks(diagram, args.blocks, out)
     except (_Usage, UsageError) as exc:
@@ -137,14 +141,18 @@ def load_diagram(path: str, overrides: dict[str, str] | None = None, *, resolve_
 
     ``resolve_code=False`` imports no ``module:function`` of the file (nothing runs).
     """
+    loaded = _load(path, overrides, resolve_code=resolve_code)
+    return loaded.diagram, loaded.base_step
+
+
+def _load(path: str, overrides: dict[str, str] | None, *, resolve_code: bool):
+    """The loaded diagram file (diagram, base step, solver section, ...)."""
     from blocks.diagram_file import load_diagram as load_file
     from blocks.diagram_file.loader import shipped_hint
 
     if not Path(path).is_file():
         raise _Usage(f"{path}: no such diagram file{shipped_hint(Path(path).name)}")
-
-    loaded = load_file(path, overrides=overrides or None, resolve_code=resolve_code)
-    return loaded.diagram, loaded.base_step
+    return load_file(path, overrides=overrides or None, resolve_code=resolve_code)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -208,20 +216,35 @@ def _check_time(at: float, diagram, base_step: float | None) -> None:
         )
 
 
-def _closed_loop(diagram, base_step, args, out: Path | None):
+def _closed_loop(diagram, base_step, args, out: Path | None, solver=None):
     from blocks.analysis import linearize_loop
     from blocks.analysis.linearize import run_state_at
+    from blocks.analysis.loop_kind import loop_kind
+    from blocks.engine.simulator import Simulator
 
     _check_time(args.at, diagram, base_step)
-    sim, start = run_state_at(diagram, at=args.at, base_step=base_step)
+    sim = Simulator(diagram, base_step=base_step, solver=solver)
+    sim, start = run_state_at(sim, at=args.at)
     from blocks.analysis.analysis_point import resolve_signal
 
     for signal in [args.loop_at, *(args.transfer or [])]:
         if signal:
             resolve_signal(sim, signal)  # a mistyped signal fails before anything is written
+    kind = loop_kind(sim)
+    if kind.kind == "continuous":
+        from blocks.cli.analyze_continuous import continuous_closed_loop
+
+        return continuous_closed_loop(sim, start, args, out)
     lin = linearize_loop(sim, state=start)
     document: dict[str, Any] = {"diagram": diagram.name, "closed_loop": lin.to_json()}
     text = lin.table()
+    if kind.kind == "hybrid":
+        note = (
+            "hybrid loop: the map over one hyperperiod by central finite differences, the "
+            f"solver integrating the continuous states between ticks ({kind.why})"
+        )
+        document["closed_loop"] |= {"kind": "hybrid", "method": "finite differences", "note": note}
+        text += f"\n  {note}"
     figures: list[Path] = []
     if out is not None:
         from blocks.analysis.figures import save_figure
