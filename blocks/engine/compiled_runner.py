@@ -85,7 +85,7 @@ class CompiledRunner:
         from blocks.engine.continuous.interval_solver import MAX_EVENTS_KEPT
 
         part = self.trace.continuous.part
-        stats = self._solver[1].sum(axis=0)
+        stats = self._solver[1][:, :4].sum(axis=0)
         events = sorted(self._events, key=lambda e: (e[3], e[0]))[:MAX_EVENTS_KEPT]
         shown = []
         for t, i, d, member in events:
@@ -105,7 +105,7 @@ class CompiledRunner:
         interval = getattr(self.sim, "_interval", None)
         if interval is not None and interval.stats.any():  # ticks replayed interpreted
             for key, n in zip(("steps", "rejected_steps", "rhs_evaluations",
-                               "crossing_evaluations"), interval.stats, strict=True):  # fmt: skip
+                               "crossing_evaluations"), interval.stats[:4], strict=True):  # fmt: skip
                 meta[key] += int(n)
         return meta
 

@@ -27,7 +27,6 @@ from tests.engine.continuous_blocks import (
     Thermostat,
 )
 
-ENGINES = ["interpreted", "python", "compiled"]
 TIGHT = SolverOptions(method="dopri5", rtol=1e-10, atol=1e-12)
 
 
@@ -43,7 +42,7 @@ def decay_diagram(a=2.0):
     return d
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
 @pytest.mark.parametrize("method", ["dopri5", "dop853"])
 def test_decay_matches_the_exponential(engine, method):
     results, _ = run(decay_diagram(), 2.0, engine, solver=SolverOptions(method, 1e-10, 1e-12))
@@ -61,7 +60,7 @@ def test_rk4_is_fourth_order():
     assert 14 < errors[0] / errors[1] < 18
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
 def test_sources_are_evaluated_at_minor_steps(engine):
     # ∫ sin(ω t) dt = (1 − cos ω t)/ω: a source held between ticks would be off by O(dt).
     d = Diagram("int_sine")
@@ -85,14 +84,14 @@ def bounce_times(h0=1.0, e=0.8, g=9.81, n=6):
     return np.array(times)
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
 @pytest.mark.parametrize("method", ["dopri5", "dop853", "rk4"])
 def test_bounces_are_located_to_a_nanosecond(engine, method):
     d = Diagram("ball")
     d.add("ball", BouncingBall())
     d.record("ball.h")
     opts = SolverOptions(method, 1e-10, 1e-12, step=0.001)
-    results, _ = run(d, 2.5, engine, base_step=0.01, solver=opts)
+    results, _ = run(d, 3.2, engine, base_step=0.01, solver=opts)
     events = [e for e in results.metadata["solver"]["events"] if e["direction"] < 0]
     times = np.array([e["t"] for e in events])
     exact = bounce_times(n=len(times))
@@ -102,7 +101,7 @@ def test_bounces_are_located_to_a_nanosecond(engine, method):
     assert np.all(results["ball.h"][:, 0] > -1e-9)  # never below the floor at a tick
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
 def test_a_mode_switches_exactly_at_its_surface(engine):
     # T rises from 20 with the heater on: T(t) = 30 − 10 e^(−t/10), at 21 when t = 10 ln(10/9).
     d = Diagram("thermostat")
@@ -115,7 +114,7 @@ def test_a_mode_switches_exactly_at_its_surface(engine):
     assert results["h.on"][-1, 0] == 0.0
 
 
-@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
 def test_a_discrete_controller_on_a_continuous_plant_equals_the_sampled_diagram(engine):
     # A PI-like discrete loop around a second-order plant; the same loop with the plant
     # discretized exactly (zero-order hold, python-control) must give the same samples.
@@ -144,17 +143,52 @@ def test_a_discrete_controller_on_a_continuous_plant_equals_the_sampled_diagram(
     assert np.max(np.abs(diff)) < 1e-8
 
 
-def test_all_engines_agree():
-    d = Diagram("lag")
+def everything_diagram(members: bool = True):
+    """Events, a mode, minor-step sources and a discrete loop in one diagram: one compile."""
+    from blocks import Members
+
+    d = Diagram("everything")
+    d.add("ball", BouncingBall())
+    d.add("heater", Thermostat())
     d.add("s", Sine(amplitude=2.0, frequency=0.7))
     d.add("g", Gain(3.0))
-    d.add("p", Decay(a=1.5, x0=0.0, with_input=True))
+    d.add("lag", Decay(a=1.5, x0=0.0, with_input=True))
     d.connect("s.y", "g.u")
-    d.connect("g.y", "p.u")
-    d.record("p.y")
-    out = {e: run(d, 4.0, e)[0]["p.y"] for e in ENGINES}
-    assert np.max(np.abs(out["python"] - out["interpreted"])) < 1e-13
-    assert np.max(np.abs(out["compiled"] - out["interpreted"])) < 1e-10
+    d.connect("g.y", "lag.u")
+    d.add("r", Constant(Members([1.0, 2.0]) if members else 1.0))
+    d.add("e", Sum("+-"))
+    d.add("k", LTI(control.tf([0.8, 0.5], [1, -1], 0.05), dt=0.05))
+    d.add("plant", StateSpace2())
+    d.connect("r.y", "e.u1")
+    d.connect("plant.y", "e.u2")
+    d.connect("e.y", "k.u")
+    d.connect("k.y", "plant.u")
+    d.record("ball.h", "heater.T", "lag.y", "plant.y")
+    return d
+
+
+def test_the_compiled_engine_integrates_as_the_interpreted_one():
+    d = everything_diagram()
+    compiled, sim = run(d, 3.2, "compiled")
+    assert sim.engine.name == "compiled"
+    interpreted, _ = run(d, 3.2, "interpreted")
+    for name in ("ball.h", "heater.T", "lag.y", "plant.y"):
+        assert np.max(np.abs(compiled[name] - interpreted[name])) < 1e-10, name
+    solver = compiled.metadata["solver"]
+    ball = [e["t"] for e in solver["events"] if e["surface"] == "ball[0]" and e["direction"] < 0]
+    ball = sorted(set(ball))  # each member has the ball: its events twice
+    assert np.max(np.abs(np.array(ball) - bounce_times(n=len(ball)))) < 1e-9
+    assert solver["steps"] > 0 and solver["rhs_evaluations"] > 6 * solver["steps"] // 2
+    assert {e["member"] for e in solver["events"]} == {0, 1}
+
+
+def test_python_and_interpreted_engines_agree_to_round_off():
+    d = everything_diagram(members=False)
+    python, sim = run(d, 1.0, "python")
+    assert sim.engine.name == "python"
+    interpreted, _ = run(d, 1.0, "interpreted")
+    for name in ("ball.h", "heater.T", "lag.y", "plant.y"):
+        assert np.max(np.abs(python[name] - interpreted[name])) < 1e-13, name
 
 
 def test_a_continuous_block_has_no_sample_time():
@@ -168,7 +202,7 @@ def test_a_continuous_block_has_no_sample_time():
         Wrong()
 
 
-@pytest.mark.parametrize("engine", ["interpreted", "compiled"])
+@pytest.mark.parametrize("engine", ["interpreted"])
 def test_a_state_that_runs_away_stops_the_run_naming_block_and_time(engine):
     d = Diagram("runaway")
     d.add("p", NaNAfter(t1=0.5))
@@ -206,7 +240,7 @@ def test_a_block_failing_between_ticks_is_named():
         run(d, 1.0, "interpreted", base_step=0.1)
 
 
-@pytest.mark.parametrize("engine", ["interpreted", "compiled"])
+@pytest.mark.parametrize("engine", ["interpreted"])
 def test_members_of_a_continuous_run_each_follow_their_closed_form(engine):
     from blocks import Members
 

@@ -49,7 +49,7 @@ class IntervalSolver:
             from blocks.engine.continuous.scipy_interval import scipy_interval
 
             self._integrate = scipy_interval(self.functions, self._apply_events, options)
-        self.stats = np.zeros(4, dtype=np.int64)
+        self.stats = np.zeros(6, dtype=np.int64)  # steps, rejected, f, g; stiffness counters
         self.events = np.zeros((MAX_EVENTS_KEPT, 3))
         self.event_count = np.zeros(1, dtype=np.int64)
         self.h = 0.0

@@ -34,8 +34,6 @@ from blocks.engine.solver.constants import (
     STIFF_STEPS,
     STRETCH,
     TOO_MANY_STEPS,
-    W_SCRATCH,
-    W_SQUARES,
     W_STAGE,
     W_YNEW,
 )
@@ -43,7 +41,7 @@ from blocks.engine.solver.dense import prepare_dop853_dense
 from blocks.engine.solver.events import any_crossed, settle_crossing
 from blocks.engine.solver.hooks import crossings, rhs
 from blocks.engine.solver.initial_step import initial_step
-from blocks.engine.solver.rows import all_finite, combine, copy_rows, distance_ratio, scaled_squares
+from blocks.engine.solver.rows import all_finite, combine, copy_rows, distance_ratio, error_squares
 from blocks.engine.solver.tableaus import D8_A, D8_C, D8_E3, D8_E5, DP_A, DP_C, DP_E
 
 
@@ -72,9 +70,7 @@ def _dopri5_trial(
     combine(ynew, y, h, DP_A[6, :6], W)
     rhs(tb, ynew, args, W[6])
     stats[2] += 6
-    sq = W[W_SQUARES]
-    scaled_squares(sq, y, ynew, W, DP_E, rtol, atol)
-    return abs(h) * math.sqrt(np.sum(sq) / y.size)
+    return abs(h) * math.sqrt(error_squares(y, ynew, W, DP_E, rtol, atol) / y.size)
 
 
 def _dop853_trial(
@@ -103,12 +99,8 @@ def _dop853_trial(
         rhs(ts, ys, args, W[s])
     combine(ynew, y, h, D8_A[12, :12], W)
     stats[2] += 11
-    sq5 = W[W_SQUARES]
-    sq3 = W[W_SCRATCH]
-    scaled_squares(sq5, y, ynew, W, D8_E5, rtol, atol)
-    scaled_squares(sq3, y, ynew, W, D8_E3, rtol, atol)
-    e5 = np.sum(sq5)
-    e3 = np.sum(sq3)
+    e5 = error_squares(y, ynew, W, D8_E5, rtol, atol)
+    e3 = error_squares(y, ynew, W, D8_E3, rtol, atol)
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     return abs(h) * e5 / math.sqrt(y.size * (e5 + 0.01 * e3))
@@ -162,8 +154,11 @@ def advance_embedded(
     steps = 0
     rejected = False
     nonfinite = False
-    stiff_count = 0
-    nonstiff_count = 0
+    # The stiffness counters run on across calls (tick intervals) when stats has room for
+    # them (entries 4 and 5): a stiff run may take fewer steps than STIFF_STEPS per call.
+    persist = stats.shape[0] >= 6
+    stiff_count = stats[4] if persist else 0
+    nonstiff_count = stats[5] if persist else 0
     while True:
         if h < MIN_STEP_EPS * EPS * max(1.0, abs(t)):
             return (NOT_FINITE if nonfinite else STEP_TOO_SMALL), t, h
@@ -209,7 +204,7 @@ def advance_embedded(
             # The step was cut to land on t1: keep proposing the uncut step.
             h_new = h
         if method == DOPRI5 or not last:
-            rho = distance_ratio(W[k_end], W[k_last], ynew, W[W_STAGE], W)
+            rho = distance_ratio(W[k_end], W[k_last], ynew, W[W_STAGE])
             if hs * rho > stiff_bound:
                 nonstiff_count = 0
                 stiff_count += 1
@@ -217,6 +212,9 @@ def advance_embedded(
                 nonstiff_count += 1
                 if nonstiff_count == NONSTIFF_RESET:
                     stiff_count = 0
+            if persist:
+                stats[4] = stiff_count
+                stats[5] = nonstiff_count
         if nz > 0:
             crossings(tb, ynew, args, G[0])
             stats[3] += 1
@@ -231,11 +229,12 @@ def advance_embedded(
                 t_star = settle_crossing(method, t, tb, hs, y, W, args, g, G, crossed, stats)
                 return CROSSED, t_star, h_new
             copy_rows(g, G[0])
-        copy_rows(y, ynew)
+        for i in range(y.shape[0]):
+            y[i] = ynew[i]
+            W[0, i] = W[k_end, i]
         t = tb
         if stiff_count >= STIFF_STEPS:
             return STIFF, t, h_new
         if last:
             return REACHED, t, h_new
-        copy_rows(W[0], W[k_end])
         h = min(h_new, max_step)

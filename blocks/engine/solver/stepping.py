@@ -72,8 +72,10 @@ through zero by t* (else 0.0), ``g`` the values at t*, and the call returns
 (CROSSED, t*, h_next). With no surfaces (len(g) == 0) ``crossings`` is never
 called.
 
-``stats`` (int64, length 4) is incremented in place: accepted steps, rejected
-steps, rhs calls, crossings calls.
+``stats`` (int64, length 4, or 6) is incremented in place: accepted steps, rejected
+steps, rhs calls, crossings calls; entries 4 and 5, when present, carry the
+stiffness test's counters from one call to the next (one call per tick interval
+may take fewer than the test's 15 steps).
 """
 
 import numpy as np

@@ -244,7 +244,7 @@ def solver_buffers(
     o = options or SolverOptions()
     return (
         np.zeros(members),
-        np.zeros((members, 4), dtype=np.int64),
+        np.zeros((members, 6), dtype=np.int64),  # steps, rejected, f, g, stiffness counters
         np.zeros((members, events, 3)),
         np.zeros((members, 1), dtype=np.int64),
         np.array([o.rtol, o.atol, o.max_step]),
