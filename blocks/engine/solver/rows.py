@@ -4,7 +4,9 @@ Every kernel loops over the first axis of its arrays and writes ``out[i]`` from
 ``y[i]``, ``W[j, i]``: compiled by numba on a 1-D state these are scalars and the
 loop is a plain fused loop without temporaries; in Python on an (n, members)
 state, or on the (1, n) row view ``bind_python`` passes, each ``y[i]`` is a row
-and the same expressions broadcast over it.
+and the same expressions broadcast over it. Sums over all entries add
+``np.sum(term)`` row by row (numba's np.sum of a scalar is the scalar), so they
+too take one pass and no temporary array.
 
 ``W`` is the work array of one ``advance`` call: ``W[j]`` (j = 0..15) holds the
 stage derivative k_{j+1}; the other rows are named in ``constants``.
@@ -13,8 +15,6 @@ stage derivative k_{j+1}; the other rows are named in ``constants``.
 import math
 
 import numpy as np
-
-from blocks.engine.solver.constants import W_SCRATCH, W_SQUARES
 
 
 def all_finite(x: np.ndarray) -> bool:
@@ -42,45 +42,38 @@ def combine(out: np.ndarray, y: np.ndarray, h: float, coefs: np.ndarray, W: np.n
         out[i] = y[i] + h * acc
 
 
-def scaled_squares(
-    out: np.ndarray,
-    y: np.ndarray,
-    ynew: np.ndarray,
-    W: np.ndarray,
-    E: np.ndarray,
-    rtol: float,
-    atol: float,
-) -> None:
-    """out = (Σ_j E[j] k_j / scale)², scale = atol + rtol * max(|y|, |ynew|), per entry.
+def error_squares(
+    y: np.ndarray, ynew: np.ndarray, W: np.ndarray, E: np.ndarray, rtol: float, atol: float
+) -> float:
+    """Σ over all entries of (Σ_j E[j] k_j / sc)², sc = atol + rtol * max(|y|, |ynew|).
 
-    The error of the step is h times Σ_j E[j] k_j; the caller applies |h| once.
+    The error estimate of the step is h Σ_j E[j] k_j; the caller applies |h| once.
+    One pass, no temporaries (np.sum of a scalar is the scalar in numba).
     """
+    total = 0.0
     for i in range(y.shape[0]):
         acc = 0.0
         for j in range(E.shape[0]):
             e = E[j]
             if e != 0.0:
                 acc = acc + e * W[j, i]
-        scale = atol + rtol * np.maximum(np.abs(y[i]), np.abs(ynew[i]))
-        r = acc / scale
-        out[i] = r * r
+        r = acc / (atol + rtol * np.maximum(np.abs(y[i]), np.abs(ynew[i])))
+        total = total + np.sum(r * r)
+    return total
 
 
-def distance_ratio(
-    fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarray, W: np.ndarray
-) -> float:
+def distance_ratio(fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarray) -> float:
     """‖fa - fb‖ / ‖ya - yb‖ (Euclidean), an estimate of the dominant |eigenvalue| of ∂f/∂y.
 
-    0 when ya = yb. Uses the rows W[W_SQUARES] and W[W_SCRATCH] as scratch.
+    0 when ya = yb.
     """
-    num = W[W_SQUARES]
-    den = W[W_SCRATCH]
+    num = 0.0
+    den = 0.0
     for i in range(ya.shape[0]):
         df = fa[i] - fb[i]
         dy = ya[i] - yb[i]
-        num[i] = df * df
-        den[i] = dy * dy
-    sum_den = np.sum(den)
-    if sum_den <= 0.0:
+        num = num + np.sum(df * df)
+        den = den + np.sum(dy * dy)
+    if den <= 0.0:
         return 0.0
-    return math.sqrt(np.sum(num) / sum_den)
+    return math.sqrt(num / den)

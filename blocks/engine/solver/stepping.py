@@ -38,7 +38,8 @@ rejected and retried 5 times shorter. Steps never exceed ``max_step``; a step
 that reaches t1 or falls short of it by at most 1 % (and so stays within
 ``max_step``) is set to end exactly on t1. When ``h`` <= 0 on entry the first
 step comes from the Hairer–Nørsett–Wanner starting-step algorithm
-(``initial_step``), limited to max_step and t1 - t0. ``h_next``, the step the
+(``initial_step``), limited to max_step and t1 - t0; a proposal below the
+minimum step (see STEP_TOO_SMALL) is raised to it. ``h_next``, the step the
 controller proposes for the next call, is the uncut step when the last one was
 cut to land on t1 and did not ask for a smaller one.
 
