@@ -160,7 +160,7 @@ def advance_embedded(
     stiff_count = stats[4] if persist else 0
     nonstiff_count = stats[5] if persist else 0
     while True:
-        if h < MIN_STEP_EPS * EPS * max(1.0, abs(t)):
+        if not h >= MIN_STEP_EPS * EPS * max(1.0, abs(t)):  # (a NaN step too)
             return (NOT_FINITE if nonfinite else STEP_TOO_SMALL), t, h
         if steps >= max_steps:
             return TOO_MANY_STEPS, t, h
@@ -208,7 +208,7 @@ def advance_embedded(
             if hs * rho > stiff_bound:
                 nonstiff_count = 0
                 stiff_count += 1
-            else:
+            elif rho >= 0.0:
                 nonstiff_count += 1
                 if nonstiff_count == NONSTIFF_RESET:
                     stiff_count = 0

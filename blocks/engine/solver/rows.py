@@ -65,7 +65,7 @@ def error_squares(
 def distance_ratio(fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarray) -> float:
     """‖fa - fb‖ / ‖ya - yb‖ (Euclidean), an estimate of the dominant |eigenvalue| of ∂f/∂y.
 
-    0 when ya = yb.
+    -1.0 (no estimate) when ya = yb.
     """
     num = 0.0
     den = 0.0
@@ -75,5 +75,5 @@ def distance_ratio(fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarra
         num = num + np.sum(df * df)
         den = den + np.sum(dy * dy)
     if den <= 0.0:
-        return 0.0
+        return -1.0
     return math.sqrt(num / den)
