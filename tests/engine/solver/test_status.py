@@ -131,3 +131,25 @@ def test_every_status_has_a_sentence_and_every_method_a_name():
     assert METHODS == {"rk4": RK4, "dopri5": DOPRI5, "dop853": DOP853}
     assert set(STATUS_MESSAGES) == {0, 1, -1, -2, -3, -4}
     assert all(text.endswith(".") and len(text) > 30 for text in STATUS_MESSAGES.values())
+
+
+@pytest.mark.parametrize("method", [DOPRI5, DOP853])
+def test_stiffness_counters_carry_across_calls_in_stats_4_and_5(method):
+    """Tick intervals of 5 ms take 3 or 4 stability-limited steps each (h ≈ 1.2 ms): only
+    counters kept from call to call (a stats array of length 6) see 15 stiff steps."""
+    solver = bind_python(van_der_pol, no_surfaces)
+    empty = np.zeros(0)
+    outcome = {}
+    for length in (4, 6):
+        y = np.array([2.0, 0.0])
+        stats = np.zeros(length, dtype=np.int64)
+        h, status, tick = 0.0, REACHED, 0
+        while status == REACHED and tick < 200:
+            t0, t1 = tick * 5e-3, (tick + 1) * 5e-3
+            status, _, h = solver.advance(
+                method, t0, t1, y, h, 1000.0, 1e-6, 1e-9, math.inf, empty, empty, stats, 1000
+            )
+            tick += 1
+        outcome[length] = (status, tick)
+    assert outcome[4] == (REACHED, 200)
+    assert outcome[6][0] == STIFF and outcome[6][1] < 20
