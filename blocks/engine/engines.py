@@ -41,6 +41,11 @@ ENGINES = ("auto", "compiled", "python", "interpreted")
 PYTHON_NODE_COST = 3e-8
 #: Estimated first compile of a traced program: a fixed part and a part per node (s).
 COMPILE_COST = (1.0, 2.5e-3)
+#: The solver's part of a first compile of a diagram with continuous blocks (s).
+CONTINUOUS_COMPILE_COST = 20.0
+#: Estimated cost of one traced node of the continuous right-hand side per evaluation
+#: when the blocks are called from Python (s), and evaluations per tick (7 a step).
+INTERPRETED_RHS_NODE_COST, RHS_EVALUATIONS_PER_TICK = 2e-7, 7
 #: Below this estimated cost (s) a run is not worth loading numba for, even from the cache.
 MIN_COMPILED_COST = 0.5
 
@@ -122,6 +127,11 @@ def _compiling_pays(sim: Simulator, trace: DiagramTrace, n_ticks: int | None) ->
     members = sim.backend.members or 1
     python_cost = PYTHON_NODE_COST * nodes * n_ticks * members * (20 if members > 1 else 1)
     compile_cost = COMPILE_COST[0] + COMPILE_COST[1] * nodes * len(trace.programs)
+    if trace.continuous is not None:
+        rhs_nodes = len(trace.continuous.rhs.program.nodes)
+        evaluations = RHS_EVALUATIONS_PER_TICK * n_ticks * members
+        python_cost += INTERPRETED_RHS_NODE_COST * rhs_nodes * evaluations
+        compile_cost += CONTINUOUS_COMPILE_COST
     if python_cost > compile_cost:
         return True
     return python_cost > MIN_COMPILED_COST and is_cached(trace)
