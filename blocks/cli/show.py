@@ -60,16 +60,25 @@ def handle(args: argparse.Namespace) -> int:
 
 def describe_diagram(diagram: Any, plan: Any, locations: dict[str, str]) -> str:
     """The text report of ``blocks show``."""
+    from blocks.engine.continuous import continuous_part
     from blocks.engine.diagram import Endpoint
 
+    part = continuous_part(plan)
+    between_ticks = {s.name for s in part.minor} if part is not None else set()
     lines = [
         f"diagram {diagram.name}: base step {plan.base_step:g} s, "
         f"hyperperiod {plan.hyperperiod} ticks"
     ]
     for name, block in diagram.blocks.items():
         slot = plan.slots[name]
-        if block.sample_time is None:
+        if block.is_continuous:
+            n, m = block.continuous_states, block.zero_crossing_count
+            rate = f"continuous ({n} integrated state{'s' if n != 1 else ''}"
+            rate += f", {m} zero crossing{'s' if m != 1 else ''})" if m else ")"
+        elif block.sample_time is None:
             rate = "every tick"
+            if name in between_ticks:
+                rate += " and at the solver's steps between ticks (it feeds continuous blocks)"
         else:
             rate = f"every {slot.period} ticks ({block.sample_time.period:g} s)"
             if slot.offset:
