@@ -15,6 +15,7 @@ FMU's code. The binary is loaded when a run starts (or by :meth:`FMUBlock.prepar
 
 from __future__ import annotations
 
+import math
 import os
 import weakref
 from collections.abc import Mapping, Sequence
@@ -23,6 +24,7 @@ from typing import Any
 from blocks.engine.block import Block
 from blocks.errors import ParameterError
 from blocks.library.registry import register
+from fmu.model_exchange import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_SOLVER, SOLVERS
 from fmu.run import FMURun
 from fmu.spec import INTERFACES, read_spec
 
@@ -59,8 +61,24 @@ class FMUBlock(Block):
         ``CoSimulation``, ``ModelExchange``, or ``auto`` (co-simulation when the
         FMU offers it).
     substeps
-        Model exchange only: RK4 steps per communication step (the block
-        integrates with a fixed step dt/substeps).
+        Model exchange only: with ``solver: rk4`` the fixed steps per
+        communication step (step dt/substeps); with ``dopri5``/``dop853`` the
+        largest step is dt/substeps (state events are seen where an event
+        indicator has changed sign between two step ends, so more substeps
+        catch an indicator that goes through zero and back within a step).
+    solver : str
+        Model exchange only: how the block integrates the FMU's continuous
+        states over a communication step, with the engine's solver:
+        ``dopri5`` (Dormand–Prince 5(4), error-controlled, the default),
+        ``dop853`` (8(5,3), for tight tolerances) or ``rk4`` (classical
+        Runge–Kutta, fixed step). State events are located within the step on
+        the solver's dense output (to 1e-12 s); time events end a step exactly.
+    rtol
+        Model exchange with ``dopri5``/``dop853``: relative tolerance of the
+        local error per state.
+    atol
+        Model exchange with ``dopri5``/``dop853``: absolute tolerance of the
+        local error, in each state's unit.
     isolate : bool
         Run the FMU in a child process: a crash (segfault, abort, exit) or a
         hang inside the FMU then stops the run with an error naming the block
@@ -89,6 +107,9 @@ class FMUBlock(Block):
         start_values: Mapping[str, Any] | None = None,
         interface: str = "auto",
         substeps: int = 1,
+        solver: str = DEFAULT_SOLVER,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
         isolate: bool = False,
         timeout: float | None = None,
     ) -> None:
@@ -99,10 +120,16 @@ class FMUBlock(Block):
         self.start_values = dict(start_values or {})
         self.interface = interface
         self.substeps = substeps
+        self.solver = solver
+        self.rtol = rtol
+        self.atol = atol
         self.isolate = isolate
         self.timeout = timeout
         _check_parameters(interface, substeps, dt, isolate, timeout)
-        spec = read_spec(path, dt, inputs, outputs, self.start_values, interface, substeps)
+        _check_solver(solver, rtol, atol)
+        spec = read_spec(
+            path, dt, inputs, outputs, self.start_values, interface, substeps, solver, rtol, atol
+        )
         super().__init__(
             inputs=[m.port for m in spec.inputs],
             outputs=[m.port for m in spec.outputs],
@@ -161,3 +188,19 @@ def _check_parameters(
             raise ParameterError(
                 "fmu: timeout applies to an isolated FMU only; set isolate: true as well"
             )
+
+
+def _check_solver(solver: str, rtol: float, atol: float) -> None:
+    """Refuse an unknown model-exchange method or a tolerance that is not a positive number."""
+    if solver not in SOLVERS:
+        raise ParameterError(f"fmu: solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(value)
+            or not value > 0
+        ):
+            raise ParameterError(f"fmu: {name} must be a positive number, got {value!r}")
+    if rtol < 1e-14:
+        raise ParameterError(f"fmu: rtol {rtol!r} is below what float64 resolves (1e-14)")

@@ -85,3 +85,19 @@ class FMUCrashError(SimulationError):
 
 class FMUExportError(DiagramError):
     """A block cannot be exported as an FMU (unknown block, no native model, compiler failure)."""
+
+
+class FMUSolverError(SimulationError):
+    """The host's integration of a model-exchange FMU stopped (not finite, stiff, no progress).
+
+    ``fmu`` is the FMU file (the message names the integration method too),
+    ``status`` the solver's status code
+    (:mod:`blocks.engine.solver`: STEP_TOO_SMALL -1, STIFF -2, NOT_FINITE -3,
+    TOO_MANY_STEPS -4); the message says the time where it stopped. Kept here so
+    that an isolated block's child process sends it back as this class.
+    """
+
+    def __init__(self, fmu: str, status: int, message: str, *, time: float | None = None) -> None:
+        super().__init__(f"FMU {fmu}: {message}", time=time)
+        self.fmu = fmu
+        self.status = status

@@ -39,6 +39,8 @@ class FMURun:
         self.label = spec.label
         self.folder = None
         self.inst: FMUInstance | None = None
+        #: A model-exchange FMU's integrator in this run (its events, its work); else None.
+        self.stepper: ModelExchangeStepper | None = None
         #: Communication steps the FMU has taken in this run.
         self.n = 0
         self.closed = False
@@ -65,6 +67,7 @@ class FMURun:
         if self.inst is not None and self.inst.component is not None:
             self.inst.free()  # a second run: a fresh instance, as in the first
             self.inst = None
+        self.stepper = None
         self.prepare()
         inst = self.inst
         inst.instantiate()
@@ -75,7 +78,8 @@ class FMURun:
         if inst.cs:
             step = do_step_function(inst, spec.dt)
         else:
-            stepper = ModelExchangeStepper(inst, spec.substeps)
+            stepper = ModelExchangeStepper(inst, spec.substeps, spec.solver, spec.rtol, spec.atol)
+            self.stepper = stepper
             stepper.start(t)
 
             def step(t: float, advance=stepper.advance, h=spec.dt) -> None:

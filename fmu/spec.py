@@ -19,6 +19,7 @@ from fmpy.model_description import ModelDescription
 from fmu.archive import binary_member, check_archive
 from fmu.description import load_description
 from fmu.errors import FMUFileError
+from fmu.model_exchange import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_SOLVER
 from fmu.ports import MappedPort, PortSpec, VariableIndex, feedthrough, map_ports
 from fmu.scratch import sweep_once
 from fmu.start_values import StartValue, resolve_start_values
@@ -32,8 +33,10 @@ class FMUSpec:
     """An FMU as a block will run it: file, description, interface, ports, start values.
 
     ``path`` is the FMU file and ``label`` its name in messages; ``kind`` is
-    ``CoSimulation`` or ``ModelExchange``; ``dt`` the communication step (s);
-    ``substeps`` the RK4 steps per ``dt`` of a model-exchange FMU.
+    ``CoSimulation`` or ``ModelExchange``; ``dt`` the communication step (s).
+    A model-exchange FMU is integrated by ``solver`` (``dopri5``, ``dop853``,
+    ``rk4``) with tolerances ``rtol``, ``atol`` (states' units) and steps of at
+    most (``rk4``: exactly) dt/``substeps`` (see :mod:`fmu.model_exchange`).
     """
 
     path: str
@@ -45,6 +48,9 @@ class FMUSpec:
     starts: list[StartValue]
     dt: float
     substeps: int
+    solver: str = DEFAULT_SOLVER
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
 
     @property
     def feedthrough(self) -> dict[str, list[str]]:
@@ -60,6 +66,9 @@ def read_spec(
     start_values: Mapping[str, Any],
     interface: str,
     substeps: int,
+    solver: str = DEFAULT_SOLVER,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
 ) -> FMUSpec:
     """The :class:`FMUSpec` of the FMU at ``path``; FMUFileError naming the file otherwise."""
     label = Path(path).name
@@ -73,7 +82,9 @@ def read_spec(
     in_ports = map_ports(index, inputs, ("input",), "input")
     out_ports = map_ports(index, outputs, OUTPUT_CAUSALITIES, "output")
     starts = resolve_start_values(index, start_values)
-    return FMUSpec(str(path), label, md, kind, in_ports, out_ports, starts, dt, substeps)
+    return FMUSpec(
+        str(path), label, md, kind, in_ports, out_ports, starts, dt, substeps, solver, rtol, atol
+    )
 
 
 def choose_interface(md: ModelDescription, interface: str, label: str) -> str:

@@ -42,7 +42,19 @@ from fmu.spec import FMUSpec
 START_TIMEOUT = 60.0
 #: Seconds the child may take to close before it is killed.
 CLOSE_TIMEOUT = 5.0
-_SPEC_PARAMETERS = ("path", "dt", "inputs", "outputs", "start_values", "interface", "substeps")
+#: The block parameters the child needs to read the FMU's spec again (``read_spec``'s).
+_SPEC_PARAMETERS = (
+    "path",
+    "dt",
+    "inputs",
+    "outputs",
+    "start_values",
+    "interface",
+    "substeps",
+    "solver",
+    "rtol",
+    "atol",
+)
 
 
 class IsolatedRun:
