@@ -27,8 +27,9 @@ from tests.figure1.build import figure1
 
 OUT = Path(__file__).parents[2] / "docs" / "figures" / "theory-sampled-data.png"
 SAMPLE_TIMES = (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3, 8e-3)
-#: A run whose end effector leaves the continuous one by more than this has lost the loop (m).
-LOST = 0.05
+#: A run whose end effector leaves the continuous one by more than this has lost the loop (m):
+#: the arm then runs off (in practice the run stops at the arm's singularity first).
+LOST = 0.2
 
 
 def gap(ts: float, truth: reference.Reference, duration: float = 10.0) -> tuple[float, str]:
@@ -49,6 +50,7 @@ def gap(ts: float, truth: reference.Reference, duration: float = 10.0) -> tuple[
 def stable(ts: float, truth: reference.Reference) -> bool:
     """Whether the loop sampled at ``ts`` stays with the continuous one over the 10 s."""
     distance, ended = gap(ts, truth)
+    print(f"  Ts = {ts * 1e3:.2f} ms: {ended}, max distance {distance:.3g} m")
     return ended == "completed" and distance < LOST
 
 
@@ -71,7 +73,7 @@ def main() -> None:
     slopes = np.diff(np.log(gaps)) / np.diff(np.log(SAMPLE_TIMES))
     print("local orders:", " ".join(f"{s:.2f}" for s in slopes))
     last, first = stability_limit(truth)
-    print(f"stable up to Ts = {last * 1e3:.1f} ms; lost at {first * 1e3:.1f} ms")
+    print(f"stable up to Ts = {last * 1e3:.2f} ms; lost at {first * 1e3:.2f} ms")
 
     fig = Figure(figsize=(7.0, 4.5), dpi=120)
     FigureCanvasAgg(fig)
@@ -80,6 +82,7 @@ def main() -> None:
     ax.loglog(ms, gaps, "o-", label="max |x_sampled − x_continuous| over 10 s")
     ax.loglog(ms, gaps[2] * ms / ms[2], "k--", lw=0.8, label="first order (∝ Ts)")
     ax.axvline(first * 1e3, color="r", lw=0.8, label=f"loop lost at Ts = {first * 1e3:.1f} ms")
+    ax.set_xlim(0.2, first * 1e3 * 1.3)
     ax.set_xlabel("sample time Ts (ms)")
     ax.set_ylabel("distance (m)")
     ax.set_title("The sampled Figure 1 against the continuous loop")
