@@ -59,6 +59,8 @@ def initial_step(
     d1 = math.sqrt(np.sum(sq) / size)
     small = d0 < INIT_SMALL_NORM or d1 < INIT_SMALL_NORM
     h0 = min(INIT_DEFAULT_STEP if small else 0.01 * d0 / d1, h_max)
+    if not h0 > 0.0:  # f0 overflowed (d1 infinite) or is NaN: try the default, fail there
+        h0 = min(INIT_DEFAULT_STEP, h_max)
     for i in range(y.shape[0]):
         y1[i] = y[i] + h0 * f0[i]
     rhs(t0 + h0, y1, args, f1)
