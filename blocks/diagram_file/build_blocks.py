@@ -24,15 +24,17 @@ if TYPE_CHECKING:
     from blocks.library.registry import BlockTypeInfo, ParameterInfo
 
 #: What other tools call a block type (Simulink, bdsim, python-control), by the block type
-#: here that does it: ``type: transfer_fcn`` is answered with ``lti``. Aliases whose block
+#: here that does it: ``type: state_space`` is answered with ``lti``. Aliases whose block
 #: type is not installed are not offered.
 ALIASES = {
     "pid": "pid",
     "pid_controller": "pid",
-    "transfer_fcn": "lti",
-    "transferfcn": "lti",
-    "transfer_function": "lti",
-    "tf": "lti",
+    "transfer_fcn": "transfer_fcn",
+    "transferfcn": "transfer_fcn",
+    "transfer_function": "transfer_fcn",
+    "tf": "transfer_fcn",
+    "derivative": "derivative",
+    "filtered_derivative": "derivative",
     "state_space": "lti",
     "statespace": "lti",
     "ss": "lti",

@@ -1,4 +1,4 @@
-"""The block library: sources, math, routing, discrete and LTI blocks, the Figure 1 blocks.
+"""The block library: sources, math, routing, discrete, continuous and LTI blocks, Figure 1's.
 
 Importing this package registers every block type (see :mod:`blocks.library.registry`).
 The library knows nothing of YAML.
@@ -10,6 +10,7 @@ from blocks.library.arm.two_link_arm import TwoLinkArm
 from blocks.library.callable_block import DiscreteCallable, FunctionBlock
 from blocks.library.constant import Constant
 from blocks.library.delay import UnitDelay
+from blocks.library.derivative import Derivative
 from blocks.library.gain import Gain
 from blocks.library.hold import ZeroOrderHold
 from blocks.library.impedance_filter import ImpedanceFilter
@@ -27,6 +28,7 @@ from blocks.library.step import Step
 from blocks.library.sum import Sum
 from blocks.library.time_function import TimeFunction
 from blocks.library.trajectory import Trajectory
+from blocks.library.transfer_fcn import TransferFcn
 
 register("recorder")(Recorder)
 
@@ -36,6 +38,7 @@ __all__ = [
     "AdaptiveImpedanceController",
     "Constant",
     "Demux",
+    "Derivative",
     "DiscreteCallable",
     "DiscreteIntegrator",
     "FunctionBlock",
@@ -52,6 +55,7 @@ __all__ = [
     "Sum",
     "TimeFunction",
     "Trajectory",
+    "TransferFcn",
     "TwoLinkArm",
     "UnitDelay",
     "ZeroOrderHold",

@@ -33,6 +33,10 @@ class AdaptiveImpedanceController(Block):
     Fa = Φ(q, q̇, a, ẋ − v) θ̂ − F = Ĥ a + Ĉx (ẋ − v) + ĝx − F      (N)
     θ̂[k+1] = θ̂[k] − dt Γ Φᵀ v                       (forward Euler of θ̂̇ = −Γ Φᵀ v)
 
+    With ``dt`` 0 (Simulink's sample time of a continuous block) the update law is
+    not sampled: θ̂ is a continuous state and the run's solver integrates
+    θ̂̇ = −Γ Φᵀ v itself; Fa and the feedthrough are the same.
+
     Φ is the 2×2 regressor of the arm's Cartesian dynamics in θ = (m1, m2):
     Φ θ = J⁻ᵀ(M α + C β + G) with β = J⁻¹(ẋ − v) and α = J⁻¹(a − J̇ β), generated
     from the same symbolic model as ``two_link_arm`` (the kinematics l1, l2 and
@@ -58,7 +62,7 @@ class AdaptiveImpedanceController(Block):
     theta0
         Initial estimate θ̂(0) = (m̂1, m̂2), kg.
     dt
-        Sample period, s.
+        Sample period, s; 0: continuous (θ̂ integrated by the run's solver).
     """
 
     def __init__(
@@ -80,6 +84,8 @@ class AdaptiveImpedanceController(Block):
                 positive_definite(one, 2, name, "adaptive_impedance_controller")
         self._gains = [matrix_coefficients(getattr(self, n), 2, 2) for n in ("Kp", "Kv", "Gamma")]
         self._theta0 = components(theta0, 2)
+        #: Whether θ̂ is a continuous state (dt 0) rather than updated every dt.
+        self.continuous_time: bool = float(dt) == 0.0
         super().__init__(
             inputs=INPUTS,
             outputs=[
@@ -87,7 +93,8 @@ class AdaptiveImpedanceController(Block):
                 Port("theta_hat", 2, "kg", "estimated parameters θ̂ = (m̂1, m̂2)"),
             ],
             feedthrough={"Fa": [p.name for p in INPUTS], "theta_hat": []},
-            sample_time=dt,
+            sample_time=None if self.continuous_time else dt,
+            continuous_states=2 if self.continuous_time else 0,
         )
 
     @property
@@ -121,14 +128,21 @@ class AdaptiveImpedanceController(Block):
         return ((P11 * th1 + P12 * th2 - F1, P21 * th1 + P22 * th2 - F2), state)
 
     def update(self, t, state, inputs):
+        if self.continuous_time:  # the solver integrates θ̂ between ticks
+            return state
+        rate1, rate2 = self.derivatives(t, state, inputs)
+        th1, th2 = state
+        h = float(self.dt)
+        return (th1 + h * rate1, th2 + h * rate2)
+
+    def derivatives(self, t, state, inputs):
+        """The update law θ̂̇ = −Γ Φᵀ v (kg/s); the discrete update is its forward Euler step."""
         P11, P12, P21, P22 = self._phi(inputs)
         (g11, g12), (g21, g22) = self._gains[2]
         w1, w2 = inputs[3]
         r1 = P11 * w1 + P21 * w2  # (Φᵀ v)_1
         r2 = P12 * w1 + P22 * w2
-        th1, th2 = state
-        h = float(self.dt)
-        return (th1 - h * (g11 * r1 + g12 * r2), th2 - h * (g21 * r1 + g22 * r2))
+        return (-(g11 * r1 + g12 * r2), -(g21 * r1 + g22 * r2))
 
 
 __all__ = ["AdaptiveImpedanceController"]

@@ -9,7 +9,7 @@ import numpy as np
 
 from blocks.engine.members import Members
 from blocks.errors import ParameterError
-from blocks.library.lti import LTI
+from blocks.library.lti import LTI, continuous_when_zero
 from blocks.library.registry import register
 
 FORCE_SIGNS = ("on_robot", "literal")
@@ -38,13 +38,14 @@ def positive_definite(value: Any, width: int, name: str, where: str) -> np.ndarr
 
 @register("impedance_filter")
 class ImpedanceFilter(LTI):
-    """The desired impedance, xa = (M s² + B s + K)⁻¹ F̃ (the paper's eq. 5), sampled at dt.
+    """The desired impedance, xa = (M s² + B s + K)⁻¹ F̃ (the paper's eq. 5), sampled or continuous.
 
     Input ``F_error`` F̃ = F − Fd (N), the force error; outputs ``xa`` (m),
     ``xa_dot`` (m/s) and ``xa_ddot`` = M⁻¹(F̃ − B ẋa − K xa) (m/s², which feeds
     F̃ through directly). The continuous system, kept as ``system`` (a
-    ``control.StateSpace`` with states [xa, ẋa]), is sampled with ``method``
-    (zero-order hold by default: F̃ is held between samples).
+    ``control.StateSpace`` with states [xa, ẋa]), is sampled at ``dt`` with ``method``
+    (zero-order hold by default: F̃ is held between samples); with ``dt`` 0 it is
+    not sampled: the run's solver integrates it as written (a continuous ``lti``).
 
     Parameters
     ----------
@@ -57,9 +58,10 @@ class ImpedanceFilter(LTI):
     width
         Number of Cartesian axes.
     dt
-        Sample period, s.
+        Sample period, s; 0 for the continuous filter (Simulink's sample time 0).
     method
-        Discretization: ``zoh``, ``foh`` or ``tustin``.
+        Discretization: ``zoh``, ``foh`` or ``tustin``; with dt 0 nothing is discretized
+        (the default ``zoh``, or ``continuous``).
     force_sign
         ``on_robot`` (default): F̃ is the force the environment exerts on the
         robot, so the arm complies. ``literal``: the filter is driven by −F̃,
@@ -96,10 +98,13 @@ class ImpedanceFilter(LTI):
         C = np.vstack([np.hstack([eye, zero]), np.hstack([zero, eye]), A[n:]])
         D = np.vstack([zero, zero, sign * Minv])
         system = control.ss(A, Bin, C, D)
+        lti_dt, lti_method = continuous_when_zero("impedance_filter", dt, method)
         super().__init__(
             system,
-            dt=dt,
-            method=method,
+            dt=lti_dt,
+            method=lti_method,
             inputs={"F_error": n},
             outputs={"xa": n, "xa_dot": n, "xa_ddot": n},
         )
+        if self.continuous_time:  # the parameters as written (dt 0), for parameters()
+            self.dt, self.method = dt, method

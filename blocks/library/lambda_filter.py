@@ -9,19 +9,20 @@ import numpy as np
 
 from blocks.errors import ParameterError
 from blocks.library.impedance_filter import positive_definite
-from blocks.library.lti import LTI
+from blocks.library.lti import LTI, continuous_when_zero
 from blocks.library.registry import register
 
 
 @register("lambda_filter")
 class LambdaFilter(LTI):
-    """The filtered error v of the adaptive loop (the paper's eq. 10), sampled at dt.
+    """The filtered error v of the adaptive loop (the paper's eq. 10), sampled or continuous.
 
     v = ((s + Kv)/(s + λ)) ė0 + (Kp/(s + λ)) e0, so that v̇ + λ v = ë0 + Kv ė0 + Kp e0
     without measuring ë0. Realized as v = ė0 + w, ẇ = −λ w + Kp e0 + (Kv − λ I) ė0;
     ``system`` keeps that ``control.StateSpace`` (state w) and ``discrete_system``
-    its zero-order-hold sampling. Inputs ``e0`` (m) and ``e0_dot`` (m/s); output
-    ``v`` (m/s), which feeds ``e0_dot`` through directly.
+    its zero-order-hold sampling at ``dt``; with ``dt`` 0 it is not sampled, the run's
+    solver integrates w (a continuous ``lti``). Inputs ``e0`` (m) and ``e0_dot`` (m/s);
+    output ``v`` (m/s), which feeds ``e0_dot`` through directly.
 
     Parameters
     ----------
@@ -34,9 +35,10 @@ class LambdaFilter(LTI):
     width
         Number of Cartesian axes.
     dt
-        Sample period, s.
+        Sample period, s; 0 for the continuous filter (Simulink's sample time 0).
     method
-        Discretization: ``zoh``, ``foh`` or ``tustin``.
+        Discretization: ``zoh``, ``foh`` or ``tustin``; with dt 0 nothing is discretized
+        (the default ``zoh``, or ``continuous``).
     """
 
     def __init__(
@@ -61,6 +63,13 @@ class LambdaFilter(LTI):
             eye,
             np.hstack([np.zeros((n, n)), eye]),
         )
+        lti_dt, lti_method = continuous_when_zero("lambda_filter", dt, method)
         super().__init__(
-            system, dt=dt, method=method, inputs={"e0": n, "e0_dot": n}, outputs={"v": n}
+            system,
+            dt=lti_dt,
+            method=lti_method,
+            inputs={"e0": n, "e0_dot": n},
+            outputs={"v": n},
         )
+        if self.continuous_time:  # the parameters as written (dt 0), for parameters()
+            self.dt, self.method = dt, method

@@ -1,9 +1,11 @@
-"""LTI blocks: any python-control system, discretized at the block's period.
+"""LTI blocks: any python-control system, discretized at the block's period or integrated.
 
 The block keeps the python-control objects: ``system`` as written and
 ``discrete_system`` as simulated (a ``StateSpace`` with ``dt`` equal to the
-block's period). Analysis (``control.bode_plot``, ``control.poles``, ...) works
-on exactly what the simulator runs.
+block's period), or, for a continuous block, ``continuous_realization`` (the
+``StateSpace`` whose states the run's solver integrates). Analysis
+(``control.bode_plot``, ``control.poles``, ...) works on exactly what the
+simulator runs (``simulated_system``).
 """
 
 from __future__ import annotations
@@ -20,22 +22,31 @@ from blocks.errors import ParameterError
 from blocks.library.registry import register
 
 METHODS = ("zoh", "foh", "tustin")
+#: The method that samples nothing: the run's solver integrates ẋ = A x + B u.
+CONTINUOUS = "continuous"
 
 
 @register("lti")
 class LTI(Block):
     """A linear time-invariant system, x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k].
 
+    Or, with ``method: continuous``, the continuous system itself, ẋ = A x + B u,
+    y = C x + D u, its state integrated by the run's solver between ticks: nothing is
+    sampled, the input is not held. A continuous block takes a continuous system only.
+
     Parameters
     ----------
     system
         A ``control.StateSpace`` or ``control.TransferFunction``, SISO or MIMO.
-        A continuous system (dt = 0) is discretized at ``dt``; a discrete one
-        must have dt equal to ``dt`` (or dt = True, meaning "the block's period").
+        A continuous system (dt = 0) is discretized at ``dt``, or integrated (method
+        ``continuous``); a discrete one must have dt equal to ``dt`` (or dt = True,
+        meaning "the block's period").
     dt
-        Sample period, s; defaults to the period of a discrete ``system``.
+        Sample period, s; defaults to the period of a discrete ``system``. Not given
+        (or 0) with method ``continuous``.
     method
-        Discretization of a continuous system: ``zoh`` (default), ``foh`` or ``tustin``.
+        Discretization of a continuous system: ``zoh`` (default), ``foh`` or ``tustin``;
+        or ``continuous``: not discretized, integrated by the run's solver.
     inputs
         Input port names and widths, splitting the system's inputs in order;
         default one port ``u`` with all of them.
@@ -43,12 +54,13 @@ class LTI(Block):
         Output port names and widths, splitting the system's outputs in order;
         default one port ``y``.
     x0
-        Initial state of the discrete realization; default zeros.
+        Initial state of the realization (discrete, or continuous); default zeros.
 
-    A transfer function is realized as a state space before it is sampled,
-    so the states of the simulation are those of ``control.ss(system)``.
-    Feedthrough follows from D: an output port depends directly on an input
-    port when D has a non-zero entry between them.
+    A transfer function is realized as a state space before it is sampled or
+    integrated, so the states of the simulation are those of ``control.ss(system)``.
+    Feedthrough follows from D (of the discrete system, or of the continuous one):
+    an output port depends directly on an input port when D has a non-zero entry
+    between them.
     """
 
     def __init__(
@@ -65,20 +77,32 @@ class LTI(Block):
                 "lti: system must be a control.StateSpace or TransferFunction, "
                 f"got {type(system).__name__}"
             )
-        if method not in METHODS:
-            raise ParameterError(f"lti: method must be one of {', '.join(METHODS)}, got {method!r}")
+        if not isinstance(method, str) or method not in (*METHODS, CONTINUOUS):
+            raise ParameterError(
+                f"lti: method must be one of {', '.join([*METHODS, CONTINUOUS])}, got {method!r}"
+            )
         self.system = system
         self.method = method
         self.inputs = dict(inputs) if inputs is not None else None
         self.outputs = dict(outputs) if outputs is not None else None
         self.x0 = x0
-        self.dt = dt = _period(system, dt)
+        #: Whether the run's solver integrates the system (nothing is sampled).
+        self.continuous_time: bool = _is_continuous(system, dt, method)
         ss = realize(system)
-        if control.isctime(ss, strict=True):
-            self.discrete_system = control.sample_system(ss, dt, method=method)
+        #: The sampled system that runs (None for a continuous block).
+        self.discrete_system: control.StateSpace | None = None
+        #: The continuous state space that runs (None for a sampled block).
+        self.continuous_realization: control.StateSpace | None = None
+        if self.continuous_time:
+            self.dt = dt
+            self.continuous_realization = ss
         else:
-            self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
-        A, B, C, D = self.discrete_matrices
+            self.dt = dt = _period(system, dt)
+            if control.isctime(ss, strict=True):
+                self.discrete_system = control.sample_system(ss, dt, method=method)
+            else:
+                self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
+        A, B, C, D = self.matrices
         in_ports = _split(self.inputs, B.shape[1], "u", "inputs")
         out_ports = _split(self.outputs, C.shape[0], "y", "outputs")
         self._n = A.shape[0]
@@ -90,14 +114,29 @@ class LTI(Block):
             inputs=in_ports,
             outputs=out_ports,
             feedthrough=_feedthrough(D, in_ports, out_ports),
-            sample_time=dt,
+            sample_time=None if self.continuous_time else dt,
+            continuous_states=self._n if self.continuous_time else 0,
         )
 
     @property
-    def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """A, B, C, D of the system as simulated, as float arrays."""
-        d = self.discrete_system
+    def simulated_system(self) -> control.StateSpace:
+        """The state space that runs: ``discrete_system``, or ``continuous_realization``."""
+        return self.continuous_realization if self.continuous_time else self.discrete_system
+
+    @property
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, C, D of the system as simulated (discrete or continuous), as float arrays."""
+        d = self.simulated_system
         return tuple(np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
+
+    @property
+    def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, C, D of the sampled system as simulated, as float arrays."""
+        if self.continuous_time:
+            raise ParameterError(
+                "lti: the block is continuous (nothing is sampled); its matrices are `matrices`"
+            )
+        return self.matrices
 
     @property
     def continuous_system(self) -> Any:
@@ -113,6 +152,13 @@ class LTI(Block):
         return tuple(tuple(y[a:b]) for a, b in self._out_bounds)
 
     def update(self, t, state, inputs):
+        if self.continuous_time:  # the solver moves the state between ticks
+            return state
+        z = state + tuple(x for u in inputs for x in u)
+        return tuple([_dot(row, z) for row in self._state_rows])
+
+    def derivatives(self, t, state, inputs):
+        """ẋ = A x + B u of the continuous realization (units of the state per s)."""
         z = state + tuple(x for u in inputs for x in u)
         return tuple([_dot(row, z) for row in self._state_rows])
 
@@ -146,6 +192,56 @@ def realize(system: Any) -> control.StateSpace:
             D[i, j] = b.D[0, 0]
             k += b.nstates
     return control.ss(A, B, C, D, system.dt)
+
+
+def continuous_when_zero(where: str, dt: Any, method: Any) -> tuple[Any, Any]:
+    """(dt, method) for :class:`LTI` of a block whose ``dt`` 0 means continuous.
+
+    Simulink's convention, for the Figure 1 filters: dt 0 (or method ``continuous``)
+    gives (None, ``continuous``); with dt 0 the method must be the default ``zoh``
+    (which then discretizes nothing) or ``continuous``. Other values pass unchanged.
+    """
+    zero = dt is not None and not isinstance(dt, bool) and _number(dt) == 0.0
+    if not zero and method != CONTINUOUS:
+        return dt, method
+    if zero and method not in ("zoh", CONTINUOUS):
+        raise ParameterError(
+            f"{where}: dt 0 means continuous, but method {method!r} discretizes: give a "
+            "period, or method continuous"
+        )
+    if not zero and dt is not None:
+        raise ParameterError(
+            f"{where}: method continuous has no sample period, but dt is {dt!r} (give 0)"
+        )
+    return None, CONTINUOUS
+
+
+def _is_continuous(system: Any, dt: Any, method: str) -> bool:
+    """Whether the block integrates ``system`` (method continuous); checks that it can.
+
+    ParameterError for a discrete system integrated, or a period given with method
+    ``continuous`` (dt must be left out, or 0).
+    """
+    if method != CONTINUOUS:
+        return False
+    if dt is not None and (isinstance(dt, bool) or _number(dt) != 0.0):
+        raise ParameterError(
+            f"lti: method continuous has no sample period, but dt is {dt!r} (leave it out, or 0)"
+        )
+    if control.isdtime(system, strict=True):
+        raise ParameterError(
+            f"lti: a continuous block integrates a continuous system, but the system is "
+            f"discrete (dt = {system.dt}); give dt, the block's period, to run it sampled"
+        )
+    return True
+
+
+def _number(value: Any) -> float:
+    """``value`` as a float, NaN if it is none."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def _period(system: Any, dt: float | None) -> float:
@@ -194,7 +290,10 @@ def _seconds(dt: Any) -> float:
     except (TypeError, ValueError):
         period = math.nan
     if not (math.isfinite(period) and period > 0):
-        raise ParameterError(f"lti: dt must be a positive number of seconds, got {dt!r}")
+        raise ParameterError(
+            f"lti: dt must be a positive number of seconds, got {dt!r}"
+            + (" (a continuous lti has method continuous)" if period == 0.0 else "")
+        )
     return period
 
 

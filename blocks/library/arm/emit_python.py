@@ -58,6 +58,8 @@ DOCS = {
     "wall_force": "Force of the wall on the end effector (F1, F2), N.",
     "outputs": "(x1, x2, ẋ1, ẋ2, F1, F2): position (m), velocity (m/s), contact force (N).",
     "derivatives": "(q̇1, q̇2, q̈1, q̈2) with τ = Jᵀ Fa, the wall acting: M q̈ + C q̇ + G = Jᵀ(Fa + F).",
+    "contact_force": "The wall's force law in contact (F1, F2), N, without the switch at x1 = x1e.",
+    "dynamics": "(q̇1, q̇2, q̈1, q̈2) driven by the total end-effector force F: M q̈ + C q̇ + G = Jᵀ F.",
     "regressor": "Y(q, q̇, α, β) row-major, Y θ = M α + C β + G, θ = (m1, m2).",
     "cartesian_regressor": (
         "Φ row-major for a Cartesian a and r = ẋ − v: Φ θ = J⁻ᵀ(M α + C β + G), "

@@ -120,6 +120,30 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
         t16 = Fa2*t7 - g*(m1*t6 + m2*t7) + qd1*t15 + t15*(qd1 + qd2)
         return (qd1, qd2, -t4*(t1*t14 - t10*(Fa1 + t11*t12) + t16), t4*(m2*t1*(-t10*t13 + t16) + t14*t3)/(l2*m2))
 
+    def contact_force(x1, x1_dot):
+        """The wall's force law in contact (F1, F2), N, without the switch at x1 = x1e."""
+        return (-wall*(be*x1_dot + ke*(x1 - x1e)), 0.0)
+
+    def dynamics(q1, q2, qd1, qd2, F1, F2):
+        """(q̇1, q̇2, q̈1, q̈2) driven by the total end-effector force F: M q̈ + C q̇ + G = Jᵀ F."""
+        c1 = cos(q1)
+        s1 = sin(q1)
+        c2 = cos(q2)
+        s2 = sin(q2)
+        c12 = cos(q1 + q2)
+        s12 = sin(q1 + q2)
+        t0 = c2*l1
+        t1 = l2 + t0
+        t3 = k0*m1 + k0*m2 + l2*l2*m2 + 2.0*l2*m2*t0
+        t4 = 1.0/(m2*t1*t1 - t3)
+        t5 = l1*m2*s2
+        t6 = F1*s12 - F2*c12 + c12*g*m2 + qd1*qd1*t5
+        t7 = l2*qd2*t5
+        t8 = c1*l1
+        t9 = c12*l2 + t8
+        t10 = -F1*(l1*s1 + l2*s12) + F2*t9 - g*(m1*t8 + m2*t9) + qd1*t7 + t7*(qd1 + qd2)
+        return (qd1, qd2, -t4*(t1*t6 + t10), t4*(m2*t1*t10 + t3*t6)/(l2*m2))
+
     def advance(q1, q2, qd1, qd2, Fa1, Fa2, h, substeps, min_det):
         """The state after h seconds with Fa held: ``substeps`` classical RK4 steps.
 
@@ -256,7 +280,7 @@ def plant_functions(cos, sin, fabs, any_true, l1, l2, m1, m2, g, x1e, ke, be, wa
                 return None
         return (q1, q2, qd1, qd2)
 
-    return SimpleNamespace(position=position, jacobian=jacobian, jacobian_dot=jacobian_dot, det_jacobian=det_jacobian, mass_matrix=mass_matrix, coriolis_matrix=coriolis_matrix, gravity_vector=gravity_vector, wall_force=wall_force, outputs=outputs, derivatives=derivatives, advance=advance)
+    return SimpleNamespace(position=position, jacobian=jacobian, jacobian_dot=jacobian_dot, det_jacobian=det_jacobian, mass_matrix=mass_matrix, coriolis_matrix=coriolis_matrix, gravity_vector=gravity_vector, wall_force=wall_force, outputs=outputs, derivatives=derivatives, contact_force=contact_force, dynamics=dynamics, advance=advance)
 
 
 def regressor_functions(cos, sin, l1, l2, g):

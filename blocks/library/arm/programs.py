@@ -43,6 +43,12 @@ def programs(model: S.ArmModel) -> dict[str, tuple[tuple[sp.Symbol, ...], list[s
     tau = J.T * (sp.Matrix([S.Fa1, S.Fa2]) + F) - model.coriolis_matrix * S.qd
     tau = tau - model.gravity_vector
     qdd = _inverse_times(model.mass_matrix, tau)
+    # The same dynamics driven by a total end-effector force (Fa + F, the wall's force
+    # computed outside, by the continuous arm from its contact mode).
+    F1, F2 = sp.symbols("F1 F2", real=True)
+    tau_free = J.T * sp.Matrix([F1, F2]) - model.coriolis_matrix * S.qd - model.gravity_vector
+    qdd_free = _inverse_times(model.mass_matrix, tau_free)
+    x1_, x1_dot_ = sp.symbols("x1 x1_dot", real=True)
     ax1, ax2, r1, r2 = sp.symbols("ax1 ax2 r1 r2", real=True)
     beta = _inverse_times(J, sp.Matrix([r1, r2]))
     alpha = _inverse_times(J, sp.Matrix([ax1, ax2]) - model.jacobian_dot * beta)
@@ -70,6 +76,9 @@ def programs(model: S.ArmModel) -> dict[str, tuple[tuple[sp.Symbol, ...], list[s
         "derivatives": ((*qqd, S.Fa1, S.Fa2), [S.qd1, S.qd2, *flat(qdd)]),
         "regressor": ((*qqd, S.a1, S.a2, S.b1, S.b2), flat(model.regressor)),
         "cartesian_regressor": ((*qqd, ax1, ax2, r1, r2), flat(phi)),
+        # last, so that the shared constants of the functions above keep their names
+        "contact_force": ((x1_, x1_dot_), flat(S.contact_force(x1_, x1_dot_))),
+        "dynamics": ((*qqd, F1, F2), [S.qd1, S.qd2, *flat(qdd_free)]),
     }
 
 

@@ -98,11 +98,20 @@ def gravity_vector() -> sp.Matrix:
     return sp.simplify(sp.Matrix([potential_energy()]).jacobian(q).T)
 
 
+def contact_force(x1: sp.Expr, x1_dot: sp.Expr) -> sp.Matrix:
+    """The wall's force law while the end effector touches it (N), without the switch.
+
+    F1 = −wall (be ẋ1 + ke (x1 − x1e)), F2 = 0, ``wall`` = 1 (on) or 0 (off). The
+    continuous arm multiplies it by its contact mode, switched at located events, so
+    that its right-hand side is smooth between them.
+    """
+    return sp.Matrix([-wall * (be * x1_dot + ke * (x1 - x1e)), 0])
+
+
 def wall_force(x1: sp.Expr, x1_dot: sp.Expr) -> sp.Matrix:
-    """Contact force of the wall on the end effector (N), ``wall`` = 1 (on) or 0 (off)."""
-    penetration = x1 - x1e
-    inside = sp.Piecewise((1, penetration >= 0), (0, True))
-    return sp.Matrix([-wall * inside * (be * x1_dot + ke * penetration), 0])
+    """Contact force of the wall on the end effector (N): the contact force while x1 ≥ x1e."""
+    inside = sp.Piecewise((1, x1 - x1e >= 0), (0, True))
+    return inside * contact_force(x1, x1_dot)
 
 
 @cache

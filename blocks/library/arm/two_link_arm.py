@@ -36,6 +36,17 @@ class TwoLinkArm(Block):
     ``dt`` by ``substeps`` classical RK4 steps with Fa held, the wall acting
     continuously (the same integration as ``arm_advance`` of the C model).
 
+    With ``dt`` 0 (Simulink's sample time of a continuous block) the arm is a
+    continuous block: the run's solver integrates [q, q̇], Fa is not held but
+    read at every minor step, and the outputs are those of the state at each
+    tick. The state is then (q1, q2, q̇1, q̇2, contact): four continuous
+    components and a discrete mode, contact = 1 while the end effector touches
+    the wall, initially x1(0) ≥ x1e. The surface x1 − x1e is a zero crossing:
+    the solver locates the instants of touching (rising: contact = 1) and of
+    leaving (falling: contact = 0), and between them the wall's force is
+    contact · (−(be ẋ1 + ke (x1 − x1e))), smooth, so that no step of the solver
+    straddles the switch. ``substeps`` is not used then.
+
     Parameters
     ----------
     l1, l2
@@ -61,11 +72,13 @@ class TwoLinkArm(Block):
     qd0
         Initial joint velocities, rad/s.
     dt
-        Sample period, s: outputs are taken and Fa is read every dt.
+        Sample period, s: outputs are taken and Fa is read every dt; 0 for the
+        continuous arm (integrated by the run's solver, the wall's contact an event).
     substeps
-        RK4 steps per sample period. With the default, one sample's advance is
-        within 1e-7 m of a tight scipy solve over Figure 1's scenario, and more
-        substeps move the closed-loop run by less than 1e-6 m (tests/figure1).
+        RK4 steps per sample period of a sampled arm. With the default, one
+        sample's advance is within 1e-7 m of a tight scipy solve over Figure 1's
+        scenario, and more substeps move the closed-loop run by less than 1e-6 m
+        (tests/figure1).
     min_det
         Smallest admissible |det J| = l1 l2 |sin q2|, m²; below it the run stops
         with a SingularConfigurationError (the controller needs J⁻¹).
@@ -121,6 +134,13 @@ class TwoLinkArm(Block):
             else self._inverse_kinematics(PAPER_X0 if X0 is None else X0)
         )
         self._state0 = (*angles, *components(qd0, 2))
+        #: Whether the run's solver integrates the arm (dt 0) rather than RK4 every dt.
+        self.continuous_time: bool = float(dt) == 0.0
+        wall_on = np.any(_values(self._params["wall"]) != 0.0)
+        if self.continuous_time:
+            x1 = _values(self._model.position(*angles)[0])
+            touching = (x1 >= _values(self._params["x1e"])) & (_values(self._params["wall"]) != 0)
+            self._state0 = (*self._state0, _component(touching.astype(float)))
         det = _values(self._params["l1"] * self._params["l2"] * np.sin(np.asarray(angles[1])))
         if np.any(np.abs(det) < float(min_det)):
             raise ParameterError(
@@ -137,7 +157,9 @@ class TwoLinkArm(Block):
                 Port("F", 2, "N", "contact force of the wall on the end effector"),
             ],
             feedthrough=False,
-            sample_time=dt,
+            sample_time=None if self.continuous_time else dt,
+            continuous_states=4 if self.continuous_time else 0,
+            zero_crossings=1 if self.continuous_time and wall_on else 0,
         )
 
     @property
@@ -179,11 +201,52 @@ class TwoLinkArm(Block):
         return self._state0
 
     def output(self, t, state, inputs):
-        q1, q2, qd1, qd2 = state
-        x1, x2, v1, v2, F1, F2 = self._model.outputs(q1, q2, qd1, qd2)
+        if self.continuous_time:
+            x1, x2, v1, v2, F1, F2 = self._contact_outputs(state)
+            q1, q2, qd1, qd2 = state[:4]
+        else:
+            q1, q2, qd1, qd2 = state
+            x1, x2, v1, v2, F1, F2 = self._model.outputs(q1, q2, qd1, qd2)
         return ((q1, q2), (qd1, qd2), (x1, x2), (v1, v2), (F1, F2))
 
+    def _contact_outputs(self, state: tuple) -> tuple:
+        """(x1, x2, ẋ1, ẋ2, F1, F2) of the continuous arm: the wall's force from the mode."""
+        q1, q2, qd1, qd2, contact = state
+        x1, x2, v1, v2, _, _ = self._model.outputs(q1, q2, qd1, qd2)
+        F1, F2 = self._model.contact_force(x1, v1)
+        return (x1, x2, v1, v2, contact * F1, contact * F2)
+
+    def derivatives(self, t, state, inputs):
+        """(q̇1, q̇2, q̈1, q̈2) of M q̈ + C q̇ + G = Jᵀ(Fa + F), F from the contact mode."""
+        q1, q2, qd1, qd2, _ = state
+        (det,) = self._model.det_jacobian(q1, q2)
+        if ops.any_true(ops.fabs(det) < float(self.min_det)):
+            raise SingularConfigurationError(
+                f"the arm reached a singular configuration (|det J| < {float(self.min_det)} m²) "
+                f"at t = {_show(t)} s, at q = ({_show(q1)}, {_show(q2)}) rad; the arm is "
+                "stretched out or folded"
+            )
+        Fa1, Fa2 = inputs[0]
+        _, _, _, _, F1, F2 = self._contact_outputs(state)
+        return self._model.dynamics(q1, q2, qd1, qd2, Fa1 + F1, Fa2 + F2)
+
+    def zero_crossings(self, t, state, inputs):
+        """x1 − x1e, m: zero where the end effector touches or leaves the wall (no wall: none)."""
+        if not self.zero_crossing_count:
+            return ()
+        q1, q2 = state[0], state[1]
+        return (self._model.position(q1, q2)[0] - self._params["x1e"],)
+
+    def on_crossing(self, t, state, inputs, crossed):
+        """contact = 1 where x1 − x1e rose through 0 (touching), 0 where it fell (leaving)."""
+        q1, q2, qd1, qd2, contact = state
+        flag = crossed[0]
+        contact = ops.where(flag > 0.0, 1.0, ops.where(flag < 0.0, 0.0, contact))
+        return (q1, q2, qd1, qd2, contact)
+
     def update(self, t, state, inputs):
+        if self.continuous_time:  # the solver integrates; the mode changes at events
+            return state
         Fa1, Fa2 = inputs[0]
         new = self._model.advance(
             *state, Fa1, Fa2, float(self.dt), self.substeps, float(self.min_det)
