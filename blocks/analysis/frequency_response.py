@@ -56,10 +56,10 @@ def frequency_response(
     report: LTIReport, channels: list[ChannelReport] | None = None, points: int = POINTS
 ) -> FrequencyResponse:
     """The response of ``channels`` (default: every non-zero channel) of ``report``'s block."""
-    nyquist = report.nyquist_frequency
+    top = report.top_frequency
     reference = report.written if report.written is not None else report.simulated
-    low = _lowest_frequency(reference, report.dt)
-    omega = np.logspace(np.log10(low), np.log10(nyquist), points)
+    low = _lowest_frequency(reference, report.dt, top)
+    omega = np.logspace(np.log10(low), np.log10(top), points)
     out = []
     for ch in report.channels if channels is None else channels:
         written = None
@@ -104,9 +104,9 @@ def _bode_json(h: np.ndarray) -> dict:
     }
 
 
-def _lowest_frequency(reference, dt: float) -> float:
+def _lowest_frequency(reference, dt: float, top: float) -> float:
     rates = [abs(p) for p in np.atleast_1d(reference.poles()) if abs(p) > 0]
     if control.isdtime(reference, strict=True):
         rates = [abs(np.log(p)) / dt for p in np.atleast_1d(reference.poles()) if p != 0]
     low = min(rates, default=1.0) / 100
-    return max(min(low, np.pi / dt / 1e3), 1e-6)
+    return max(min(low, top / 1e3), 1e-6)

@@ -49,17 +49,19 @@ def bode_figure(report: LTIReport) -> Figure:
         mag_ax.semilogx(omega, magnitude_db(hd), "--", color=color, label=f"{label} simulated")
         phase_ax.semilogx(omega, phase_deg(hd), "--", color=color)
     for ax in (mag_ax, phase_ax):
-        ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
+        if np.isfinite(nyquist):
+            ax.axvline(nyquist, color="0.4", lw=0.8, ls=":")
         ax.grid(True, which="both", alpha=0.3)
     mag_ax.set_ylabel("magnitude (dB)")
     phase_ax.set_ylabel("phase (deg)")
     phase_ax.set_xlabel("frequency (rad/s); dotted line: Nyquist π/T")
     fig.legend(*mag_ax.get_legend_handles_labels(), loc="outside lower center", fontsize=7, ncol=2)
-    mag_ax.set_title(
-        f"Bode plot of {report.name!r}: as written (solid), sampled at T = {report.dt:g} s "
-        f"({report.method}, dashed)",
-        fontsize=10,
+    sampled = (
+        "continuous: simulated as written (dashed)"
+        if report.continuous
+        else f"sampled at T = {report.dt:g} s ({report.method}, dashed)"
     )
+    mag_ax.set_title(f"Bode plot of {report.name!r}: as written (solid), {sampled}", fontsize=10)
     _note_omitted(fig, report)
     return fig
 
@@ -82,6 +84,11 @@ def pole_zero_figure(report: LTIReport) -> Figure:
     s_ax.set_title("s plane (as written)", fontsize=10)
     s_ax.legend(fontsize=8)
     s_ax.grid(True, alpha=0.3)
+    if report.continuous:  # nothing sampled: no z plane
+        for ax in (z_ax, zoom_ax):
+            ax.set_visible(False)
+        fig.suptitle(f"Pole-zero map of {report.name!r} (continuous)", fontsize=11)
+        return fig
     zeros = [z for c in report.channels for z in c.zeros_simulated]
     poles = [m.pole for m in report.simulated_modes]
     for ax in (z_ax, zoom_ax):
@@ -106,10 +113,13 @@ def step_figure(report: LTIReport) -> Figure:
         (abs(m.s.real) for m in report.simulated_modes if np.isfinite(m.s.real) and m.s.real),
         default=1.0,
     )
-    horizon = min(max(8.0 / slowest, 20 * report.dt), 20000 * report.dt)  # s
-    n = max(round(horizon / report.dt), 2)
-    t_d = np.arange(n + 1) * report.dt
-    t_c = np.linspace(0.0, t_d[-1], 800)
+    if report.continuous:  # simulated as written: the same grid
+        t_d = t_c = np.linspace(0.0, 8.0 / slowest, 800)
+    else:
+        horizon = min(max(8.0 / slowest, 20 * report.dt), 20000 * report.dt)  # s
+        n = max(round(horizon / report.dt), 2)
+        t_d = np.arange(n + 1) * report.dt
+        t_c = np.linspace(0.0, t_d[-1], 800)
     channels = distinct_channels(report)[:MAX_CHANNELS]
     fig = Figure(figsize=(8, 1.2 + 1.9 * len(channels)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(channels), 1, sharex=True, squeeze=False)[:, 0])
@@ -156,7 +166,7 @@ def distinct_channels(report: LTIReport) -> list[tuple[ChannelReport, str]]:
     The two axes of a diagonal filter have the same transfer; drawing both
     would only hide one curve under the other.
     """
-    probe = np.array([0.3, 3.0, 30.0, 300.0]) * min(1.0, report.nyquist_frequency / 3000)
+    probe = np.array([0.3, 3.0, 30.0, 300.0]) * min(1.0, report.top_frequency / 3000)
     groups: list[tuple[ChannelReport, np.ndarray, list[str]]] = []
     for ch in report.channels:
         sig = np.concatenate(

@@ -60,17 +60,33 @@ class LTIReport:
     poles_by_input: dict[str, list[complex]] = field(default_factory=dict)
 
     @property
+    def continuous(self) -> bool:
+        """True for a block integrated as written (``method: continuous``): nothing is sampled."""
+        return control.isctime(self.simulated, strict=True)
+
+    @property
     def nyquist_frequency(self) -> float:
-        """π/T, rad/s: the highest frequency the sampled block can represent."""
-        return np.pi / self.dt
+        """π/T, rad/s: the highest frequency the sampled block can represent (inf: continuous)."""
+        return np.inf if self.continuous else np.pi / self.dt
+
+    @property
+    def top_frequency(self) -> float:
+        """The top of the frequency grid, rad/s: Nyquist, or 100 × the fastest pole (continuous)."""
+        if not self.continuous:
+            return self.nyquist_frequency
+        rates = [abs(p) for p in np.atleast_1d(self.simulated.poles())]
+        return 100.0 * max([*rates, 1.0])
 
     def table(self) -> str:
         """A plain-text report: both pole tables and the channel table."""
-        lines = [
-            f"LTI block {self.name!r}: sampled every {self.dt:g} s ({self.method}), "
-            f"Nyquist frequency {self.nyquist_frequency:.6g} rad/s",
-            "",
-        ]
+        if self.continuous:
+            header = f"LTI block {self.name!r}: continuous, integrated as written by the solver"
+        else:
+            header = (
+                f"LTI block {self.name!r}: sampled every {self.dt:g} s ({self.method}), "
+                f"Nyquist frequency {self.nyquist_frequency:.6g} rad/s"
+            )
+        lines = [header, ""]
         if self.written_modes or self.written is not None:
             lines.append("As written (continuous):")
             lines.append(f"  {'pole s (1/s)':>28}  {'wn (rad/s)':>12}  {'zeta':>9}")
@@ -79,17 +95,18 @@ class LTIReport:
                     f"  {format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
                 )
             lines.append("")
-        lines.append(f"As simulated (discrete, T = {self.dt:g} s):")
-        lines.append(
-            f"  {'pole z':>28}  {'|z|':>10}  {'equivalent s = ln(z)/T':>28}  "
-            f"{'wn (rad/s)':>12}  {'zeta':>9}"
-        )
-        for m in self.simulated_modes:
+        if not self.continuous:  # a continuous block is simulated as written: shown above
+            lines.append(f"As simulated (discrete, T = {self.dt:g} s):")
             lines.append(
-                f"  {format_complex(m.pole, 10):>28}  {abs(m.pole):10.8f}  "
-                f"{format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
+                f"  {'pole z':>28}  {'|z|':>10}  {'equivalent s = ln(z)/T':>28}  "
+                f"{'wn (rad/s)':>12}  {'zeta':>9}"
             )
-        lines.append("")
+            for m in self.simulated_modes:
+                lines.append(
+                    f"  {format_complex(m.pole, 10):>28}  {abs(m.pole):10.8f}  "
+                    f"{format_complex(m.s):>28}  {m.natural_frequency:12.6g}  {m.damping:9.6f}"
+                )
+            lines.append("")
         if len(self.poles_by_input) > 1:
             kind = "s" if self.written is not None else "z"
             lines.append(f"Poles ({kind}) seen from each input:")
@@ -117,11 +134,13 @@ class LTIReport:
             "block": self.name,
             "dt": self.dt,
             "method": self.method,
-            "nyquist_frequency": self.nyquist_frequency,
+            "nyquist_frequency": None if self.continuous else self.nyquist_frequency,
             "written": None
             if self.written is None
             else {"poles": [m.to_json(discrete=False) for m in self.written_modes]},
-            "simulated": {"poles": [m.to_json(discrete=True) for m in self.simulated_modes]},
+            "simulated": {
+                "poles": [m.to_json(discrete=not self.continuous) for m in self.simulated_modes]
+            },
             "poles_by_input": {
                 name: [[p.real, p.imag] for p in poles]
                 for name, poles in self.poles_by_input.items()
@@ -148,7 +167,7 @@ def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
             "linear analysis of a single block needs an LTI block",
             block=name,
         )
-    simulated = block.discrete_system
+    simulated = block.simulated_system  # sampled, or (method continuous) integrated as written
     continuous = block.continuous_system
     written = control.ss(continuous) if continuous is not None else None
     inputs = component_names(block.input_ports)
@@ -180,7 +199,9 @@ def analyze_lti(block: LTI, name: str = "lti") -> LTIReport:
         written=written,
         simulated=simulated,
         written_modes=modes(clean(written.poles(), floor=floor_w)) if written is not None else [],
-        simulated_modes=modes(clean(simulated.poles()), dt=block.dt),
+        simulated_modes=modes(
+            clean(simulated.poles()), dt=None if block.continuous_time else block.dt
+        ),
         channels=reports,
         poles_by_input={
             name: clean(input_poles(reference, [j]), floor=_noise_floor(reference))

@@ -542,12 +542,6 @@ def test_a_singular_configuration_between_ticks_stops_the_run(engine):
     assert "singular configuration" in str(cause) and "at t = 0.67" in str(cause)
 
 
-@pytest.mark.xfail(
-    reason="engine: IntervalSolver.advance re-raises a block's own BlocksError unwrapped (the "
-    "python runner passes it on as it is) and the interpreted loop names the last block of the "
-    "tick instead of the one computing (functions.current); reported",
-    strict=False,
-)
 @pytest.mark.parametrize("engine", ["interpreted", "python"])
 def test_a_block_failing_between_ticks_is_named(engine):
     with pytest.raises(BlockFailure) as info:

@@ -30,8 +30,8 @@ def one_error(text: str, **options) -> str:
 @pytest.mark.parametrize(
     ("written", "meant"),
     [
-        ("transfer_fcn", "lti"),
-        ("TransferFcn", "lti"),
+        ("TransferFcn", "transfer_fcn"),
+        ("Transfer-Function", "transfer_fcn"),
         ("state-space", "lti"),
         ("zoh", "zero_order_hold"),
     ],

@@ -18,7 +18,7 @@ from blocks.engine.continuous.solver_faults import solver_failure
 from blocks.engine.faults import block_failure
 from blocks.engine.schedule import ExecutionPlan
 from blocks.engine.solver import METHODS
-from blocks.errors import BlocksError
+from blocks.errors import SimulationError
 
 #: Events a run keeps (time, surface, direction); all are counted.
 MAX_EVENTS_KEPT = 100_000
@@ -77,7 +77,7 @@ class IntervalSolver:
                 METHODS.get(o.method, -1), t0, t1, y, h, args, o.rtol, o.atol, o.max_step,
                 self._g, self._crossed, self.stats, o.max_steps, self.events, self.event_count,
             )  # fmt: skip
-        except BlocksError:
+        except SimulationError:
             raise
         except Exception as exc:  # a block's own code failed between ticks: name it
             index, stage = self.functions.current
