@@ -104,8 +104,8 @@ class CompiledRunner:
         }
         interval = getattr(self.sim, "_interval", None)
         if interval is not None and interval.stats.any():  # ticks replayed interpreted
-            for key, n in zip(("steps", "rejected_steps", "rhs_evaluations",
-                               "crossing_evaluations"), interval.stats[:4], strict=True):  # fmt: skip
+            keys = ("steps", "rejected_steps", "rhs_evaluations", "crossing_evaluations")
+            for key, n in zip(keys, interval.stats[:4], strict=True):
                 meta[key] += int(n)
         return meta
 

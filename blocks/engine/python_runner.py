@@ -30,6 +30,8 @@ class PythonRunner:
         self.loop = build_python_loop(trace)
         blocks = list(sim.diagram.blocks.values())
         self.rewindable = all(b.rewindable for b in blocks)
+        if trace.continuous is not None and sim._interval is not None:
+            sim._interval.use_generated(trace.continuous)
 
     @property
     def source(self) -> str:

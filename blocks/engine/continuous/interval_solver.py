@@ -16,9 +16,12 @@ from blocks.engine.continuous.options import SolverOptions
 from blocks.engine.continuous.part import ContinuousPart
 from blocks.engine.continuous.solver_faults import solver_failure
 from blocks.engine.faults import block_failure
+from blocks.engine.flat_state import flat
 from blocks.engine.schedule import ExecutionPlan
 from blocks.engine.solver import METHODS
 from blocks.errors import SimulationError
+
+_NO_MEMBER = np.zeros(0)
 
 #: Events a run keeps (time, surface, direction); all are counted.
 MAX_EVENTS_KEPT = 100_000
@@ -49,10 +52,22 @@ class IntervalSolver:
             from blocks.engine.continuous.scipy_interval import scipy_interval
 
             self._integrate = scipy_interval(self.functions, self._apply_events, options)
+        self._generated = None  # the python engine's generated right-hand side (use_generated)
         self.stats = np.zeros(6, dtype=np.int64)  # steps, rejected, f, g; stiffness counters
         self.events = np.zeros((MAX_EVENTS_KEPT, 3))
         self.event_count = np.zeros(1, dtype=np.int64)
         self.h = 0.0
+
+    def use_generated(self, programs) -> None:
+        """Integrate with the traced part generated as Python (the python engine), not block calls.
+
+        An interval that fails on it is integrated again with the blocks' own functions,
+        which name the fault (the continuous part traced, so all of it can be rewound).
+        """
+        from blocks.engine.trace.python_continuous import build_python_continuous
+
+        if self.options.in_engine and self.functions.members is None:
+            self._generated = build_python_continuous(programs)
 
     def reset(self) -> None:
         """Forget the step size, the statistics and the events (a new run starts)."""
@@ -67,6 +82,8 @@ class IntervalSolver:
 
     def advance(self, k: int, states: list, values: list, dt: float) -> None:
         """Integrate from tick ``k`` to tick ``k + 1`` (``states`` changed in place)."""
+        if self._generated is not None and self._advance_generated(k, states, values, dt):
+            return
         o = self.options
         t0, t1 = k * dt, (k + 1) * dt
         y = self.functions.gather(states)
@@ -88,6 +105,35 @@ class IntervalSolver:
             self.h = h
         if status != 0:
             raise solver_failure(self, status, t, y, args)
+
+    def _advance_generated(self, k: int, states: list, values: list, dt: float) -> bool:
+        """The interval on the generated functions; False (nothing changed) where it failed."""
+        o, part, gen = self.options, self.part, self._generated
+        X = np.array(flat(states), dtype=float)
+        V = np.array(flat(values), dtype=float)
+        y = X[list(part.y_index)]
+        saved = (self.stats.copy(), int(self.event_count[0]))
+        h = (o.step or dt) if o.method == "rk4" else self.h
+        fault = np.zeros(1)
+        args = (X, V, gen.shared, _NO_MEMBER, fault)
+        try:
+            status, _t, h = gen.integrate_interval(
+                METHODS[o.method], k * dt, (k + 1) * dt, y, h, args,
+                o.rtol, o.atol, o.max_step, self._g, self._crossed, self.stats, o.max_steps,
+                self.events, self.event_count,
+            )  # fmt: skip
+        except Exception:  # integrated again below, where the failing block is named
+            status = -100
+        if status != 0 or fault[0]:  # again with the blocks' own functions: they name it
+            self.stats[:], self.event_count[0] = saved
+            return False
+        if o.method != "rk4":
+            self.h = h
+        X[list(part.y_index)] = y
+        for b in part.blocks:
+            n = len(states[b.index])
+            states[b.index] = tuple(X[b.state_offset : b.state_offset + n].tolist())
+        return True
 
     def metadata(self) -> dict:
         """The solver's options, work and events, for metadata.json."""

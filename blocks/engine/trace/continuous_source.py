@@ -33,8 +33,13 @@ class ContinuousSource:
     constants: ConstantTable
 
 
-def continuous_source(programs: ContinuousPrograms, dialect: Dialect) -> ContinuousSource:
-    """The numba source of the continuous part's three functions and of the solver."""
+def continuous_source(
+    programs: ContinuousPrograms, dialect: Dialect, decorator: str = _DECORATOR
+) -> ContinuousSource:
+    """The source of the continuous part's three functions and of the solver.
+
+    ``decorator`` goes before every function (numba's ``njit``; "" for Python).
+    """
     constants = ConstantTable.of(SimpleNamespace(programs=programs.programs))  # type: ignore[arg-type]
     y_of = {flat: j for j, flat in enumerate(programs.part.y_index)}
     functions = [
@@ -43,10 +48,10 @@ def continuous_source(programs: ContinuousPrograms, dialect: Dialect) -> Continu
         ("apply_events", "crossed", programs.events),
     ]
     parts = [
-        _function(name, last, tick, i, constants, dialect, y_of)
+        _function(name, last, tick, i, constants, dialect, y_of, decorator)
         for i, (name, last, tick) in enumerate(functions)
     ]
-    parts.append(interval_source(_DECORATOR))
+    parts.append(interval_source(decorator))
     return ContinuousSource("\n\n".join(parts), constants)
 
 
@@ -58,11 +63,12 @@ def _function(
     constants: ConstantTable,
     dialect: Dialect,
     y_of: dict[int, int],
+    decorator: str,
 ) -> str:
     outputs = "out" if last == "out" else "state"
     src = tick_lines(tick, index, constants, dialect, _no_opaque)
     nodes = tick.program.nodes
-    lines = ["X, V, C, P = args"]
+    lines = ["X, V, C, P, F = args"]
     lines += [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
     lines += [f"p{i} = P[{i}]" for i in range(len(constants.member))]
     states = sorted({n.attr for n in nodes if n.op == "state"})
@@ -78,12 +84,13 @@ def _function(
             if target in y_of:
                 lines.append(f"y[{y_of[target]}] = {value}")
     nan_target = "out[0]" if outputs == "out" else "y[0]"
-    for guard in src.guards:
-        lines += [f"if {guard}:", f"    {nan_target} = np.nan"]
+    for guard in src.guards:  # a fault of the block: flagged (the run stops), and no value
+        lines += [f"if {guard}:", "    F[0] = 1.0", f"    {nan_target} = np.nan"]
     if not src.commits and outputs == "out":
         lines.append("pass")
     body = "\n".join("    " + line for line in lines)
-    return f"{_DECORATOR}\ndef {name}(t, y, args, {last}):\n{body}\n"
+    head = f"{decorator}\n" if decorator else ""
+    return f"{head}def {name}(t, y, args, {last}):\n{body}\n"
 
 
 def _no_opaque(*args: Any) -> list[str]:

@@ -296,6 +296,7 @@ def _module(
             f"G = np.zeros({part.surfaces})",
             f"CR = np.zeros({part.surfaces})",
             "hh = H[m]",
+            "FF = np.zeros(1)",
         ]
     body += ["k = k0", "fault = 0", "while k < k1:", "    t = k * dt"]
     gid = {(p, id(g)): n + 1 for n, (p, g) in enumerate(guards)}
@@ -343,9 +344,9 @@ def _integration_lines(part: Any, commits: list[tuple[int, str]], n_x: int, n_v:
     lines += [f"VS[{j}] = v{j}" for j in range(n_v)]
     lines += [f"YC[{j}] = XS[{i}]" for j, i in enumerate(part.y_index)]
     lines += [
-        "st, tr, hh = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m]),",
+        "st, tr, hh = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m], FF),",
         "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m])",
-        "if st != 0:",
+        "if st != 0 or FF[0] != 0.0:",
         *(f"    N[m, {i}] = {name}" for i, name in commits),
         "    fault = -2",
         "    break",

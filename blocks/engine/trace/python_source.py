@@ -73,12 +73,8 @@ def _python_call(name: str, args: list[str]) -> str:
     return f"{_PYTHON_FUNCTIONS.get(name, name)}({', '.join(args)})"
 
 
-def build_python_loop(trace: DiagramTrace) -> GeneratedLoop:
-    """Write and compile the Python tick loop of a single-run ``trace``."""
-    constants = ConstantTable.of(trace)
-    if constants.member:
-        raise ValueError("the python engine runs single runs; members run interpreted")
-    blocks = list(trace.plan.diagram.blocks.values())
+def python_namespace() -> dict[str, Any]:
+    """The names generated Python code calls: the ops functions as :mod:`math` has them."""
     namespace: dict[str, Any] = {
         "isfinite": math.isfinite,
         "TickInterrupted": TickInterrupted,
@@ -89,6 +85,16 @@ def build_python_loop(trace: DiagramTrace) -> GeneratedLoop:
         namespace[name] = getattr(math, name)
     for name in ("exp", "log", "log10", "sqrt", "fabs", "atan2", "hypot"):
         namespace[name] = getattr(math, name)
+    return namespace
+
+
+def build_python_loop(trace: DiagramTrace) -> GeneratedLoop:
+    """Write and compile the Python tick loop of a single-run ``trace``."""
+    constants = ConstantTable.of(trace)
+    if constants.member:
+        raise ValueError("the python engine runs single runs; members run interpreted")
+    blocks = list(trace.plan.diagram.blocks.values())
+    namespace = python_namespace()
 
     def opaque_call(i: int, node: Node, args: list[str], names: dict[int, str]) -> list[str]:
         b, stage, _serial_no = node.attr
