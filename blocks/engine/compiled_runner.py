@@ -139,7 +139,16 @@ class CompiledRunner:
             self._keep(state, X, V, hits, records, logs, first)
             state.k = first
             if first < k1:
+                self._replay_step_size(stop, first)
                 sim.replay_tick(state, logs)  # raises the fault, or carries on past a false alarm
+
+    def _replay_step_size(self, stop: np.ndarray, k: int) -> None:
+        """The interpreted replay of tick k starts its interval with the compiled step size."""
+        interval = getattr(self.sim, "_interval", None)
+        if interval is None or not self._solver:
+            return
+        member = int(np.flatnonzero(stop[:, 0] == k)[0])
+        interval.h = float(self._solver[0][member])
 
     def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, list, np.ndarray, np.ndarray]:
         """Each recorder's hits in [k0, k1) and its row buffer; the row counts and stop table."""

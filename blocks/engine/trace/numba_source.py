@@ -344,12 +344,13 @@ def _integration_lines(part: Any, commits: list[tuple[int, str]], n_x: int, n_v:
     lines += [f"VS[{j}] = v{j}" for j in range(n_v)]
     lines += [f"YC[{j}] = XS[{i}]" for j, i in enumerate(part.y_index)]
     lines += [
-        "st, tr, hh = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m], FF),",
+        "st, tr, hn = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m], FF),",
         "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m])",
-        "if st != 0 or FF[0] != 0.0:",
+        "if st != 0 or FF[0] != 0.0:",  # H keeps the step this interval began with (the replay's)
         *(f"    N[m, {i}] = {name}" for i, name in commits),
         "    fault = -2",
         "    break",
+        "hh = hn",
     ]
     return lines
 
