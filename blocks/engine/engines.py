@@ -43,9 +43,9 @@ PYTHON_NODE_COST = 3e-8
 COMPILE_COST = (1.0, 2.5e-3)
 #: The solver's part of a first compile of a diagram with continuous blocks (s).
 CONTINUOUS_COMPILE_COST = 20.0
-#: Estimated cost of one traced node of the continuous right-hand side per evaluation
-#: when the blocks are called from Python (s), and evaluations per tick (7 a step).
-INTERPRETED_RHS_NODE_COST, RHS_EVALUATIONS_PER_TICK = 2e-7, 7
+#: Estimated cost of one traced node of the continuous right-hand side per evaluation in
+#: generated Python, the solver's own work included (s), and evaluations per tick (7 a step).
+INTERPRETED_RHS_NODE_COST, RHS_EVALUATIONS_PER_TICK = 6e-7, 7
 #: Below this estimated cost (s) a run is not worth loading numba for, even from the cache.
 MIN_COMPILED_COST = 0.5
 
