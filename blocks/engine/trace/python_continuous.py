@@ -1,0 +1,51 @@
+"""The continuous part as generated Python: the python engine's right-hand side.
+
+The same lines as the compiled engine's (:mod:`.continuous_source`), with the
+solver's source, run as Python: the blocks' arithmetic straight-line, with no
+block calls, as the python engine runs a tick. A division by zero or a guard
+writes a NaN (as compiled code does), so the solver stops as at a non-finite
+value and the interval is integrated again with the blocks' own functions,
+which name the fault.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from blocks.engine.trace.continuous_source import continuous_source
+from blocks.engine.trace.continuous_trace import ContinuousPrograms
+from blocks.engine.trace.lines import Dialect
+from blocks.engine.trace.python_source import python_namespace
+
+
+@dataclass
+class PythonContinuous:
+    """The generated interval function and the constants its ``args`` carry."""
+
+    integrate_interval: Any
+    shared: list[float]
+    source: str
+
+
+def build_python_continuous(programs: ContinuousPrograms) -> PythonContinuous:
+    """Generate and compile the continuous part of a single run as Python."""
+    from blocks.engine.trace.python_source import _python_call
+
+    dialect = Dialect(call=_python_call, record=_no_records, divide_guards=True, track_block=False)
+    generated = continuous_source(programs, dialect, decorator="")
+    if generated.constants.member:
+        raise ValueError("the python engine runs single runs; members run interpreted")
+    namespace = {**python_namespace(), "np": np, "math": math}
+    # Generated above from the traced programs and the solver's own source; no diagram text.
+    exec(compile(generated.functions, "<blocks continuous part>", "exec"), namespace)
+    return PythonContinuous(
+        namespace["integrate_interval"], list(generated.constants.shared), generated.functions
+    )
+
+
+def _no_records(*args: Any) -> list[str]:
+    raise ValueError("the continuous part records nothing")
