@@ -198,7 +198,7 @@ def _io_system(
                 seen["target"] = np.array([values[target.slot][i] for i in target.components])
 
         if sim.continuous is not None:
-            sim._reset_solver()  # the step size must not carry over from the last evaluation
+            sim.reset_solver()  # the step size must not carry over from the last evaluation
         run_window(sim, run, k0 + window, measure)
         y = seen["computed"] if replace and target == source else seen["target"]
         return layout.flatten(run), y, seen["computed"]

@@ -130,7 +130,7 @@ def linearize_loop(
     def window_map(x: np.ndarray) -> np.ndarray:
         run = layout.unflatten(x, start)
         if sim.continuous is not None:
-            sim._reset_solver()  # the step size must not carry over from the last evaluation
+            sim.reset_solver()  # the step size must not carry over from the last evaluation
         sim.advance(run, start.k + window)
         return layout.flatten(run)
 

@@ -207,7 +207,7 @@ class Simulator:
             )
         choice = self.prepare(n_ticks)  # compiling is not the run's wall time
         metadata = (metadata or {}) | choice.metadata()
-        self._reset_solver()
+        self.reset_solver()
         started = _time.perf_counter()
         status = "completed"
         chunk = getattr(self._runner, "chunk", CHUNK_TICKS)
@@ -350,8 +350,12 @@ class Simulator:
         """Name the first output port (in execution order), else state, that is not finite."""
         raise_non_finite(self.diagram, self.backend, k, k * self.base_step, tick, values, states)
 
-    def _reset_solver(self) -> None:
-        """A run starts: the continuous solver forgets its step size, work and events."""
+    def reset_solver(self) -> None:
+        """Make the continuous solver forget its step size, work and events.
+
+        Every run starts so; an analysis that advances a saved state many times
+        calls it before each advance, so that no step size carries over between them.
+        """
         if self._interval is not None:
             self._interval.reset()
         if self._runner is not None and hasattr(self._runner, "reset_solver"):

@@ -93,8 +93,8 @@ def test_run_window_integrates_like_the_simulator():
     state = sim.initial_state()
     sim.advance(state, 13)
     ours, theirs = copy_state(state), copy_state(state)
-    sim._reset_solver()
+    sim.reset_solver()
     run_window(sim, ours, 40)
-    sim._reset_solver()
+    sim.reset_solver()
     sim.advance(theirs, 40)
     assert ours.states == theirs.states and ours.values == theirs.values and ours.k == 40
