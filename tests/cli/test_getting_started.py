@@ -63,3 +63,27 @@ def test_the_python_version_of_the_example_gives_the_yaml_run(tmp_path, capsys, 
     from_file = Results.load("mass")
     for name in ("target.y", "mass.y", "controller.y"):
         assert (namespace["results"][name] == from_file[name]).all(), name
+
+
+def test_the_mass_made_continuous_runs_as_the_page_says(tmp_path, monkeypatch):
+    text = PAGE.read_text()
+    yaml_text = re.findall(r"```yaml\n(.*?)```", text, re.S)[0]
+    section = text.split("## 5.")[1]
+    continuous_mass = re.findall(r"```yaml\n(.*?)```", section, re.S)[0]
+    solver = re.search(r"add `(solver: \{[^`]*\})` at the top level", section).group(1)
+    start = yaml_text.index("  mass:")
+    end = yaml_text.index("\nconnections:")
+    hybrid = yaml_text[:start] + continuous_mass + yaml_text[end:]
+    hybrid = hybrid.replace("parameters:", f"{solver}\n\nparameters:", 1)
+    monkeypatch.chdir(tmp_path)
+    Path("hybrid.yaml").write_text(hybrid)
+    assert main(["run", "hybrid.yaml", "--out", "hybrid", "--no-plots"]) == 0
+    results = Results.load("hybrid")
+    assert abs(results["mass.y"][-1, 0] - 0.08) < 1e-3  # the page: the same 0.08 m
+    sampled = Path("sampled.yaml")
+    sampled.write_text(yaml_text)
+    assert main(["run", "sampled.yaml", "--out", "sampled", "--no-plots"]) == 0
+    # The force is held between the controller's samples, so the sampled mass (exact
+    # zero-order-hold discretization) and the integrated one are the same solution.
+    gap = abs(results["mass.y"] - Results.load("sampled")["mass.y"]).max()
+    assert gap < 1e-9
