@@ -13,7 +13,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import control
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -26,6 +25,7 @@ from blocks.analysis.frequency_response import (
     response,
 )
 from blocks.analysis.lti_report import ChannelReport, LTIReport
+from blocks.analysis.step_response import step_response
 
 #: At most this many channels are drawn in one figure (legends stay readable).
 MAX_CHANNELS = 6
@@ -109,29 +109,18 @@ def pole_zero_figure(report: LTIReport) -> Figure:
 def step_figure(report: LTIReport) -> Figure:
     """Unit step response of each distinct channel, one panel each (their scales differ):
     as written (line) and as simulated (dashed, samples held)."""
-    slowest = min(
-        (abs(m.s.real) for m in report.simulated_modes if np.isfinite(m.s.real) and m.s.real),
-        default=1.0,
-    )
-    if report.continuous:  # simulated as written: the same grid
-        t_d = t_c = np.linspace(0.0, 8.0 / slowest, 800)
-    else:
-        horizon = min(max(8.0 / slowest, 20 * report.dt), 20000 * report.dt)  # s
-        n = max(round(horizon / report.dt), 2)
-        t_d = np.arange(n + 1) * report.dt
-        t_c = np.linspace(0.0, t_d[-1], 800)
     channels = distinct_channels(report)[:MAX_CHANNELS]
+    steps = step_response(report, [channel for channel, _ in channels])
     fig = Figure(figsize=(8, 1.2 + 1.9 * len(channels)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(channels), 1, sharex=True, squeeze=False)[:, 0])
-    for k, ((channel, label), ax) in enumerate(zip(channels, axes, strict=True)):
-        color = f"C{k}"
-        if report.written is not None:
-            resp = control.step_response(channel_system(report.written, channel.channel), t_c)
-            ax.plot(resp.time, np.squeeze(resp.outputs), color=color, label="as written")
-        resp = control.step_response(channel_system(report.simulated, channel.channel), t_d)
+    for k, ((_channel, label), curve, ax) in enumerate(
+        zip(channels, steps.channels, axes, strict=True)
+    ):
+        if curve.written is not None:
+            ax.plot(steps.t_written, curve.written, color=f"C{k}", label="as written")
         ax.step(
-            resp.time,
-            np.squeeze(resp.outputs),
+            steps.t_simulated,
+            curve.simulated,
             "--",
             where="post",
             color="k",

@@ -194,10 +194,15 @@ def _blocks(diagram, names: list[str], out: Path | None):
         for report in reports:
             figures += write_lti_figures(report, out, prefix="analysis-")
     from blocks.analysis.frequency_response import frequency_response
+    from blocks.analysis.step_response import step_response
 
     document = {
         "diagram": diagram.name,
-        "blocks": [r.to_json() | {"bode": frequency_response(r).to_json()} for r in reports],
+        "blocks": [
+            r.to_json()
+            | {"bode": frequency_response(r).to_json(), "step": step_response(r).to_json()}
+            for r in reports
+        ],
     }
     return document, "\n\n".join(r.table() for r in reports), figures
 
