@@ -53,6 +53,9 @@ ALIASES = {
     "add": "sum",
     "subtract": "sum",
     "scope": "recorder",
+    "white_noise": "noise",
+    "band_limited_white_noise": "noise",
+    "random_number": "noise",
 }
 
 

@@ -19,6 +19,7 @@ from blocks.library.lambda_filter import LambdaFilter
 from blocks.library.lookup_table import LookupTable
 from blocks.library.lti import LTI
 from blocks.library.mux import Demux, Mux
+from blocks.library.noise import Noise
 from blocks.library.pid import PID
 from blocks.library.product import Product
 from blocks.library.registry import block_class, block_types, describe, register
@@ -47,6 +48,7 @@ __all__ = [
     "LambdaFilter",
     "LookupTable",
     "Mux",
+    "Noise",
     "Product",
     "Recorder",
     "Saturation",
