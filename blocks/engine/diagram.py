@@ -220,6 +220,17 @@ class Diagram:
                 f"block {end.block!r}: {exc.message}", block=end.block, port=end.port
             ) from exc
 
+    def _repr_svg_(self) -> str:
+        """The SVG drawing of the diagram (boxes and wires), so Jupyter shows it as a picture.
+
+        The drawing lives in the YAML front end (:func:`blocks.diagram_file.drawing.diagram_svg`,
+        the one ``blocks show`` writes); it is imported here, when asked for, so
+        that the engine does not load the front end.
+        """
+        from blocks.diagram_file.drawing import diagram_svg
+
+        return diagram_svg(self)
+
     def __repr__(self) -> str:
         n_blocks, n_wires = len(self.blocks), len(self.connections)
         return f"<Diagram {self.name!r}: {n_blocks} blocks, {n_wires} connections>"

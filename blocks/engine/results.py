@@ -23,6 +23,8 @@ import functools
 import json
 import os
 import platform
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
 from pathlib import Path
@@ -60,6 +62,11 @@ from blocks.engine.results_writing import (
 )
 
 if TYPE_CHECKING:
+    import pandas as pd
+    import xarray as xr
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
     from blocks.engine.schedule import ExecutionPlan
 
 __all__ = [
@@ -82,6 +89,15 @@ __all__ = [
     "write_atomic",
     "write_new",
 ]
+
+#: Most signals :meth:`Results.plot` draws when it is given no names (more: it asks for names).
+PLOT_ALL_MAX = 8
+
+#: The optional packages of the Python API, with what to install (the ``data`` extra has both).
+_OPTIONAL = {
+    "pandas": "pip install pandas  (or: pip install 'blocks[data]')",
+    "xarray": "pip install xarray  (or: pip install 'blocks[data]')",
+}
 
 #: Distributions whose versions go into metadata.json.
 _VERSIONED = ("blocks", "numpy", "scipy", "control", "fmpy", "PyYAML", "matplotlib")
@@ -135,6 +151,129 @@ class Results:
             metadata=self.metadata,
             status=self.status,
         )
+
+    # -- pandas, xarray, matplotlib ------------------------------------------------------------
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The signals on the main time base as a pandas DataFrame, one column per component.
+
+        Columns are named ``block.port[i]`` (component ``i``, also for a width-1
+        signal), in the order the signals were recorded; values are the arrays of
+        ``results[name]`` unchanged (float64). A single run is indexed by ``t``
+        (s). A members run is in long form, the layout ``groupby`` expects: a
+        MultiIndex ``(member, t)``, member 0's rows first, so that
+        ``df.xs(i, level="member")`` is what member i alone gives and
+        ``df.groupby(level="t").mean()`` is the mean over members.
+
+        Signals recorded on another time base than ``t`` cannot share the index:
+        they are left out with a warning (read them from ``results.times[name]``
+        and ``results[name]``, or use :meth:`to_xarray`, which keeps them).
+
+        pandas is not a dependency of blocks: ImportError says how to install it.
+        """
+        pd = _optional("pandas")
+        names = [n for n in self.signals if same_times(self.times[n], self.t)]
+        _warn_left_out([n for n in self.signals if n not in names])
+        columns: dict[str, np.ndarray] = {}
+        for name in names:
+            values = self.signals[name]
+            for i in range(values.shape[-1]):
+                columns[f"{name}[{i}]"] = values[..., i].reshape(-1)
+        if self.members is None:
+            index = pd.Index(self.t, name="t")
+        else:
+            index = pd.MultiIndex.from_product([range(self.members), self.t], names=["member", "t"])
+        return pd.DataFrame(columns, index=index)
+
+    def to_xarray(self) -> xr.Dataset:
+        """The run as an xarray Dataset: one variable per signal, time in s, metadata as attrs.
+
+        Variable ``block.port`` has dims ``("t", "block.port_dim")``, or
+        ``("member", "t", "block.port_dim")`` for a members run (coordinate
+        ``member`` = 0, 1, ...). Coordinate ``t`` carries ``units = "s"``; a
+        signal on another time base gets its own time dim and coordinate
+        ``t@block.port`` (as in the npz), so every signal is kept. The Dataset's
+        attrs are the JSON-simple entries of ``metadata`` (texts and numbers, e.g.
+        ``diagram``, ``engine``, ``base_step``; booleans as 0/1, as netCDF stores
+        them) and ``status``; nested entries (``versions``) and nulls are left out.
+
+        xarray is not a dependency of blocks: ImportError says how to install it.
+        """
+        xr = _optional("xarray")
+        coords: dict[str, Any] = {"t": ("t", self.t, {"units": "s", "long_name": "time"})}
+        if self.members is not None:
+            coords["member"] = ("member", np.arange(self.members))
+        data_vars: dict[str, Any] = {}
+        for name, values in self.signals.items():
+            t_dim = "t"
+            if not same_times(self.times[name], self.t):
+                t_dim = f"t@{name}"
+                coords[t_dim] = (t_dim, self.times[name], {"units": "s", "long_name": "time"})
+            dims = (t_dim, f"{name}_dim")
+            data_vars[name] = (dims if self.members is None else ("member", *dims), values)
+        attrs: dict[str, str | int | float] = {}
+        for key, value in self.metadata.items():
+            if isinstance(value, bool):
+                attrs[key] = int(value)
+            elif isinstance(value, str | int | float):
+                attrs[key] = value
+        attrs["status"] = self.status
+        return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+    def plot(
+        self,
+        *signals: str,
+        ax: Axes | None = None,
+        units: Mapping[str, str] | None = None,
+        title: str | None = None,
+    ) -> Figure | Axes:
+        """Draw ``signals`` (names ``block.port``) against time, one line per component.
+
+        With no names, every signal is drawn if there are at most
+        :data:`PLOT_ALL_MAX` of them (else ValueError: name the ones to draw). A
+        members run draws each member's line. The x label is ``time (s)``; the y
+        label names the signals with their units, taken from ``units`` (``{name:
+        unit}``) else from a ``units`` mapping in ``metadata`` when a run wrote
+        one (runs do not yet record port units). A run that did not complete says
+        so in the title. The drawing is :mod:`blocks.plotting`'s, as for the PNGs
+        of ``blocks run``.
+
+        Without ``ax`` a new matplotlib Figure is made (no pyplot, no display:
+        works headless; show it in Jupyter or ``fig.savefig(path)``) and returned;
+        with ``ax`` the lines go onto it and it is returned.
+        """
+        from blocks.plotting import _draw_axes  # plotting imports this module
+
+        names = list(signals) or list(self.signals)
+        if not signals and len(names) > PLOT_ALL_MAX:
+            raise ValueError(
+                f"{len(names)} signals are recorded, more than {PLOT_ALL_MAX} to draw at once: "
+                f"name the ones to plot, e.g. results.plot({names[0]!r})"
+            )
+        known = units if units is not None else self.metadata.get("units")
+        known = known if isinstance(known, Mapping) else {}
+        labels = [f"{n} ({known[n]})" if known.get(n) else n for n in names]
+        shared = {known.get(n) for n in names}
+        if len(shared) == 1 and None not in shared and "" not in shared:
+            labels = [f"{', '.join(names)} ({shared.pop()})"]
+        heading = title or ""
+        if self.status != "completed":
+            heading = f"{heading} (run {self.status})".strip()
+        spec = {
+            "signals": [{"name": n} for n in names],
+            "ylabel": ", ".join(labels),
+            "title": heading,
+        }
+        if ax is not None:
+            _draw_axes(ax, self, spec)
+            return ax
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        figure = Figure(figsize=(8.0, 4.0), layout="constrained")
+        FigureCanvasAgg(figure)
+        _draw_axes(figure.subplots(), self, spec)
+        return figure
 
     # -- files --------------------------------------------------------------------------------
 
@@ -200,6 +339,28 @@ class Results:
             metadata=meta,
             status=meta.get("status", "completed"),
             members=members,
+        )
+
+
+def _optional(module: str) -> Any:
+    """Import ``module`` (pandas or xarray, not dependencies of blocks) or say how to install it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise ImportError(
+            f"Results.to_{module}() needs {module}, which is not installed: {_OPTIONAL[module]}"
+        ) from exc
+
+
+def _warn_left_out(names: list[str]) -> None:
+    """Warn that ``names`` (on another time base than ``t``) are not in the DataFrame."""
+    if names:
+        warnings.warn(
+            f"left out of the DataFrame, recorded on another time base than t: "
+            f"{', '.join(names)} (to_xarray() keeps them)",
+            stacklevel=3,
         )
 
 
