@@ -152,3 +152,24 @@ def test_registered_with_aliases():
 def test_bad_parameters(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         Noise(**kwargs).members  # noqa: B018
+
+
+NOISE_FILE = """\
+base_step: 0.001
+duration: 0.1
+blocks:
+  n: {type: noise, mean: 1.0, power: 0.0002, dt: 0.002, seed: 8, width: 2}
+record: [n.y]
+"""
+
+
+def test_a_diagram_file_names_noise_and_the_aliases_point_to_it():
+    from blocks.diagram_file import DiagramFileError, load_text
+
+    loaded = load_text(NOISE_FILE, "noise.yaml")
+    got = Simulator(loaded.diagram, base_step=loaded.base_step).run(loaded.duration)["n.y"]
+    block = Noise(mean=1.0, power=0.0002, dt=0.002, seed=8, width=2)
+    expected = noise_run(block, 0.1, base_step=0.001)["n.y"]
+    np.testing.assert_array_equal(got, expected)
+    with pytest.raises(DiagramFileError, match="the block type that does it is 'noise'"):
+        load_text(NOISE_FILE.replace("type: noise", "type: white_noise"), "noise.yaml")
