@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import control
 import numpy as np
 
 from blocks.errors import ParameterError
 from blocks.library.impedance_filter import positive_definite
+from blocks.library.lazy_import import control
 from blocks.library.lti import LTI, continuous_when_zero
 from blocks.library.registry import register
 

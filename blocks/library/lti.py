@@ -14,11 +14,11 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import control
 import numpy as np
 
 from blocks.engine.block import Block, Port
 from blocks.errors import ParameterError
+from blocks.library.lazy_import import control
 from blocks.library.registry import register
 
 METHODS = ("zoh", "foh", "tustin")

@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import control
 import numpy as np
 
 from blocks.errors import ParameterError
+from blocks.library.lazy_import import control
 from blocks.library.lti import LTI
 from blocks.library.registry import register
 

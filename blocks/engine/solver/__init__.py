@@ -4,7 +4,8 @@
 text the compiled engine runs and the Python binding.
 """
 
-from blocks.engine.solver.binding import bind_python, exec_solver_source, solver_source
+from typing import Any
+
 from blocks.engine.solver.constants import (
     CROSSED,
     DOP853,
@@ -17,6 +18,29 @@ from blocks.engine.solver.constants import (
     TOO_MANY_STEPS,
 )
 from blocks.engine.solver.statuses import METHODS, STATUS_MESSAGES
+
+
+# The integrator's modules read their tableaus from scipy.integrate (0.4 s to import):
+# loaded when a solver is bound, not when the constants are read.
+def bind_python(*args: Any, **kwargs: Any) -> Any:
+    """See :func:`blocks.engine.solver.binding.bind_python`."""
+    from blocks.engine.solver.binding import bind_python as bind
+
+    return bind(*args, **kwargs)
+
+
+def exec_solver_source(*args: Any, **kwargs: Any) -> Any:
+    """See :func:`blocks.engine.solver.binding.exec_solver_source`."""
+    from blocks.engine.solver.binding import exec_solver_source as run
+
+    return run(*args, **kwargs)
+
+
+def solver_source(*args: Any, **kwargs: Any) -> Any:
+    """See :func:`blocks.engine.solver.binding.solver_source`."""
+    from blocks.engine.solver.binding import solver_source as source
+
+    return source(*args, **kwargs)
 
 __all__ = [
     "CROSSED",
