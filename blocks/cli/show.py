@@ -60,6 +60,7 @@ def handle(args: argparse.Namespace) -> int:
 
 def describe_diagram(diagram: Any, plan: Any, locations: dict[str, str]) -> str:
     """The text report of ``blocks show``."""
+    from blocks.diagram_file.drawing import wire_crossings
     from blocks.engine.continuous import continuous_part
     from blocks.engine.diagram import Endpoint
 
@@ -103,4 +104,5 @@ def describe_diagram(diagram: Any, plan: Any, locations: dict[str, str]) -> str:
     outputs = [n for n in plan.order if n not in plan.recorders]
     then = f", then {', '.join(plan.recorders)}" if plan.recorders else ""
     lines.append("execution order: " + " -> ".join(outputs) + then)
+    lines.append(f"drawing: {wire_crossings(diagram)} wire crossings")
     return "\n".join(lines)

@@ -1,66 +1,161 @@
-"""An SVG picture of a diagram: blocks as boxes in layers, wires as arrows.
+"""An SVG picture of a diagram: blocks as boxes in layers, wires as orthogonal arrows.
 
-Layers follow the signal flow: a block sits one column right of the furthest
-block that feeds it, counting only wires that go forward in the execution
-order; the other wires (feedback through a state) are drawn as loops under
-the boxes. Input ports are on a box's left edge, outputs on its right. The
-recorder is left out. No layout library is needed.
+The layout is a layered (Sugiyama) one, written in pure Python
+(:mod:`blocks.diagram_file.layout`, which says why not graphviz): layers follow
+the signal flow, feedback wires (through a state) are reversed for the layering,
+and barycentre sweeps reduce the crossings. The wires are routed by
+:mod:`blocks.diagram_file.routing`: out of an output port rightwards, into an
+input port from the left, vertical runs only in the gaps between layers and each
+on its own track, feedback wires along their own lanes below all boxes; no wire
+passes through a box and no two wires share a segment (wires from one output
+port share their first run, up to their branch point).
+
+Input ports are on a box's left edge, outputs on its right; a sum's inputs show
+their signs. The recorder is left out. All text is XML-escaped.
 """
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape
+import math
+from dataclasses import dataclass
+from xml.sax.saxutils import escape, quoteattr
 
-from blocks.engine.diagram import Diagram
+from blocks.diagram_file.layout import Edge, Layout, layered_layout
+from blocks.diagram_file.routing import LANE, MIN_GAP, TRACK, Hop, assign_tracks, crossings, route
+from blocks.engine.diagram import Connection, Diagram
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import feedthrough_order
 
 BOX_W, PORT_GAP, HEAD, CHAR_W = 150, 18, 38, 6.2
-COL_GAP, ROW_GAP, MARGIN = 90, 36, 30
+MARGIN = 30
+
+Box = tuple[float, float, float, float]
+
+
+@dataclass
+class Drawing:
+    """A diagram laid out and routed: its boxes, each wire's polyline, and its SVG.
+
+    ``wires[i]`` is drawn as ``polylines[i]``, from the source port to the target port.
+    """
+
+    boxes: dict[str, Box]
+    wires: list[Connection]
+    polylines: list[list[tuple[float, float]]]
+    feedback: set[int]
+    width: float
+    height: float
+    svg: str
+
+    @property
+    def crossings(self) -> int:
+        """How many times two wires cross (wires from one output port not counted together)."""
+        return crossings(self.polylines, [str(c.source) for c in self.wires])
 
 
 def diagram_svg(diagram: Diagram) -> str:
     """The SVG document of ``diagram``."""
-    names = [n for n in _order(diagram) if not isinstance(diagram.blocks[n], Recorder)]
-    position = {n: i for i, n in enumerate(names)}
+    return draw(diagram).svg
+
+
+def wire_crossings(diagram: Diagram) -> int:
+    """How many times two wires cross in the drawing of ``diagram`` (``blocks show`` says)."""
+    return draw(diagram).crossings
+
+
+def draw(diagram: Diagram) -> Drawing:
+    """Lay out and route ``diagram``: the boxes, the wires, and the SVG document.
+
+    Two choices of the feedback wires are drawn and the one with fewer crossings
+    kept: those against the execution order (a block with a state comes first, so
+    few wires go back), and those that close a loop when following the signal from
+    the sources (what reads well in a loop of blocks without direct feedthrough).
+    """
+    names = [n for n, b in diagram.blocks.items() if not isinstance(b, Recorder)]
+    present = set(names)
+    candidates = [_draw(diagram, names, None)]
+    try:
+        order = [n for n in feedthrough_order(diagram) if n in present]
+    except Exception:  # an algebraic loop: no execution order to follow
+        order = None
+    if order is not None and len(order) == len(names):
+        candidates.append(_draw(diagram, names, order))
+    return min(candidates, key=lambda d: d.crossings)
+
+
+def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawing:
+    """The drawing with the feedback wires chosen by ``order`` (see :func:`layered_layout`)."""
+    present = set(names)
     wires = [
-        c for c in diagram.connections if c.source.block in position and c.target.block in position
+        c for c in diagram.connections if c.source.block in present and c.target.block in present
     ]
-    feeding: dict[str, list[str]] = {n: [] for n in names}  # forward wires, by target
-    for c in wires:
-        if position[c.source.block] < position[c.target.block]:
-            feeding[c.target.block].append(c.source.block)
-    layer = {n: 0 for n in names}
-    for n in names:  # in execution order: every source's layer is known already
-        layer[n] = max((layer[s] + 1 for s in feeding[n]), default=0)
-    columns: dict[int, list[str]] = {}
-    for n in names:
-        columns.setdefault(layer[n], []).append(n)
+    heights = {n: _box_height(diagram, n) for n in names}
+    edges = [
+        Edge(
+            c.source.block,
+            c.target.block,
+            _port_dy(diagram, c.source.block, c.source.port, output=True),
+            _port_dy(diagram, c.target.block, c.target.port, output=False),
+        )
+        for c in wires
+    ]
+    layout = layered_layout(names, heights, edges, margin=MARGIN, order=order)
+    n_layers = len(layout.layers)
     box_w = {n: _box_width(diagram, n) for n in names}
-    col_w = {col: max(box_w[n] for n in members) for col, members in columns.items()}
-    col_x, x = {}, float(MARGIN)
-    for col in sorted(columns):
-        col_x[col] = x
-        x += col_w[col] + COL_GAP
-    boxes: dict[str, tuple[float, float, float, float]] = {}
-    height = 0.0
-    for col, members in columns.items():
-        y = MARGIN
-        for n in members:
-            block = diagram.blocks[n]
-            ports = max(len(block.input_ports), len(block.output_ports), 1)
-            h = HEAD + PORT_GAP * ports
-            boxes[n] = (col_x[col], y, col_w[col], h)
-            y += h + ROW_GAP
-        height = max(height, y)
-    width = x - COL_GAP + MARGIN
-    back = [c for c in wires if position[c.source.block] >= position[c.target.block]]
-    loop_of = {id(c): i for i, c in enumerate(back)}  # each feedback wire's loop, by identity
-    loop_gap = 22
-    total_h = height + MARGIN + loop_gap * len(back)
+    col_w = [
+        max((box_w[n] for n in layer if isinstance(n, str)), default=0.0) for layer in layout.layers
+    ]
+
+    hops: dict[int, list[Hop]] = {g: [] for g in range(-1, n_layers)}
+    ends: list[tuple[float, float]] = []  # each wire's source y and target y
+    for i, (c, e) in enumerate(zip(wires, edges, strict=True)):
+        y0 = layout.top[c.source.block] + e.source_dy
+        y1 = layout.top[c.target.block] + e.target_dy
+        ends.append((y0, y1))
+        a, b = layout.layer_of[c.source.block], layout.layer_of[c.target.block]
+        if i in layout.forward:
+            ys = [y0, *layout.forward[i], y1]
+            for k in range(b - a):
+                hops[a + k].append(Hop(i, ys[k], ys[k + 1]))
+        else:
+            hops[a].append(Hop(i, y0, None))
+            hops[b - 1].append(Hop(i, None, y1))
+    lanes: dict[int, float] = {}
+    by_span = sorted(
+        layout.feedback,
+        key=lambda i: (edges[i].source != edges[i].target, _span(layout, edges[i]), i),
+    )
+    for rank, i in enumerate(by_span):
+        lanes[i] = layout.bottom + LANE * (rank + 1)
+
+    gap_start: dict[int, float] = {}
+    col_x: list[float] = []
+    x = float(MARGIN)
+    for g in range(-1, n_layers):
+        if g >= 0:
+            col_x.append(x)
+            x += col_w[g]
+        _tracks, n = assign_tracks(hops[g])
+        gap_start[g] = x
+        inner = 0 <= g < n_layers - 1
+        x += max(MIN_GAP if inner else 0.0, TRACK * (n + 1) if n else 0.0)
+    width = x + MARGIN
+    boxes = {  # every box as wide as its column: output ports on the column's right edge
+        n: (col_x[layout.layer_of[n]], layout.top[n], col_w[layout.layer_of[n]], heights[n])
+        for n in names
+    }
+    ports = [
+        (
+            (boxes[c.source.block][0] + boxes[c.source.block][2], y0),
+            (boxes[c.target.block][0], y1),
+        )
+        for c, (y0, y1) in zip(wires, ends, strict=True)
+    ]
+    polylines = route(ports, hops, gap_start, lanes)
+    height = (max(lanes.values()) if lanes else layout.bottom) + MARGIN
     parts = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" height="{total_h:.0f}" '
-        f'viewBox="0 0 {width:.0f} {total_h:.0f}" font-family="sans-serif" font-size="11">',
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" height="{height:.0f}" '
+        f'viewBox="0 0 {width:.0f} {height:.0f}" font-family="sans-serif" font-size="11">',
         "<defs><marker id='arrow' viewBox='0 0 10 10' refX='10' refY='5' markerWidth='7' "
         "markerHeight='7' orient='auto-start-reverse'><path d='M 0 0 L 10 5 L 0 10 z' "
         "fill='#333'/></marker></defs>",
@@ -69,30 +164,39 @@ def diagram_svg(diagram: Diagram) -> str:
     ]
     for n in names:
         parts.extend(_box(diagram, n, boxes[n]))
-    for c in wires:
-        x1, y1 = _port_xy(diagram, boxes, c.source.block, c.source.port, output=True)
-        x2, y2 = _port_xy(diagram, boxes, c.target.block, c.target.port, output=False)
-        if id(c) in loop_of:
-            depth = height + loop_gap * (loop_of[id(c)] + 1)
-            d = f"M {x1:.1f} {y1:.1f} h 14 V {depth:.1f} H {x2 - 14:.1f} V {y2:.1f} H {x2:.1f}"
-            color = "#b04a2f"
-        else:
-            mid = (x1 + x2) / 2
-            d = f"M {x1:.1f} {y1:.1f} C {mid:.1f} {y1:.1f}, {mid:.1f} {y2:.1f}, {x2:.1f} {y2:.1f}"
-            color = "#333"
+    feedback = set(layout.feedback)
+    for i, (c, line) in enumerate(zip(wires, polylines, strict=True)):
+        d = "M " + " L ".join(f"{_num(px)} {_num(py)}" for px, py in line)
+        color = "#b04a2f" if i in feedback else "#333"
         parts.append(
-            f'<path d="{d}" fill="none" stroke="{color}" stroke-width="1.3" '
+            f'<path class="wire" d="{d}" fill="none" stroke="{color}" stroke-width="1.3" '
             f'marker-end="url(#arrow)"><title>{escape(str(c))}</title></path>'
         )
     parts.append("</svg>")
-    return "\n".join(parts) + "\n"
+    svg = "\n".join(parts) + "\n"
+    return Drawing(boxes, wires, polylines, feedback, width, height, svg)
 
 
-def _order(diagram: Diagram) -> list[str]:
-    try:
-        return feedthrough_order(diagram)
-    except Exception:  # an algebraic loop: draw in the order written
-        return list(diagram.blocks)
+def _num(value: float) -> str:
+    """A coordinate, exactly (whole numbers without a decimal point)."""
+    return f"{value:.10g}"
+
+
+def _span(layout: Layout, edge: Edge) -> int:
+    """How many layers a feedback wire goes back: shorter loops take the upper lanes."""
+    return layout.layer_of[edge.source] - layout.layer_of[edge.target]
+
+
+def _box_height(diagram: Diagram, name: str) -> float:
+    block = diagram.blocks[name]
+    return HEAD + PORT_GAP * max(len(block.input_ports), len(block.output_ports), 1)
+
+
+def _port_dy(diagram: Diagram, block: str, port: str, *, output: bool) -> float:
+    """A port's height below the top of its box."""
+    ports = diagram.blocks[block].output_ports if output else diagram.blocks[block].input_ports
+    index = next(i for i, p in enumerate(ports) if p.name == port)
+    return HEAD + PORT_GAP * (index + 0.5)
 
 
 def _caption(diagram: Diagram, name: str) -> str:
@@ -110,14 +214,15 @@ def _box_width(diagram: Diagram, name: str) -> float:
     labels += [f"{p.name} [{p.width}]" for p in block.output_ports]
     widest_port = max((len(t) for t in labels), default=0)
     chars = max(len(name) * 1.15, len(_caption(diagram, name)), 2 * widest_port + 4)
-    return max(BOX_W, CHAR_W * chars + 16)
+    return float(math.ceil(max(BOX_W, CHAR_W * chars + 16)))  # whole: exact coordinates
 
 
 def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) -> list[str]:
     x, y, w, h = box
     block = diagram.blocks[name]
     out = [
-        f'<rect x="{x:.1f}" y="{y:.1f}" width="{w}" height="{h}" rx="6" fill="#eef3fb" '
+        f'<rect class="block" data-block={quoteattr(name)} x="{_num(x)}" y="{_num(y)}" '
+        f'width="{_num(w)}" height="{_num(h)}" rx="6" fill="#eef3fb" '
         f'stroke="#335" stroke-width="1.2"/>',
         f'<text x="{x + w / 2:.1f}" y="{y + 15:.1f}" text-anchor="middle" font-weight="bold" '
         f'font-size="12">{escape(name)}</text>',
@@ -127,7 +232,10 @@ def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) ->
     signs = _input_signs(block)
     for i, port in enumerate(block.input_ports):
         py = y + HEAD + PORT_GAP * (i + 0.5)
-        out.append(f'<circle cx="{x:.1f}" cy="{py:.1f}" r="2.5" fill="#335"/>')
+        out.append(
+            f'<circle data-port={quoteattr(f"{name}.{port.name}")} cx="{_num(x)}" cy="{_num(py)}" '
+            'r="2.5" fill="#335"/>'
+        )
         sign = f'<tspan font-weight="bold">{signs[i]}</tspan> ' if signs else ""
         out.append(
             f'<text x="{x + 6:.1f}" y="{py + 4:.1f}">{sign}{escape(port.name)} '
@@ -135,7 +243,10 @@ def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) ->
         )
     for i, port in enumerate(block.output_ports):
         py = y + HEAD + PORT_GAP * (i + 0.5)
-        out.append(f'<circle cx="{x + w:.1f}" cy="{py:.1f}" r="2.5" fill="#335"/>')
+        out.append(
+            f'<circle data-port={quoteattr(f"{name}.{port.name}")} cx="{_num(x + w)}" '
+            f'cy="{_num(py)}" r="2.5" fill="#335"/>'
+        )
         out.append(
             f'<text x="{x + w - 6:.1f}" y="{py + 4:.1f}" text-anchor="end">'
             f"{escape(port.name)} [{port.width}]</text>"
@@ -149,10 +260,3 @@ def _input_signs(block) -> list[str]:
     if not isinstance(signs, str) or len(signs) != len(block.input_ports):
         return []
     return ["+" if c == "+" else "\u2212" for c in signs]
-
-
-def _port_xy(diagram: Diagram, boxes: dict, block: str, port: str, *, output: bool):
-    x, y, w, _h = boxes[block]
-    ports = diagram.blocks[block].output_ports if output else diagram.blocks[block].input_ports
-    index = next(i for i, p in enumerate(ports) if p.name == port)
-    return (x + w if output else x), y + HEAD + PORT_GAP * (index + 0.5)
