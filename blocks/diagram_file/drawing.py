@@ -135,7 +135,7 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         if g >= 0:
             col_x.append(x)
             x += col_w[g]
-        _tracks, n = assign_tracks(hops[g])
+        _tracks, n = assign_tracks(hops[g], lanes)
         gap_start[g] = x
         inner = 0 <= g < n_layers - 1
         x += max(MIN_GAP if inner else 0.0, TRACK * (n + 1) if n else 0.0)

@@ -23,7 +23,9 @@ The steps:
 2. **Dummies.** A forward wire spanning several layers gets a dummy node in each
    layer it crosses: a slot kept free of boxes that the wire runs through.
 3. **Crossing reduction.** Barycentre sweeps, down and up, a fixed number of
-   times; the order with the fewest crossings between adjacent layers is kept.
+   times, each followed by swaps of neighbours that lower the crossings (the
+   "transpose" step of Gansner et al.); the order with the fewest crossings
+   between adjacent layers is kept.
 4. **Vertical positions.** Down each layer in order, a node is placed where the
    ports feeding it are (so wires run straight when they can), but never above
    the node before it.
@@ -42,6 +44,7 @@ from dataclasses import dataclass, field
 BOX_GAP = 30.0  # vertical space between two boxes in a layer
 DUMMY_H = 12.0  # the height of the slot a wire running through a layer keeps free
 SWEEPS = 6  # barycentre sweeps (each one down and one up)
+TRANSPOSE_LIMIT = 40  # layers with more nodes skip the neighbour swaps
 
 Node = str | tuple[int, int]  # a block, or a dummy: (edge index, layer)
 Near = dict[Node, list[tuple[Node, float, float]]]  # node -> (neighbour, its port dy, own dy)
@@ -205,6 +208,7 @@ def _reduce_crossings(layers: list[list[Node]], up: Near, down: Near, height: He
             _sort_by_barycentre(layers, k, k - 1, up, height)
         for k in range(len(layers) - 2, -1, -1):
             _sort_by_barycentre(layers, k, k + 1, down, height)
+        _transpose(layers, up, height)
         count = _all_crossings(layers, up, height)
         if count < best_count:
             best, best_count = [list(layer) for layer in layers], count
@@ -237,16 +241,44 @@ def _sort_by_barycentre(
 
 def _all_crossings(layers: list[list[Node]], up: Near, height: Heights) -> int:
     """Crossings between adjacent layers (by ranks and ports), summed over the layers."""
-    total = 0
-    for k in range(1, len(layers)):
-        rank, h = _slot_positions(layers[k - 1], height)
-        own, own_h = _slot_positions(layers[k], height)
-        pairs = []
-        for n in layers[k]:
-            for m, dy, own_dy in up.get(n, ()):
-                pairs.append((own[n] + own_dy / (own_h[n] + 1.0), rank[m] + dy / (h[m] + 1.0)))
-        total += _inversions([b for _a, b in sorted(pairs)])
-    return total
+    return sum(_pair_crossings(layers, k, up, height) for k in range(1, len(layers)))
+
+
+def _pair_crossings(layers: list[list[Node]], k: int, up: Near, height: Heights) -> int:
+    """Crossings of the wires between layers ``k - 1`` and ``k`` (none outside the layers)."""
+    if k <= 0 or k >= len(layers):
+        return 0
+    rank, h = _slot_positions(layers[k - 1], height)
+    own, own_h = _slot_positions(layers[k], height)
+    pairs = []
+    for n in layers[k]:
+        for m, dy, own_dy in up.get(n, ()):
+            pairs.append((own[n] + own_dy / (own_h[n] + 1.0), rank[m] + dy / (h[m] + 1.0)))
+    return _inversions([b for _a, b in sorted(pairs)])
+
+
+def _transpose(layers: list[list[Node]], up: Near, height: Heights) -> None:
+    """Swap neighbours in a layer while that lowers the crossings on both its sides.
+
+    Only in layers of at most ``TRANSPOSE_LIMIT`` nodes, so big diagrams stay linear.
+    """
+    for _ in range(len(layers) + 2):
+        improved = False
+        for k, layer in enumerate(layers):
+            if len(layer) > TRANSPOSE_LIMIT:
+                continue
+            for i in range(len(layer) - 1):
+                here = _pair_crossings(layers, k, up, height)
+                here += _pair_crossings(layers, k + 1, up, height)
+                layer[i], layer[i + 1] = layer[i + 1], layer[i]
+                there = _pair_crossings(layers, k, up, height)
+                there += _pair_crossings(layers, k + 1, up, height)
+                if there < here:
+                    improved = True
+                else:
+                    layer[i], layer[i + 1] = layer[i + 1], layer[i]
+        if not improved:
+            break
 
 
 def _inversions(values: list[float]) -> int:

@@ -10,7 +10,9 @@ The rules, chosen so a reader can follow every wire:
   vertical segment; tracks are ordered so that a wire leaving at height y runs
   left of a wire arriving at the same y (else their level runs would overlap);
   when two wires ask for each other on both sides (they swap), one of them takes
-  a dog-leg over two tracks, the outermost ones;
+  a dog-leg over two tracks, the outermost ones; within those rules the order
+  puts a wire going down left of ones starting higher, and neighbouring tracks
+  are swapped while that removes crossings;
 * feedback wires (to a layer not after the source's) go down in the gap right of
   the source, along their own lane below all boxes, and up in the gap left of the
   target; shorter loops get the upper lanes, so nested loops do not cross.
@@ -33,6 +35,7 @@ from dataclasses import dataclass
 TRACK = 10.0  # the distance between two tracks in a gap
 MIN_GAP = 50.0  # the narrowest gap between two layers
 LANE = 16.0  # the distance between two feedback lanes below the boxes
+LOCAL_SEARCH_LIMIT = 200  # gaps with more bent wires keep the rules' order (time stays linear)
 
 Point = tuple[float, float]
 
@@ -47,10 +50,14 @@ class Hop:
     y_right: float | None
 
 
-def assign_tracks(hops: Sequence[Hop]) -> tuple[dict[int, list[int]], int]:
+def assign_tracks(
+    hops: Sequence[Hop], lanes: dict[int, float] | None = None
+) -> tuple[dict[int, list[int]], int]:
     """Each hop's track numbers in one gap (one, or two for a dog-leg), and how many.
 
-    Hops that run level (``y_left == y_right``) need no track.
+    Hops that run level (``y_left == y_right``) need no track. The order comes from
+    the rules in the module's docstring, then adjacent tracks are swapped while that
+    removes crossings (``lanes``, the feedback wires' lane y, lets it count theirs).
     """
     bent = [h for h in hops if h.y_left is None or h.y_right is None or h.y_left != h.y_right]
     leaving: dict[float, list[int]] = {}
@@ -96,6 +103,8 @@ def assign_tracks(hops: Sequence[Hop]) -> tuple[dict[int, list[int]], int]:
             need[j] -= 1
             if need[j] == 0 and j not in done:
                 heapq.heappush(ready, key(j))
+    if lanes is not None and len(placed) <= LOCAL_SEARCH_LIMIT:
+        _untangle(placed, bent, before, lanes)
     tracks: dict[int, list[int]] = {}
     n = len(doglegs)
     for t, i in enumerate(doglegs):
@@ -103,6 +112,46 @@ def assign_tracks(hops: Sequence[Hop]) -> tuple[dict[int, list[int]], int]:
     for t, i in enumerate(placed):
         tracks[bent[i].wire] = [n + t]
     return tracks, len(placed) + 2 * n
+
+
+def _runs(h: Hop, lanes: dict[int, float]) -> tuple[float, float, list[float], list[float]]:
+    """A hop's vertical extent and the y of its level runs to the left and to the right.
+
+    A feedback wire's lane is a run to the left in its source's gap (it heads back
+    left) and a run to the right in its target's gap.
+    """
+    lane = lanes.get(h.wire)
+    left = [h.y_left] if h.y_left is not None else []
+    right = [h.y_right] if h.y_right is not None else []
+    if h.y_right is None and lane is not None:
+        left.append(lane)
+    if h.y_left is None and lane is not None:
+        right.append(lane)
+    ys = left + right
+    return min(ys), max(ys), left, right
+
+
+def _pair_cost(a: tuple, b: tuple) -> int:
+    """Crossings between two hops of a gap when ``a``'s track is left of ``b``'s."""
+    a_lo, a_hi, _a_left, a_right = a
+    b_lo, b_hi, b_left, _b_right = b
+    return sum(a_lo < y < a_hi for y in b_left) + sum(b_lo < y < b_hi for y in a_right)
+
+
+def _untangle(placed: list[int], bent: Sequence[Hop], before: dict[int, set[int]], lanes) -> None:
+    """Swap adjacent tracks (in place) while a swap removes crossings and keeps the rules."""
+    runs = {i: _runs(bent[i], lanes) for i in placed}
+    for _ in range(len(placed)):
+        changed = False
+        for k in range(len(placed) - 1):
+            a, b = placed[k], placed[k + 1]
+            if b in before[a]:
+                continue  # a wire leaving at y stays left of a wire arriving at y
+            if _pair_cost(runs[b], runs[a]) < _pair_cost(runs[a], runs[b]):
+                placed[k], placed[k + 1] = b, a
+                changed = True
+        if not changed:
+            break
 
 
 def route(
@@ -119,7 +168,7 @@ def route(
     bends: dict[int, list[Point]] = {i: [] for i in range(len(wires))}
     order: dict[int, list[tuple[int, list[Point]]]] = {i: [] for i in range(len(wires))}
     for gap, gap_hops in hops.items():
-        tracks, _n = assign_tracks(gap_hops)
+        tracks, _n = assign_tracks(gap_hops, lanes)
         used = {y for h in gap_hops for y in (h.y_left, h.y_right) if y is not None}
         for h in gap_hops:
             if h.wire not in tracks:

@@ -247,3 +247,47 @@ def test_names_are_escaped():
     svg = draw(diagram).svg
     ET.fromstring(svg)
     assert "&lt;a &amp; b&gt;" in svg
+
+
+def tangle(seed: int) -> str:
+    """A random diagram of sums, gains and unit delays, wired at random (loops through delays)."""
+    import random
+
+    r = random.Random(seed)
+    n = r.randint(8, 25)
+    kinds = [r.choice(["sum", "gain", "delay"]) for _ in range(n)]
+    block = {
+        "sum": '{type: sum, signs: "+-+"}',
+        "gain": "{type: gain}",
+        "delay": "{type: unit_delay, dt: 0.01}",
+    }
+    lines = ["base_step: 0.01", "duration: 1", "blocks:", "  src: {type: constant, value: 1}"]
+    lines += [f"  b{i}: {block[k]}" for i, k in enumerate(kinds)]
+    lines.append("connections:")
+    for i, kind in enumerate(kinds):
+        for port in ["u1", "u2", "u3"] if kind == "sum" else ["u"]:
+            j = r.randrange(-1, n)
+            # a wire back to an earlier block only out of a delay: no algebraic loop
+            ok = j >= 0 and (j < i or kinds[j] == "delay")
+            lines.append(f"  - {f'b{j}' if ok else 'src'}.y -> b{i}.{port}")
+    return "\n".join([*lines, "record: [src.y]", ""])
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_tangles_keep_every_rule(seed):
+    diagram = load_text(tangle(seed), "tangle.yaml").diagram
+    names = [n for n in diagram.blocks if n != "recorder"]
+    for drawing in (draw(diagram), _draw(diagram, names, None)):
+        boxes, ports, wires = parse(drawing.svg)
+        for title, points in wires:
+            assert points[0] == ports[title.split("->")[0].strip()]
+            assert points[-1] == ports[title.split("->")[1].strip()]
+            for a, b in segments(points):
+                assert a[0] == b[0] or a[1] == b[1]
+                assert not any(meets_interior(a, b, box) for box in boxes.values()), title
+        for (ta, a), (tb, b) in itertools.combinations(wires, 2):
+            same_port = ta.split("->")[0] == tb.split("->")[0]
+            for i, s in enumerate(segments(a)):
+                for j, q in enumerate(segments(b)):
+                    assert (same_port and i == j == 0) or not overlap(s, q), (ta, tb)
+        assert drawing.crossings == proper_crossings(wires)
