@@ -42,6 +42,7 @@ def solver_source(*args: Any, **kwargs: Any) -> Any:
 
     return source(*args, **kwargs)
 
+
 __all__ = [
     "CROSSED",
     "DOP853",
