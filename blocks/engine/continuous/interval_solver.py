@@ -109,8 +109,11 @@ class IntervalSolver:
     def _advance_generated(self, k: int, states: list, values: list, dt: float) -> bool:
         """The interval on the generated functions; False (nothing changed) where it failed."""
         o, part, gen = self.options, self.part, self._generated
-        X = np.array(flat(states), dtype=float)
-        V = np.array(flat(values), dtype=float)
+        try:
+            X = np.array(flat(states), dtype=float)
+            V = np.array(flat(values), dtype=float)
+        except (TypeError, ValueError):  # a state that is not numbers (an opaque block's)
+            return False
         y = X[list(part.y_index)]
         saved = (self.stats.copy(), int(self.event_count[0]))
         h = (o.step or dt) if o.method == "rk4" else self.h
