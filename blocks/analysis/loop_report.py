@@ -62,17 +62,8 @@ class Crossings:
 
     def to_json(self) -> dict:
         """The crossovers and open-loop pole counts as plain data."""
-        if self.continuous:
-            return {
-                "gain_crossovers": [
-                    {"frequency": w, "phase_margin_deg": pm} for w, pm in self.gain_crossovers
-                ],
-                "phase_crossovers": [
-                    {"frequency": w, "gain_margin_db": gm} for w, gm in self.phase_crossovers
-                ],
-                "unstable_open_loop_poles": self.unstable_open_loop,
-                "open_loop_poles_on_imaginary_axis": self.marginal_open_loop,
-            }
+        # Marginal poles: on the imaginary axis (continuous), on the unit circle (discrete).
+        marginal = "imaginary_axis" if self.continuous else "unit_circle"
         return {
             "gain_crossovers": [
                 {"frequency": w, "phase_margin_deg": pm} for w, pm in self.gain_crossovers
@@ -81,7 +72,7 @@ class Crossings:
                 {"frequency": w, "gain_margin_db": gm} for w, gm in self.phase_crossovers
             ],
             "unstable_open_loop_poles": self.unstable_open_loop,
-            "open_loop_poles_on_unit_circle": self.marginal_open_loop,
+            f"open_loop_poles_on_{marginal}": self.marginal_open_loop,
         }
 
 
