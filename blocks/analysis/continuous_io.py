@@ -31,9 +31,9 @@ from blocks.analysis.linearize import RELATIVE_STEP
 from blocks.analysis.state_vector import layout_for
 from blocks.engine.recorder import Recorder
 from blocks.engine.simulator import RunState, Simulator
-from blocks.engine.trace.diagram_trace import offsets
+from blocks.engine.trace.diagram_trace import node_of, offsets
 from blocks.engine.trace.jacobian import JacobianError, Seeds, differentiate
-from blocks.engine.trace.tracer import Recording, Traced, TracingError
+from blocks.engine.trace.tracer import Recording, TracingError
 
 
 @dataclass
@@ -216,8 +216,8 @@ def _exact(
     dy, out = evaluate(
         sim, t, state_of, lambda j: rec.leaf("held", j), u, source, target, replace, rec
     )
-    dy_nodes = [_node(rec, v) for v in dy]
-    out_nodes = [_node(rec, v) for v in out]
+    dy_nodes = [node_of(rec, v) for v in dy]
+    out_nodes = [node_of(rec, v) for v in out]
     leaves = {
         "t": start.k * sim.base_step,
         "states": [float(c) for s in start.states for c in s],
@@ -234,12 +234,6 @@ def _exact(
     f_rows, y_rows = ev.jacobian(dy_nodes), ev.jacobian(out_nodes)
     n = part.size
     return f_rows[:, :n], f_rows[:, n:], y_rows[:, :n], y_rows[:, n:]
-
-
-def _node(rec: Recording, v: Any) -> int:
-    if isinstance(v, Traced):
-        return v.index if v.dtype == "f" else rec.add("b2f", (v.index,), None, "f")
-    return rec.constant(v)
 
 
 def _differences(

@@ -17,8 +17,8 @@ from typing import Any
 
 from blocks.engine.continuous.part import ContinuousPart
 from blocks.engine.schedule import ExecutionPlan
-from blocks.engine.trace.diagram_trace import TickProgram, offsets
-from blocks.engine.trace.tracer import Recording, Traced, TracingError
+from blocks.engine.trace.diagram_trace import Layout, TickProgram, node_of, port_values
+from blocks.engine.trace.tracer import Recording, TracingError
 
 
 @dataclass
@@ -48,9 +48,7 @@ def trace_continuous(plan: ExecutionPlan, part: ContinuousPart) -> ContinuousPro
 
 def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram:
     diagram = plan.diagram
-    blocks = list(diagram.blocks.values())
-    value_offset = offsets([p.width for b in blocks for p in b.output_ports])
-    state_offset = offsets([len(b.initial_state()) for b in blocks])
+    layout = Layout.of(plan)
     rec = Recording()
     t = rec.leaf("time", None)
     current: dict[int, Any] = {}
@@ -60,17 +58,12 @@ def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram
             current[j] = rec.leaf("held", j)
         return current[j]
 
-    def state_of(index: int) -> tuple:
-        n = len(blocks[index].initial_state())
-        return tuple(rec.leaf("state", state_offset[index] + i) for i in range(n))
+    def state_of(index: int, name: str) -> tuple:
+        n = len(diagram.blocks[name].initial_state())
+        return tuple(rec.leaf("state", layout.state_offset[index] + i) for i in range(n))
 
     def inputs_of(name: str) -> tuple:
-        slot = plan.slots[name]
-        ports = diagram.blocks[name].input_ports
-        return tuple(
-            tuple(value(value_offset[s] + i) for i in range(p.width))
-            for s, p in zip(slot.inputs, ports, strict=True)
-        )
+        return port_values(layout.input_components(name), value)
 
     program = TickProgram(active=tuple(s.name for s in part.minor), program=rec.program)
     for slot in part.minor:
@@ -78,17 +71,18 @@ def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram
         if not block.output_ports:
             continue
         rec.block, rec.stage = slot.index, "output"
-        out = _call(block, slot.name, "output", t, state_of(slot.index), inputs_of(slot.name))
-        for port, s, comps in zip(block.output_ports, slot.outputs, out, strict=True):
-            if len(comps) != port.width:
+        state = state_of(slot.index, slot.name)
+        out = _call(block, slot.name, "output", t, state, inputs_of(slot.name))
+        ports = layout.output_components(slot.name)
+        for port, comps, values in zip(block.output_ports, ports, out, strict=True):
+            if len(values) != port.width:
                 raise TracingError(f"block {slot.name!r}: output {port.name} has the wrong width")
-            for i, v in enumerate(comps):
-                current[value_offset[s] + i] = v
+            current.update(zip(comps, values, strict=True))
     results: list[tuple[int, int]] = []
     for b in part.blocks:
         block = diagram.blocks[b.name]
         rec.block, rec.stage = b.index, stage
-        args: tuple = (t, state_of(b.index), inputs_of(b.name))
+        args: tuple = (t, state_of(b.index, b.name), inputs_of(b.name))
         if stage == "derivatives":
             if not b.y:
                 continue
@@ -107,7 +101,7 @@ def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram
             raise TracingError(
                 f"block {b.name!r}: {stage}() returned {len(out)} values, not {len(targets)}"
             )
-        results += [(i, _node(rec, v)) for i, v in zip(targets, out, strict=True)]
+        results += [(i, node_of(rec, v)) for i, v in zip(targets, out, strict=True)]
     program.state_writes = results
     program.new_states = [(-1, [n for _, n in results])]
     program.checked = [n for _, n in results]
@@ -123,9 +117,3 @@ def _call(block: Any, name: str, stage: str, *args: Any) -> Any:
         raise TracingError(f"block {name!r}: {stage}(): {exc}") from exc
     except Exception as exc:
         raise TracingError(f"block {name!r}: {stage}() failed on traced values: {exc}") from exc
-
-
-def _node(rec: Recording, v: Any) -> int:
-    if isinstance(v, Traced):
-        return v.index if v.dtype == "f" else rec.add("b2f", (v.index,), None, "f")
-    return rec.constant(v)

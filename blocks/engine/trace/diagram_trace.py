@@ -114,7 +114,7 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
     value_widths = [p.width for b in blocks for p in b.output_ports]
     state_widths = [len(b.initial_state()) for b in blocks]
     opaque = {n: why for n, b in zip(names, blocks, strict=True) if (why := traceable(b))}
-    layout = _Layout(plan, [0, *accumulate(value_widths)][:-1], [0, *accumulate(state_widths)][:-1])
+    layout = Layout(plan, offsets(value_widths), offsets(state_widths))
 
     # A block found opaque in a later tick makes earlier traces stale: trace until stable.
     while True:
@@ -151,7 +151,7 @@ def _trace_continuous_part(plan: ExecutionPlan) -> tuple[Any, str | None]:
 
 
 def _trace_ticks(
-    plan: ExecutionPlan, layout: _Layout, opaque: dict[str, str]
+    plan: ExecutionPlan, layout: Layout, opaque: dict[str, str]
 ) -> tuple[list[TickProgram], list[int], list[int]]:
     """One program per distinct active set; which program each phase and start-up tick runs."""
     programs: list[TickProgram] = []
@@ -175,8 +175,15 @@ def _active(tick: Any, plan: ExecutionPlan) -> tuple[str, ...]:
     return tuple(n for n in plan.order if plan.slots[n].index in hit)
 
 
-class _Layout:
-    """Where each block's values and state live in the flat vectors."""
+class Layout:
+    """Where each block's values and state live in the flat vectors (ticks and continuous part)."""
+
+    @classmethod
+    def of(cls, plan: ExecutionPlan) -> Layout:
+        """The layout of ``plan``: its output ports and block states end to end."""
+        blocks = list(plan.diagram.blocks.values())
+        values = [p.width for b in blocks for p in b.output_ports]
+        return cls(plan, offsets(values), offsets([len(b.initial_state()) for b in blocks]))
 
     def __init__(self, plan: ExecutionPlan, value_offset: list[int], state_offset: list[int]):
         self.plan = plan
@@ -203,7 +210,7 @@ class _Layout:
 _serial = count()
 
 
-def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]) -> TickProgram:
+def _trace_tick(active: tuple[str, ...], layout: Layout, opaque: dict[str, str]) -> TickProgram:
     plan = layout.plan
     diagram = plan.diagram
     rec = Recording()
@@ -214,11 +221,6 @@ def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]
         if j not in current:
             current[j] = rec.leaf("held", j)
         return current[j]
-
-    def node(v: Any) -> int:
-        if isinstance(v, Traced):
-            return v.index if v.dtype == "f" else _as_float(rec, v)
-        return rec.constant(v)
 
     tick = TickProgram(active=active, program=rec.program)
     states: dict[str, tuple] = {}
@@ -236,7 +238,7 @@ def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]
         if not block.output_ports:
             continue
         rec.block, rec.stage = index, "output"
-        ins = _inputs(layout.input_components(name), value)
+        ins = port_values(layout.input_components(name), value)
         out = _call(
             rec,
             block,
@@ -251,19 +253,19 @@ def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]
         for comps, values in zip(layout.output_components(name), out, strict=True):
             for j, v in zip(comps, values, strict=True):
                 current[j] = v
-                tick.writes.append((j, node(v)))
+                tick.writes.append((j, node_of(rec, v)))
     for name in active:
         block = diagram.blocks[name]
         if isinstance(block, Recorder):
             comps = [j for port in layout.input_components(name) for j in port]
-            tick.records.append((plan.slots[name].index, [node(value(j)) for j in comps]))
+            tick.records.append((plan.slots[name].index, [node_of(rec, value(j)) for j in comps]))
     for name in stateful:
         block = diagram.blocks[name]
         index = plan.slots[name].index
         rec.block, rec.stage = index, "update"
-        ins = _inputs(layout.input_components(name), value)
+        ins = port_values(layout.input_components(name), value)
         new = _call(rec, block, name, "update", t, states[name], ins, opaque, [len(states[name])])
-        new_nodes = [node(v) for v in new[0]]
+        new_nodes = [node_of(rec, v) for v in new[0]]
         tick.new_states.append((index, new_nodes))
         off = layout.state_offset[index]
         tick.state_writes += [(off + i, n) for i, n in enumerate(new_nodes)]
@@ -271,11 +273,18 @@ def _trace_tick(active: tuple[str, ...], layout: _Layout, opaque: dict[str, str]
     return tick
 
 
+def node_of(rec: Recording, v: Any) -> int:
+    """The float node of a traced value or of a constant (a bool as 0.0/1.0)."""
+    if isinstance(v, Traced):
+        return v.index if v.dtype == "f" else _as_float(rec, v)
+    return rec.constant(v)
+
+
 def _as_float(rec: Recording, v: Traced) -> int:
     return rec.add("b2f", (v.index,), None, "f")
 
 
-def _inputs(ports: list[list[int]], value: Any) -> tuple:
+def port_values(ports: list[list[int]], value: Any) -> tuple:
     return tuple(tuple(value(j) for j in port) for port in ports)
 
 
