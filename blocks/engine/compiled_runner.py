@@ -82,32 +82,19 @@ class CompiledRunner:
         """The solver's options, counts and events of the run so far (None: no solver)."""
         if not self._solver:
             return None
-        from blocks.engine.continuous.interval_solver import MAX_EVENTS_KEPT
+        from blocks.engine.continuous.interval_solver import solver_metadata
 
-        part = self.trace.continuous.part
         stats = self._solver[1][:, :4].sum(axis=0)
-        events = sorted(self._events, key=lambda e: (e[3], e[0]))[:MAX_EVENTS_KEPT]
-        shown = []
-        for t, i, d, member in events:
-            event = {"t": t, "surface": part.surface_name(int(i)), "direction": int(d)}
-            if self.members is not None:
-                event["member"] = member
-            shown.append(event)
-        meta = {
-            **self.sim.solver_options.metadata(),
-            "steps": int(stats[0]),
-            "rejected_steps": int(stats[1]),
-            "rhs_evaluations": int(stats[2]),
-            "crossing_evaluations": int(stats[3]),
-            "event_count": self._event_count,
-            "events": shown,
-        }
         interval = getattr(self.sim, "_interval", None)
-        if interval is not None and interval.stats.any():  # ticks replayed interpreted
-            keys = ("steps", "rejected_steps", "rhs_evaluations", "crossing_evaluations")
-            for key, n in zip(keys, interval.stats[:4], strict=True):
-                meta[key] += int(n)
-        return meta
+        if interval is not None:  # the ticks replayed interpreted did their part of the work
+            stats = stats + interval.stats[:4]
+        events = [
+            (t, int(i), d, member if self.members is not None else None)
+            for t, i, d, member in sorted(self._events, key=lambda e: (e[3], e[0]))
+        ]
+        part = self.trace.continuous.part
+        options = self.sim.solver_options
+        return solver_metadata(options, part, stats, self._event_count, events)
 
     @property
     def source(self) -> str:

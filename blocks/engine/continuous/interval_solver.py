@@ -68,6 +68,7 @@ class IntervalSolver:
 
         if self.options.in_engine and self.functions.members is None:
             self._generated = build_python_continuous(programs)
+            self._y_index = np.array(self.part.y_index, dtype=np.intp)
 
     def reset(self) -> None:
         """Forget the step size, the statistics and the events (a new run starts)."""
@@ -114,7 +115,7 @@ class IntervalSolver:
             V = np.array(flat(values), dtype=float)
         except (TypeError, ValueError):  # a state that is not numbers (an opaque block's)
             return False
-        y = X[list(part.y_index)]
+        y = X[self._y_index]
         saved = (self.stats.copy(), int(self.event_count[0]))
         h = (o.step or dt) if o.method == "rk4" else self.h
         fault = np.zeros(1)
@@ -132,7 +133,7 @@ class IntervalSolver:
             return False
         if o.method != "rk4":
             self.h = h
-        X[list(part.y_index)] = y
+        X[self._y_index] = y
         for b in part.blocks:
             n = len(states[b.index])
             states[b.index] = tuple(X[b.state_offset : b.state_offset + n].tolist())
@@ -140,21 +141,38 @@ class IntervalSolver:
 
     def metadata(self) -> dict:
         """The solver's options, work and events, for metadata.json."""
-        kept = int(min(self.event_count[0], MAX_EVENTS_KEPT))
-        events = [
-            {
-                "t": float(t),
-                "surface": self.part.surface_name(int(i) // (self.functions.members or 1)),
-                "direction": int(d),
-            }
-            for t, i, d in self.events[:kept]
-        ]
-        return {
-            **self.options.metadata(),
-            "steps": int(self.stats[0]),
-            "rejected_steps": int(self.stats[1]),
-            "rhs_evaluations": int(self.stats[2]),
-            "crossing_evaluations": int(self.stats[3]),
-            "event_count": int(self.event_count[0]),
-            "events": events,
-        }
+        m = self.functions.members or 1
+        kept = self.events[: int(min(self.event_count[0], MAX_EVENTS_KEPT))]
+        events = [(float(t), int(i) // m, float(d), None) for t, i, d in kept]
+        count = int(self.event_count[0])
+        return solver_metadata(self.options, self.part, self.stats, count, events)
+
+
+def solver_metadata(
+    options: SolverOptions,
+    part: ContinuousPart,
+    stats: np.ndarray,
+    event_count: int,
+    events: list[tuple[float, int, float, int | None]],
+) -> dict:
+    """What metadata.json says of a run's solver: its options, counts and events.
+
+    ``stats`` are the accepted and rejected steps and the rhs and surface evaluations;
+    ``events`` rows are (t, surface index, direction, member or None), at most
+    :data:`MAX_EVENTS_KEPT` of them kept; ``event_count`` counts them all.
+    """
+    shown = []
+    for t, i, d, member in events[:MAX_EVENTS_KEPT]:
+        event = {"t": t, "surface": part.surface_name(i), "direction": int(d)}
+        if member is not None:
+            event["member"] = member
+        shown.append(event)
+    return {
+        **options.metadata(),
+        "steps": int(stats[0]),
+        "rejected_steps": int(stats[1]),
+        "rhs_evaluations": int(stats[2]),
+        "crossing_evaluations": int(stats[3]),
+        "event_count": event_count,
+        "events": shown,
+    }

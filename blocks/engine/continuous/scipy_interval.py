@@ -27,18 +27,16 @@ def scipy_interval(functions: Any, apply_events: Callable, options: SolverOption
 
     solver_class = getattr(scipy.integrate, SCIPY_METHODS[options.method])
 
-    def surfaces(t: float, y: np.ndarray, args: tuple, stats: np.ndarray) -> np.ndarray:
-        g = np.zeros_like(crossed_template[0])
-        functions.crossings(t, y, args, g)
-        stats[3] += 1
-        return g
-
-    crossed_template: list[np.ndarray] = [np.zeros(0)]
-
     def integrate(method, t0, t1, y, h, args, rtol, atol, max_step, g, crossed, stats,
                   max_steps, events, counts):  # fmt: skip
         del method, h
-        crossed_template[0] = g
+
+        def surfaces(t: float, y: np.ndarray, args: tuple, stats: np.ndarray) -> np.ndarray:
+            values = np.zeros_like(g)
+            functions.crossings(t, y, args, values)
+            stats[3] += 1
+            return values
+
         if g.shape[0]:
             g[:] = surfaces(t0, y, args, stats)
         t = t0
@@ -73,8 +71,7 @@ def scipy_interval(functions: Any, apply_events: Callable, options: SolverOption
                 dense = solver.dense_output()
                 t_star, g_star = _earliest(dense, ta, tb, g, changed, args, surfaces, stats)
                 y[:] = dense(t_star)
-                crossed[:] = np.where(changed & _new_sign(g, g_star), np.sign(g_star - g), 0.0)
-                crossed[:] = np.sign(crossed)
+                crossed[:] = np.where(changed & _changed(g, g_star), np.sign(g_star - g), 0.0)
                 _log(events, counts, t_star, crossed)
                 apply_events(t_star, y, args, crossed)
                 g[:] = surfaces(t_star, y, args, stats)
@@ -89,11 +86,8 @@ def scipy_interval(functions: Any, apply_events: Callable, options: SolverOption
 
 
 def _changed(g_old: np.ndarray, g_new: np.ndarray) -> np.ndarray:
+    """Where a surface has left the sign it had (the rule of blocks.engine.solver's events)."""
     return ((g_old < 0) & (g_new >= 0)) | ((g_old > 0) & (g_new <= 0))
-
-
-def _new_sign(g_old: np.ndarray, g: np.ndarray) -> np.ndarray:
-    return _changed(g_old, g)
 
 
 def _earliest(dense, ta, tb, g_old, changed, args, surfaces, stats) -> tuple[float, np.ndarray]:
@@ -103,7 +97,7 @@ def _earliest(dense, ta, tb, g_old, changed, args, surfaces, stats) -> tuple[flo
     while hi - lo > EVENT_BRACKET * max(1.0, abs(hi)):
         mid = 0.5 * (lo + hi)
         g_mid = surfaces(mid, dense(mid), args, stats)
-        if np.any(changed & _new_sign(g_old, g_mid)):
+        if np.any(changed & _changed(g_old, g_mid)):
             hi, g_hi = mid, g_mid
         else:
             lo = mid
