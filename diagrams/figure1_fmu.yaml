@@ -41,10 +41,8 @@ blocks:
     dt: dt                  # s, the communication step
     inputs: [Fa]            # Fa[1], Fa[2] -> port Fa (2)
     outputs: [q, qd, x, x_dot, F]   # the native two_link_arm's output names
-    start_values:           # the FMU's parameters, from this file's
-      m1: m1
-      m2: m2
-      x1e: x1e
+    start_values:           # the FMU's parameters, from this file's (the masses and link
+      x1e: x1e              # lengths are fixed in the FMU: `blocks fmu export` says why)
       ke: ke
       be: be
   Fd:                       # desired contact force (ours: none)

@@ -1,24 +1,56 @@
-"""Exporting a block of a diagram as an FMU.
+"""Exporting a block, or a group of blocks of a diagram, as a native FMU.
 
-:func:`export_fmu` builds a native FMI 2.0 or 3.0 co-simulation FMU, compiled
-with the system's C compiler from the block's generated C sources (see
-:mod:`fmu.export.native`); it runs in any FMI host. Python blocks without a
-native model can go through :mod:`fmu.export.python_fmu` (pythonfmu), whose
-FMUs need a Python host.
+:func:`export_fmu` builds one block, :func:`export_group_fmu` a sub-diagram,
+as a native FMI 2.0 or 3.0 co-simulation FMU: the blocks' traced programs are
+generated as C (:mod:`blocks.engine.trace.c_source`) and compiled with the
+system's C compiler around the generic model core and FMI glue
+(:mod:`fmu.export.build`); it runs in any FMI host. :func:`interface` says what
+the FMU's variables will be without compiling anything. Python blocks that do
+not trace can go through :mod:`fmu.export.python_fmu` (pythonfmu), whose FMUs
+need a Python host.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from blocks.engine.block import Block
 from blocks.engine.diagram import Diagram
 from fmu.errors import FMUExportError
 from fmu.export.build import build_fmu
-from fmu.export.native import native_model
+from fmu.export.group import Group, InterfaceVariable, group_of
+from fmu.export.program_model import ExportPlan, plan_export, program_model
 
 FMI_VERSIONS = ("2.0", "3.0")
+
+
+class FmuInterface:
+    """The variables an export of some blocks will have, and why other parameters are fixed.
+
+    ``variables`` are :class:`~fmu.export.group.InterfaceVariable` rows in
+    value-reference order; ``fixed`` maps (block, parameter) to the reason it
+    is not an FMU parameter (it keeps its value from the diagram).
+    """
+
+    def __init__(self, plan: ExportPlan) -> None:
+        self.plan = plan
+        self.model_name: str = plan.group.sub.name
+        self.base_step: float = plan.group.base_step
+        self.variables: list[InterfaceVariable] = plan.variables
+        self.fixed: dict[tuple[str, str], str] = plan.binding.fixed
+
+
+def interface(
+    diagram: Diagram, block_names: Sequence[str], base_step: float | None = None
+) -> FmuInterface:
+    """What exporting ``block_names`` of ``diagram`` gives, without compiling.
+
+    One name: the variables are named after the block's ports and parameters
+    (``q[1]``, ``ke``); several: after the endpoints (``arm.q[1]``, ``arm.ke``).
+    """
+    return FmuInterface(plan_export(group_of(diagram, block_names, base_step)))
 
 
 def export_fmu(
@@ -26,27 +58,54 @@ def export_fmu(
     block_name: str,
     path: str | os.PathLike,
     fmi_version: str = "2.0",
+    base_step: float | None = None,
 ) -> Path:
     """Write block ``block_name`` of ``diagram_or_block`` as a native co-simulation FMU at ``path``.
 
     With a :class:`Block`, ``block_name`` is the model's name. The FMU's
     inputs, outputs and parameters carry the block's port and parameter names,
-    units and descriptions; its communication step is whatever the importer
-    chooses (the block's ``dt`` is the default experiment's step size).
+    units and descriptions; its communication step is a whole multiple of the
+    base step (s): by default the diagram's, or the block's sample period.
+    """
+    if isinstance(diagram_or_block, Block):
+        diagram = Diagram(block_name)
+        diagram.add(block_name, diagram_or_block)
+    else:
+        diagram = diagram_or_block
+    return export_group_fmu(diagram, [block_name], path, fmi_version, base_step=base_step)
+
+
+def export_group_fmu(
+    diagram: Diagram,
+    block_names: Sequence[str],
+    path: str | os.PathLike,
+    fmi_version: str = "2.0",
+    model_name: str | None = None,
+    base_step: float | None = None,
+) -> Path:
+    """Write the blocks ``block_names`` of ``diagram`` as one native co-simulation FMU.
+
+    The connections among them are inside; every input driven from outside the
+    group is an FMU input (``block.port[i]``), every output that feeds a block
+    outside the group (or is recorded, or feeds nothing) an FMU output; their
+    multi-rate schedule runs inside, one tick per base step. Parameters the
+    FMU can set are FMU parameters (``block.param``), with the diagram's
+    values as start values.
     """
     if fmi_version not in FMI_VERSIONS:
         raise FMUExportError(f"fmi_version must be one of {', '.join(FMI_VERSIONS)}")
-    if isinstance(diagram_or_block, Diagram):
-        blocks = diagram_or_block.blocks
-        if block_name not in blocks:
-            raise FMUExportError(
-                f"the diagram has no block {block_name!r}; its blocks are {', '.join(blocks)}",
-                block=block_name,
-            )
-        block = blocks[block_name]
-    else:
-        block = diagram_or_block
-    return build_fmu(native_model(block, block_name), path, fmi_version)
+    group: Group = group_of(diagram, block_names, base_step)
+    if model_name:
+        group.sub.name = model_name
+    model = program_model(plan_export(group))
+    return build_fmu(model, path, fmi_version)
 
 
-__all__ = ["FMI_VERSIONS", "export_fmu"]
+__all__ = [
+    "FMI_VERSIONS",
+    "FmuInterface",
+    "InterfaceVariable",
+    "export_fmu",
+    "export_group_fmu",
+    "interface",
+]

@@ -3,7 +3,7 @@
 The FMU holds ``modelDescription.xml``, the binary
 ``binaries/linux64/<id>.so`` (FMI 2.0) or ``binaries/x86_64-linux/<id>.so``
 (FMI 3.0), and every source it was built from in ``sources/`` (the FMI glue,
-the model core, the generated kernel, ``model_config.h``, the FMI headers)
+the model core, the generated programs, ``model_config.h``, the FMI headers)
 with ``buildDescription.xml``, so that any tool can rebuild it. The GUID is a
 hash of all of that: the same block gives the same FMU.
 """
@@ -31,7 +31,8 @@ _HEADERS = {
     "3.0": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
 }
 _PLATFORM = {"2.0": "linux64", "3.0": "x86_64-linux"}
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall")
+#: -ffp-contract=off: no fused multiply-add, so the C computes the bits the blocks' Python does.
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
 
 
 def build_fmu(model: NativeModel, path: str | os.PathLike, fmi_version: str = "2.0") -> Path:
@@ -52,17 +53,21 @@ def build_fmu(model: NativeModel, path: str | os.PathLike, fmi_version: str = "2
         files += [FMI_HEADERS / h for h in _HEADERS[fmi_version]]
         for file in files:
             shutil.copyfile(file, sources / file.name)
-        c_files = [f.name for f in (glue, *model.sources)]
+        for name, text in model.generated.items():
+            (sources / name).write_text(text)
+        c_files = [f.name for f in (glue, *model.sources)] + list(model.generated)
         time_vr = max(v.value_reference for v in model.variables) + 1
         config = {**model.config, "MODEL_TIME_VR": f"{time_vr}u"}
         config_body = "".join(f"#define {k} {v}\n" for k, v in config.items())
         digest = hashlib.sha256(config_body.encode())
         for file in files:
             digest.update(file.read_bytes())
+        for text in model.generated.values():
+            digest.update(text.encode())
         guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, digest.hexdigest())) + "}"
         info = ModelInfo(model.model_name, identifier, guid, model.description, model.step_size)
         description = model_description_xml(
-            info, model.variables, c_files, fmi_version, model.feedthrough
+            info, model.variables, c_files, fmi_version, model.dependencies
         )
         digest.update(description.encode())
         (sources / "model_config.h").write_text(

@@ -1,9 +1,9 @@
 """modelDescription.xml (FMI 2.0 and 3.0) and sources/buildDescription.xml of an exported FMU.
 
 Written from :class:`~fmu.export.variables.ExportVariable` rows with the
-standard library's XML writer. Outputs declare no dependency on the inputs
-(``dependencies=""``) when the block has no direct feedthrough, so importers
-see no algebraic loop through the FMU.
+standard library's XML writer. Each output declares the inputs it depends on
+directly, as the traced program reads them (``dependencies=""`` for none), so
+importers see an algebraic loop through the FMU only where there is one.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def model_description_xml(
     variables: Sequence[ExportVariable],
     sources: Sequence[str],
     fmi_version: str,
-    feedthrough: bool = False,
+    dependencies: dict[int, list[int]] | None = None,
 ) -> str:
     """The text of modelDescription.xml for FMI ``fmi_version`` ("2.0" or "3.0")."""
     fmi3 = fmi_version.startswith("3")
@@ -81,25 +81,26 @@ def model_description_xml(
         _variable(model_variables, v, fmi3)
     structure = ET.SubElement(root, "ModelStructure")
     outputs = [(i, v) for i, v in enumerate(variables, start=1) if v.causality == "output"]
-    inputs = [(i, v) for i, v in enumerate(variables, start=1) if v.causality == "input"]
+    index_of = {v.value_reference: i for i, v in enumerate(variables, start=1)}
+    depends = dependencies or {}
     if fmi3:
         for _, v in outputs:
             ET.SubElement(
                 structure,
                 "Output",
                 valueReference=str(v.value_reference),
-                **_deps([w.value_reference for _, w in inputs] if feedthrough else []),
+                **_deps(depends.get(v.value_reference, [])),
             )
         for _, v in outputs:
             ET.SubElement(structure, "InitialUnknown", valueReference=str(v.value_reference))
     else:
         section = ET.SubElement(structure, "Outputs")
-        for i, _ in outputs:
+        for i, v in outputs:
             ET.SubElement(
                 section,
                 "Unknown",
                 index=str(i),
-                **_deps([j for j, _ in inputs] if feedthrough else []),
+                **_deps([index_of[r] for r in depends.get(v.value_reference, [])]),
             )
         section = ET.SubElement(structure, "InitialUnknowns")
         for i, _ in outputs:

@@ -1,6 +1,6 @@
 """The variables of an exported FMU, and the units they carry, as plain data.
 
-An exporter (e.g. :mod:`fmu.export.arm`) lists :class:`ExportVariable` rows;
+The exporter (:mod:`fmu.export.program_model`) lists :class:`ExportVariable` rows;
 :mod:`fmu.export.model_description` writes them as FMI 2.0 or 3.0 XML.
 """
 
@@ -40,11 +40,13 @@ class ExportVariable:
     start: float | int | bool | None = None
     unit: str = ""
     description: str = ""
+    #: A parameter that may change between communication steps (else fixed at initialization).
+    tunable: bool = False
 
     @property
     def variability(self) -> str:
         if self.causality == "parameter":
-            return "fixed"
+            return "tunable" if self.tunable else "fixed"
         return "continuous" if self.kind == "Real" else "discrete"
 
     @property

@@ -1,5 +1,5 @@
-/* The interface between the generic FMI glue (fmi2_glue.c, fmi3_glue.c) and one exported
-   block's model core (e.g. arm_component.c). A model core owns its variables by value
+/* The interface between the generic FMI glue (fmi2_glue.c, fmi3_glue.c) and the model
+   core of an exported diagram (diagram_model.c). A model core owns its variables by value
    reference; the glue owns the FMI state machine, callbacks and status codes.
    Part of the blocks FMU exporter; shipped inside every exported FMU's sources/. */
 #ifndef BLOCKS_MODEL_H
@@ -15,6 +15,8 @@
 
 size_t model_size(void);
 void model_defaults(void *m);
+/* The time of the first tick (s): the experiment's start time. */
+void model_set_start_time(void *m, double start_time);
 int model_set_real(void *m, unsigned vr, double value, int initializing);
 int model_get_real(void *m, unsigned vr, double *value);
 int model_set_integer(void *m, unsigned vr, int value, int initializing);

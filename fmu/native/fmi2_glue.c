@@ -95,6 +95,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     instance *i = c;
     if (i->phase != INSTANTIATED) return refuse(i, "fmi2SetupExperiment", "called out of order");
     i->time = startTime;
+    model_set_start_time(i->model, startTime);
     return fmi2OK;
 }
 

@@ -103,6 +103,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
     if (i->phase != INSTANTIATED)
         return refuse(i, "fmi3EnterInitializationMode", "called out of order");
     i->time = startTime;
+    model_set_start_time(i->model, startTime);
     i->phase = INITIALIZING;
     return fmi3OK;
 }

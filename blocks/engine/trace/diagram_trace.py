@@ -106,8 +106,12 @@ def traceable(block: Block) -> str | None:
     return None
 
 
-def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
-    """Trace every distinct tick plan of ``plan``."""
+def trace_plan(plan: ExecutionPlan, merge_constants: bool = True) -> DiagramTrace:
+    """Trace every distinct tick plan of ``plan``.
+
+    ``merge_constants=False`` keeps every constant a block records as its own node
+    (see :class:`~blocks.engine.trace.tracer.Recording`); the values computed are the same.
+    """
     diagram = plan.diagram
     names = list(diagram.blocks)
     blocks = [diagram.blocks[n] for n in names]
@@ -119,7 +123,7 @@ def trace_plan(plan: ExecutionPlan) -> DiagramTrace:
     # A block found opaque in a later tick makes earlier traces stale: trace until stable.
     while True:
         known = len(opaque)
-        programs, phases, startup = _trace_ticks(plan, layout, opaque)
+        programs, phases, startup = _trace_ticks(plan, layout, opaque, merge_constants)
         if len(opaque) == known:
             break
     continuous, untraced = _trace_continuous_part(plan)
@@ -151,7 +155,7 @@ def _trace_continuous_part(plan: ExecutionPlan) -> tuple[Any, str | None]:
 
 
 def _trace_ticks(
-    plan: ExecutionPlan, layout: Layout, opaque: dict[str, str]
+    plan: ExecutionPlan, layout: Layout, opaque: dict[str, str], merge_constants: bool = True
 ) -> tuple[list[TickProgram], list[int], list[int]]:
     """One program per distinct active set; which program each phase and start-up tick runs."""
     programs: list[TickProgram] = []
@@ -160,7 +164,7 @@ def _trace_ticks(
     def program_for(active: tuple[str, ...]) -> int:
         if active not in by_active:
             by_active[active] = len(programs)
-            programs.append(_trace_tick(active, layout, opaque))
+            programs.append(_trace_tick(active, layout, opaque, merge_constants))
         return by_active[active]
 
     phases = [program_for(_active(tick, plan)) for tick in plan.phases]
@@ -210,10 +214,12 @@ class Layout:
 _serial = count()
 
 
-def _trace_tick(active: tuple[str, ...], layout: Layout, opaque: dict[str, str]) -> TickProgram:
+def _trace_tick(
+    active: tuple[str, ...], layout: Layout, opaque: dict[str, str], merge_constants: bool = True
+) -> TickProgram:
     plan = layout.plan
     diagram = plan.diagram
-    rec = Recording()
+    rec = Recording(merge_constants)
     t = rec.leaf("time", None)
     current: dict[int, Any] = {}
 
@@ -235,8 +241,8 @@ def _trace_tick(active: tuple[str, ...], layout: Layout, opaque: dict[str, str])
             continue
         if n:
             stateful.append(name)
-        if not block.output_ports:
-            continue
+        if not block.output_ports or getattr(block, "external", False):
+            continue  # an external input (Inport) is read as a held value, never computed
         rec.block, rec.stage = index, "output"
         ins = port_values(layout.input_components(name), value)
         out = _call(

@@ -70,14 +70,28 @@ class ConstantTable:
         return table
 
 
+def _python_assign(name: str, dtype: str, expression: str) -> str:
+    return f"{name} = {expression}"
+
+
+def _same_name(name: str) -> str:
+    return name
+
+
 @dataclass
 class Dialect:
-    """What differs between the generated Python and the numba source."""
+    """What differs between the generated Python, numba and C sources."""
 
     call: Callable[[str, list[str]], str]  # ops function name, argument names -> expression
     record: Callable[[int, list[str]], list[str]]  # recorder index, component names -> lines
     divide_guards: bool  # whether division by zero is a guard (numba: Python would raise)
     track_block: bool  # whether to keep ``at`` = the block computing (Python: names exceptions)
+    #: The expression of a computed node from its argument names (default: Python syntax).
+    expression: Callable[[Node, list[str], Dialect], str] | None = None
+    #: How the body reads a leaf named ``c<i>``, ``x<i>``, ``v<j>`` or ``a<i>`` (C: ``X[i]``).
+    leaf: Callable[[str], str] = _same_name
+    #: The line that gives node ``name`` (dtype ``"f"`` or ``"b"``) its value.
+    assign: Callable[[str, str, str], str] = _python_assign
 
 
 def live_nodes(tick: TickProgram, divide_guards: bool) -> list[bool]:
@@ -109,6 +123,8 @@ class TickSource:
     checked: list[str]
     writes: list[str]
     commits: list[tuple[int, str]]  # (flat state index, name of its new value)
+    #: (flat value index, name of its new value), in the order of ``writes``.
+    write_pairs: list[tuple[int, str]] = field(default_factory=list)
 
 
 def tick_lines(
@@ -133,19 +149,19 @@ def tick_lines(
         if not live[i]:
             continue
         if node.op == "const":
-            names[i] = constants.names[(index, i)]
+            names[i] = dialect.leaf(constants.names[(index, i)])
             continue
         if node.op == "time":
             names[i] = "t"
             continue
         if node.op == "state":
-            names[i] = f"x{node.attr}"
+            names[i] = dialect.leaf(f"x{node.attr}")
             continue
         if node.op == "held":
-            names[i] = f"v{node.attr}"
+            names[i] = dialect.leaf(f"v{node.attr}")
             continue
         if node.op == "arg":  # an argument of a function other than the tick (an event flag)
-            names[i] = f"a{node.attr}"
+            names[i] = dialect.leaf(f"a{node.attr}")
             continue
         if dialect.track_block:
             where = (tick.program.block_of[i], tick.program.stage_of[i])
@@ -159,7 +175,8 @@ def tick_lines(
         if node.op == "opaque":
             body += opaque_call(i, node, args, names)
             continue
-        body.append(f"{prefix}{i} = {_expression(node, args, dialect)}")
+        expression = (dialect.expression or _expression)(node, args, dialect)
+        body.append(dialect.assign(f"{prefix}{i}", node.dtype, expression))
     if records_at == len(nodes):
         body += _records(tick, names, dialect)
     faults = [
@@ -169,7 +186,8 @@ def tick_lines(
     # One simultaneous assignment each: a new value may be another's old one (x1 = x0).
     writes = _simultaneous([f"v{j}" for j, _ in tick.writes], [names[n] for _, n in tick.writes])
     commits = [(i, names[n]) for i, n in tick.state_writes]
-    return TickSource(body, faults, checked, writes, commits)
+    pairs = [(j, names[n]) for j, n in tick.writes]
+    return TickSource(body, faults, checked, writes, commits, pairs)
 
 
 def _records(tick: TickProgram, names: dict[int, str], dialect: Dialect) -> list[str]:

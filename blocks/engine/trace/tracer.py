@@ -28,15 +28,21 @@ class TracingError(TypeError):
 class Recording:
     """The program being recorded, and which block and stage are recording now."""
 
-    def __init__(self) -> None:
+    def __init__(self, merge_constants: bool = True) -> None:
         self.program = Program()
         self._seen: dict[tuple, int] = {}
         self.block = -1
         self.stage = "output"
+        #: Whether equal constants share one node. An exporter that binds parameters to
+        #: constants turns this off, so that two parameters of equal value stay apart.
+        self.merge_constants = merge_constants
 
     def add(self, op: str, args: tuple[int, ...], attr: Any, dtype: str) -> int:
         """The index of the node ``op(args)``, recorded now unless it was already."""
-        key = (op, args, _const_key(attr) if op == "const" else attr)
+        if op == "const" and not self.merge_constants:
+            key: tuple = (op, len(self.program.nodes))
+        else:
+            key = (op, args, _const_key(attr) if op == "const" else attr)
         index = self._seen.get(key)
         if index is None:
             program = self.program

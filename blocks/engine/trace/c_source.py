@@ -1,0 +1,256 @@
+"""The traced tick programs of a diagram as C: one function per program, and its tables.
+
+The C is a third generator of the same programs the Python and numba engines
+run (:mod:`blocks.engine.trace.lines` writes the body of each): every node is
+one C99 double or int operation in the order the block wrote it, compiled
+without reassociation or contraction (``-ffp-contract=off``), so the C computes
+the same bits as the block's own Python on floats. Python's ``%`` and ``//``
+on floats keep their Python meaning (:data:`PYTHON_FLOAT_HELPERS`).
+
+``blocks_program_tick(p, t, X, V, C, commit)`` runs program ``p`` at time ``t``
+(s) on the flat states X, held values V and constants C: it checks the block
+guards and that every new value is finite, then writes the outputs into V and,
+if ``commit``, the new states into X. It returns 0, or the 1-based index of the
+entry of ``blocks_program_faults`` that says what stopped it (nothing is
+written then). The constants are a table, not literals, so the values that
+come from block parameters can be set at run time.
+
+Only what C can run is accepted: no opaque (Python) blocks, no per-member
+constants, no continuous part (the solver exists as Python and numba source
+only); :class:`CSourceError` says which and why.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from blocks.engine.trace.diagram_trace import DiagramTrace
+from blocks.engine.trace.ir import ARITHMETIC, COMPARISONS, Node
+from blocks.engine.trace.lines import ConstantTable, Dialect, tick_lines
+from blocks.errors import BlocksError
+
+#: Python's float ``%`` and ``//`` (sign of the divisor, floor of the quotient), in C.
+PYTHON_FLOAT_HELPERS = """\
+static inline double py_mod(double a, double b) {
+    double m = fmod(a, b);
+    if (m != 0.0) {
+        if ((b < 0.0) != (m < 0.0)) m += b;
+    } else {
+        m = copysign(0.0, b);
+    }
+    return m;
+}
+
+static inline double py_floordiv(double a, double b) {
+    double m = fmod(a, b);
+    double d = (a - m) / b;
+    if (m != 0.0 && ((b < 0.0) != (m < 0.0))) d -= 1.0;
+    if (d != 0.0) {
+        double f = floor(d);
+        if (d - f > 0.5) f += 1.0;
+        return f;
+    }
+    return copysign(0.0, a / b);
+}
+"""
+
+_C_INFIX = {
+    "add": "+",
+    "sub": "-",
+    "mul": "*",
+    "div": "/",
+    "lt": "<",
+    "le": "<=",
+    "gt": ">",
+    "ge": ">=",
+    "eq": "==",
+    "ne": "!=",
+    "and": "&&",
+    "or": "||",
+}
+_C_CALLS = {"pow": "pow", "mod": "py_mod", "floordiv": "py_floordiv"}
+_LEAF = re.compile(r"([cxva])(\d+)")
+_LEAF_ARRAYS = {"c": "C", "x": "X", "v": "V"}
+
+
+class CSourceError(BlocksError):
+    """The diagram's programs cannot be written as C (the reason names the block)."""
+
+
+@dataclass
+class CProgram:
+    """The C source of a traced diagram and the facts its tables hold.
+
+    ``constants`` are the values of ``C`` the source was traced with (in table
+    order), ``faults`` the text of each fault code, ``startup``/``phases`` the
+    program each start-up tick and each phase of the hyperperiod runs.
+    """
+
+    source: str
+    constants: list[float]
+    faults: list[str]
+    startup: list[int]
+    phases: list[int]
+    state_count: int
+    value_count: int
+
+
+def c_literal(value: float) -> str:
+    """A double as C text that reads back as the same bits."""
+    if math.isnan(value):
+        return "NAN"
+    if math.isinf(value):
+        return "INFINITY" if value > 0 else "(-INFINITY)"
+    text = repr(float(value))
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+def c_string(text: str) -> str:
+    """``text`` as a C string literal (ASCII, escaped)."""
+    out = []
+    for ch in text:
+        if ch in '\\"':
+            out.append("\\" + ch)
+        elif 32 <= ord(ch) < 127:
+            out.append(ch)
+        else:
+            out.append("?")
+    return '"' + "".join(out) + '"'
+
+
+def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CProgram:
+    """The C of every tick program of ``trace`` (see the module doc)."""
+    names = block_names or list(trace.plan.diagram.blocks)
+    if trace.opaque:
+        name, why = next(iter(trace.opaque.items()))
+        raise CSourceError(f"block {name!r} does not trace ({why}); C needs traced math")
+    if trace.continuous is not None or trace.continuous_untraced is not None:
+        continuous = [n for n, b in trace.plan.diagram.blocks.items() if b.is_continuous]
+        raise CSourceError(
+            f"block {continuous[0] if continuous else '?'!r} is continuous; the solver is not "
+            "generated as C (export a sampled version of it, dt > 0)"
+        )
+    constants = ConstantTable.of(trace)
+    if constants.member:
+        raise CSourceError("a members run has per-member parameters; C takes one value each")
+    dialect = Dialect(
+        call=lambda fn, args: f"{fn}({', '.join(args)})",
+        record=lambda r, comps: [],
+        divide_guards=True,
+        track_block=False,
+        expression=_c_expression,
+        leaf=lambda leaf: _LEAF.sub(lambda m: f"{_LEAF_ARRAYS[m[1]]}[{m[2]}]", leaf),
+        assign=lambda name, dtype, text: f"const {'int' if dtype == 'b' else 'double'} "
+        f"{name} = {text};",
+    )
+    faults: list[str] = []
+    functions: list[str] = []
+    for p, tick in enumerate(trace.programs):
+        source = tick_lines(tick, p, constants, dialect, _no_opaque)
+        program = tick.program
+        guards = [g for g in program.guards]
+        body = [f"static int program_{p}(double t, double *X, double *V, const double *C,"]
+        body.append("                     int commit) {")
+        body += ["    " + line for line in source.body]
+        for guard, name in zip(guards, source.guards, strict=True):
+            faults.append(_guard_text(trace, names, guard))
+            body.append(f"    if ({name}) return {len(faults)};")
+        for name, what in zip(source.checked, _checked_texts(trace, names, tick), strict=True):
+            faults.append(what)
+            body.append(f"    if (!isfinite({name})) return {len(faults)};")
+        finals = [(f"V[{j}]", name) for j, name in source.write_pairs]
+        commits = [(f"X[{i}]", name) for i, name in source.commits]
+        # Every new value is read before any is written (a new value may be an old one).
+        for k, (_, name) in enumerate(finals + commits):
+            body.append(f"    const double w{k} = {name};")
+        for k, (target, _) in enumerate(finals):
+            body.append(f"    {target} = w{k};")
+        if commits:
+            body.append("    if (commit) {")
+            body += [f"        {t} = w{len(finals) + k};" for k, (t, _) in enumerate(commits)]
+            body.append("    }")
+        body += ["    (void)t; (void)X; (void)V; (void)C; (void)commit;", "    return 0;", "}"]
+        functions.append("\n".join(body))
+    dispatch = ["int blocks_program_tick(int p, double t, double *X, double *V, const double *C,"]
+    dispatch += ["                        int commit) {", "    switch (p) {"]
+    for p in range(len(trace.programs)):
+        dispatch.append(f"    case {p}: return program_{p}(t, X, V, C, commit);")
+    dispatch += ["    default: return -1;", "    }", "}"]
+    header = [
+        "/* GENERATED by blocks from the traced programs of a diagram; do not edit.",
+        f"   Diagram {_comment(trace.plan.diagram.name)}: {len(trace.programs)} program(s), "
+        f"{trace.state_count} states, {trace.value_count} values, "
+        f"{len(constants.shared)} constants. */",
+        "#include <math.h>",
+        "",
+        "int blocks_program_tick(int p, double t, double *X, double *V, const double *C, "
+        "int commit);",
+        "",
+        PYTHON_FLOAT_HELPERS,
+    ]
+    text = "\n".join(header) + "\n" + "\n\n".join(functions) + "\n\n" + "\n".join(dispatch)
+    return CProgram(
+        source=text + "\n",
+        constants=list(constants.shared),
+        faults=faults,
+        startup=list(trace.startup_programs),
+        phases=list(trace.phase_programs),
+        state_count=trace.state_count,
+        value_count=trace.value_count,
+    )
+
+
+def _c_expression(node: Node, args: list[str], dialect: Dialect) -> str:
+    op = node.op
+    if op in _C_CALLS:
+        return f"{_C_CALLS[op]}({args[0]}, {args[1]})"
+    if op in ARITHMETIC or op in COMPARISONS or op in ("and", "or"):
+        return f"{args[0]} {_C_INFIX[op]} {args[1]}"
+    if op == "neg":
+        return f"-{args[0]}"
+    if op == "not":
+        return f"!{args[0]}"
+    if op == "b2f":
+        return f"{args[0]} ? 1.0 : 0.0"
+    if op == "select":
+        return f"{args[0]} ? {args[1]} : {args[2]}"
+    if op == "call":
+        return dialect.call(node.attr, args)
+    raise CSourceError(f"no C for the op {op!r}")
+
+
+def _no_opaque(*args: Any) -> list[str]:
+    raise CSourceError("a C program has no opaque blocks")
+
+
+def _comment(text: str) -> str:
+    return "".join(c if 32 <= ord(c) < 127 and c not in "*/" else "_" for c in text)
+
+
+def _guard_text(trace: DiagramTrace, names: list[str], guard: Any) -> str:
+    block = trace.plan.diagram.blocks[names[guard.block]]
+    where = f"block {names[guard.block]!r} in {guard.stage}()"
+    if guard.kind == "divide":
+        return f"{where}: a division by zero"
+    what = getattr(block, "fault_description", "") or "its fault condition holds"
+    return f"{where}: {what}"
+
+
+def _checked_texts(trace: DiagramTrace, names: list[str], tick: Any) -> list[str]:
+    """What each checked value of ``tick`` is, in its order: outputs, then new states."""
+    plan = trace.plan
+    value_name: dict[int, str] = {}
+    offsets = trace.value_offset
+    for slot, signal in enumerate(plan.slot_names):
+        for i in range(trace.value_widths[slot]):
+            value_name[offsets[slot] + i] = f"{signal}[{i + 1}]"
+    texts = [f"output {value_name[j]} is not finite" for j, _ in tick.writes]
+    for b, nodes in tick.new_states:
+        texts += [
+            f"block {names[b]!r}: new state component {i + 1} is not finite"
+            for i in range(len(nodes))
+        ]
+    return texts
