@@ -1,10 +1,14 @@
 """``blocks fmu``: FMU commands of the command line.
 
     blocks fmu export DIAGRAM BLOCK -o arm.fmu [--fmi-version 2.0|3.0] [--python]
+    blocks fmu export DIAGRAM --blocks a,b,c -o part.fmu [--fmi-version 2.0|3.0]
 
-``export`` builds block BLOCK of the diagram file DIAGRAM as a native
-co-simulation FMU (compiled with the system's C compiler; see docs/fmu.md);
-``--python`` exports any Python block through pythonfmu instead (Python hosts only).
+``export`` builds block BLOCK (or the sub-diagram of blocks a, b, c) of the
+diagram file DIAGRAM as a native co-simulation FMU, generated as C from the
+blocks' traced programs and compiled with the system's C compiler (see
+docs/fmu.md); it prints the FMU's variables and the parameters that keep the
+diagram's values, with why. ``--python`` exports any Python block through
+pythonfmu instead (Python hosts only).
 Exit codes: 0 done, 2 a mistake in the command, the diagram or the block.
 
 The main command line discovers this module through the entry-point group
@@ -36,8 +40,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Build block BLOCK of diagram file DIAGRAM as a native FMU.",
     )
     export.add_argument("diagram", help="the diagram file (YAML)")
-    export.add_argument("block", help="the name of the block to export, e.g. arm")
+    export.add_argument(
+        "block", nargs="?", help="the name of the block to export, e.g. arm (or give --blocks)"
+    )
+    export.add_argument(
+        "--blocks",
+        metavar="A,B,C",
+        help="export these blocks together as one FMU (a sub-diagram; variables block.port[i])",
+    )
     export.add_argument("-o", "--output", metavar="FILE", help="the FMU to write (BLOCK.fmu)")
+    export.add_argument(
+        "--name", metavar="NAME", help="the FMU's model name (default: the block, or DIAGRAM_part)"
+    )
     export.add_argument(
         "--fmi-version", choices=("2.0", "3.0"), default="2.0", help="FMI version (2.0)"
     )
@@ -56,10 +70,10 @@ def run_export(args: argparse.Namespace) -> int:
     from blocks.cli.common import output_file
     from blocks.cli.main import UsageError
     from blocks.errors import BlocksError
-    from fmu.export import export_fmu
 
-    output = Path(args.output or f"{args.block}.fmu")
     try:
+        names = _block_names(args)
+        output = Path(args.output or f"{args.name or names[0]}.fmu")
         from blocks.diagram_file import load_diagram
         from blocks.diagram_file.loader import shipped_hint
 
@@ -67,22 +81,50 @@ def run_export(args: argparse.Namespace) -> int:
             hint = shipped_hint(Path(args.diagram).name)
             raise _Usage(f"{args.diagram}: no such diagram file{hint}")
         output_file(output, "-o", make=False)
-
-        diagram = load_diagram(args.diagram).diagram
+        loaded = load_diagram(args.diagram)
         if args.python:
             from fmu.export.python_fmu import export_python_fmu
 
-            if args.fmi_version != "2.0":
-                raise _Usage("--python exports FMI 2.0 only (pythonfmu)")
-            path = export_python_fmu(diagram, args.block, output)
-        else:
-            path = export_fmu(diagram, args.block, output, args.fmi_version)
+            if args.fmi_version != "2.0" or len(names) != 1:
+                raise _Usage("--python exports one block, as FMI 2.0 only (pythonfmu)")
+            path = export_python_fmu(loaded.diagram, names[0], output)
+            print(f"wrote {path} (FMI 2.0 co-simulation, pythonfmu, needs a Python host)")
+            return EXIT_OK
+        from fmu.export import export_group_fmu, interface
+
+        found = interface(loaded.diagram, names, loaded.base_step)
+        path = export_group_fmu(
+            loaded.diagram, names, output, args.fmi_version, args.name, loaded.base_step
+        )
     except (_Usage, UsageError, BlocksError, OSError) as exc:
         print(f"blocks fmu export: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    kind = "pythonfmu, needs a Python host" if args.python else "native"
-    print(f"wrote {path} (FMI {args.fmi_version} co-simulation, {kind}, block {args.block!r})")
+    what = f"block {names[0]!r}" if len(names) == 1 else f"blocks {', '.join(names)}"
+    print(
+        f"wrote {path} (FMI {args.fmi_version} co-simulation, native, {what}, "
+        f"communication step a multiple of {found.base_step!r} s)"
+    )
+    for causality in ("input", "output", "parameter"):
+        rows = [v.name for v in found.variables if v.causality == causality]
+        if rows:
+            print(f"  {causality}s: {' '.join(rows)}")
+    for (block, parameter), why in found.fixed.items():
+        label = parameter if len(names) == 1 else f"{block}.{parameter}"
+        print(f"  fixed at the diagram's value: {label} ({why})")
     return EXIT_OK
+
+
+def _block_names(args: argparse.Namespace) -> list[str]:
+    if args.blocks and args.block:
+        raise _Usage("give BLOCK or --blocks, not both")
+    if args.blocks:
+        names = [n.strip() for n in args.blocks.split(",") if n.strip()]
+        if not names:
+            raise _Usage("--blocks names no block")
+        return names
+    if not args.block:
+        raise _Usage("name the block to export (BLOCK), or the blocks (--blocks a,b,c)")
+    return [args.block]
 
 
 class _Usage(Exception):

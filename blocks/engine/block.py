@@ -196,6 +196,14 @@ class Block:
     #: blocks that run code the engine cannot see into (user functions, FMUs).
     traceable: bool = True
 
+    #: What the block's fault condition (``ops.any_true``) means, for messages of generated
+    #: code that cannot run the block again to raise its own error (an exported FMU).
+    fault_description: str = ""
+
+    #: Parameters that may change between ticks without rebuilding the block (an exported
+    #: FMU makes them ``tunable``; the others are fixed at initialization).
+    tunable_parameters: frozenset[str] = frozenset()
+
     def __init__(
         self,
         *,

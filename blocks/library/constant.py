@@ -26,6 +26,8 @@ class Constant(Block):
     Example: ``Constant([0.0, 9.81])`` has one output ``y`` of width 2.
     """
 
+    tunable_parameters = frozenset({"value"})
+
     def __init__(self, value: Any = 0.0, unit: str = "") -> None:
         self.value = value
         self.unit = unit

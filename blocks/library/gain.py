@@ -28,6 +28,8 @@ class Gain(Block):
     Example: ``Gain([[1, 0], [0, 2]])`` maps u = (u0, u1) to (u0, 2 u1).
     """
 
+    tunable_parameters = frozenset({"K"})
+
     def __init__(self, K: Any = 1.0, width: int = 1) -> None:
         self.K = K
         self.width = width

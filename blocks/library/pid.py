@@ -70,6 +70,8 @@ class PID(Block):
     while u is at the limit.
     """
 
+    tunable_parameters = frozenset({"Kp", "Ki", "Kd"})
+
     def __init__(
         self,
         Kp: Any = 1.0,

@@ -27,6 +27,8 @@ class Saturation(Block):
         Port width.
     """
 
+    tunable_parameters = frozenset({"lower", "upper"})
+
     def __init__(self, lower: Any = -1.0, upper: Any = 1.0, width: int = 1) -> None:
         self.lower = lower
         self.upper = upper

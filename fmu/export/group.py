@@ -19,7 +19,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from blocks.engine.block import Block
 from blocks.engine.diagram import Diagram, Endpoint
 from blocks.engine.inport import Inport
 from blocks.engine.recorder import Recorder
@@ -115,8 +114,15 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
                 f"the diagram has no block {name!r}; its blocks are {', '.join(diagram.blocks)}",
                 block=name,
             )
-        if isinstance(diagram.blocks[name], Recorder):
+        block = diagram.blocks[name]
+        if isinstance(block, Recorder):
             raise FMUExportError(f"block {name!r} is a recorder; it has nothing to export")
+        if block.is_continuous:
+            raise FMUExportError(
+                f"block {name!r} is continuous; the solver is not generated as C, so it "
+                "cannot be exported natively (give it a sample time, dt > 0)",
+                block=name,
+            )
     chosen = set(names)
     sub = Diagram(_model_name(names, diagram), diagram.description)
     for name in names:
@@ -169,8 +175,3 @@ def _base_step(diagram: Diagram, sub: Diagram) -> float:
         "no block of the diagram has a sample time: give the base step (the FMU's "
         "communication step)"
     )
-
-
-def block_of(group: Group, name: str) -> Block:
-    """Block ``name`` of the group."""
-    return group.sub.blocks[name]

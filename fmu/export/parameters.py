@@ -108,7 +108,7 @@ def bind_parameters(group: Group) -> Binding:
 
 def _components(value: Any) -> tuple[list[float], tuple[int, ...]] | None:
     """The float components of a parameter value and its shape, or None."""
-    if isinstance(value, Members) or isinstance(value, (bool, np.bool_, str)) or value is None:
+    if isinstance(value, (Members, bool, np.bool_, str)) or value is None:
         return None
     if isinstance(value, (int, np.integer)):
         return None  # counts and widths: structure, not values

@@ -116,9 +116,7 @@ def program_model(plan: ExportPlan) -> NativeModel:
         "MODEL_CONSTANT_START": _table(c_literal(v) for v in program.constants),
         "MODEL_STARTUP_PROGRAMS": _table(str(p) for p in program.startup),
         "MODEL_PHASE_PROGRAMS": _table(str(p) for p in program.phases),
-        "MODEL_VARIABLE_TABLE": _table(
-            f"{{{k}, {f}, {n}, {c_literal(s)}}}" for k, f, n, s in rows
-        ),
+        "MODEL_VARIABLE_TABLE": _table(f"{{{k}, {f}, {n}, {c_literal(s)}}}" for k, f, n, s in rows),
         "MODEL_TARGET_TABLE": _table(f"{{{a}, {i}}}" for a, i in targets),
         "MODEL_FAULT_TEXTS": _table(c_string(t) for t in program.faults),
     }
@@ -172,9 +170,7 @@ def _value_start(group: Group) -> list[float]:
 
 
 def _tunable(group: Group) -> dict[str, frozenset[str]]:
-    return {
-        n: frozenset(getattr(b, "tunable_parameters", ())) for n, b in group.sub.blocks.items()
-    }
+    return {n: frozenset(getattr(b, "tunable_parameters", ())) for n, b in group.sub.blocks.items()}
 
 
 def _parameter_docs(group: Group) -> dict[tuple[str, str], tuple[str, str]]:

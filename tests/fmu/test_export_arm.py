@@ -1,8 +1,7 @@
 """The arm exported as a native FMU: valid, self-describing, rebuildable, equal to the block.
 
-The FMU wraps the generated C kernel (arm_advance: RK4, the block's substeps
-per communication step), the block integrates the same way in Python: with
-the same step they agree to rounding.
+The FMU runs the C generated from the block's traced output and update (RK4, the
+block's substeps per communication step), so it computes what the block does.
 """
 
 from __future__ import annotations
@@ -50,7 +49,10 @@ def test_variables_carry_the_blocks_names_units_and_descriptions(arm_fmu):
             assert v.causality == ("input" if port in block.input_ports else "output")
     assert by_name["ke"].unit == "N/m" and float(by_name["ke"].start) == block.ke
     assert by_name["be"].unit == "N.s/m" and "damping" in by_name["be"].description.lower()
-    assert by_name["wall"].type == "Boolean" and by_name["substeps"].start in ("2", 2)
+    # Structure (wall, substeps, dt) and values used through products (l1, l2, m1, m2) are
+    # not FMU parameters: they keep the diagram's values.
+    assert not {"wall", "substeps", "dt", "l1", "m2"} & set(by_name)
+    assert {"g", "x1e", "ke", "be", "min_det"} <= set(by_name)
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert all(u.dependencies == [] for u in md.outputs)  # no direct feedthrough
 
@@ -72,8 +74,8 @@ def test_the_sources_inside_rebuild_the_binary(arm_fmu, tmp_path):
     build = ET.parse(tmp_path / "sources" / "buildDescription.xml").getroot()
     config = build.find("BuildConfiguration")
     files = [f.get("name") for f in config.iter("SourceFile")]
-    assert "arm_model.c" in files  # the generated kernel ships, not a copy of the dynamics
-    generated = (tmp_path / "sources" / "arm_model.c").read_text()
+    assert "model_program.c" in files  # the generated programs ship, no copy of the dynamics
+    generated = (tmp_path / "sources" / "model_program.c").read_text()
     assert "GENERATED" in generated
     lib = tmp_path / "rebuilt.so"
     subprocess.run(
@@ -111,11 +113,12 @@ def test_the_fmu_block_equals_the_native_block(arm_fmu):
 
 
 def test_parameters_set_by_the_importer_change_the_run(arm_fmu):
-    native = open_loop(native_arm(m2=2.0, substeps=4, wall=False), 1.0)
+    native = open_loop(native_arm(ke=2000.0, be=5.0, x1e=0.6), 2.0)
     fmu = open_loop(
-        FMUBlock(str(arm_fmu), dt=0.001, start_values={"m2": 2.0, "substeps": 4, "wall": False}),
-        1.0,
+        FMUBlock(str(arm_fmu), dt=0.001, start_values={"ke": 2000.0, "be": 5.0, "x1e": 0.6}),
+        2.0,
     )
+    assert native["arm.F"][:, 0].min() < -1.0  # the run reaches the moved wall
     assert np.max(np.abs(native["arm.x"] - fmu["arm.x"])) < 1e-12
 
 
@@ -135,13 +138,14 @@ def test_fmpy_simulate_fmu_runs_it(arm_fmu):
 
 
 def test_a_singular_configuration_fails_do_step_with_the_fmus_message(arm_fmu):
-    # A large force stretches the arm out: arm_advance reports |det J| < min_det, at the
-    # same tick as the native block.
+    # A large force stretches the arm out (the wall moved out of reach): the block's guard
+    # |det J| < min_det stops the FMU's step at the same tick as the native block.
     from blocks.engine import Diagram, Simulator
     from blocks.library import Constant
 
     times = []
-    for arm in (native_arm(wall=False), FMUBlock(str(arm_fmu), dt=0.001, start_values={"wall": 0})):
+    far = {"x1e": 10.0}
+    for arm in (native_arm(**far), FMUBlock(str(arm_fmu), dt=0.001, start_values=far)):
         d = Diagram()
         d.add("Fa", Constant([100.0, 100.0]))
         d.add("arm", arm)
@@ -153,11 +157,13 @@ def test_a_singular_configuration_fails_do_step_with_the_fmus_message(arm_fmu):
     assert times[0] == times[1] > 0.1
 
 
-def test_exporting_a_block_without_a_native_model_is_refused(tmp_path):
-    from blocks.library import Gain
+def test_exporting_a_block_that_does_not_trace_is_refused(tmp_path):
+    from blocks.library.callable_block import FunctionBlock
 
-    with pytest.raises(FMUExportError, match="has no native FMU export"):
-        export_fmu(Gain(2.0), "g", tmp_path / "g.fmu")
+    user = FunctionBlock(lambda t, u: (u,), inputs={"u": 1}, outputs={"y": 1}, dt=0.01)
+    with pytest.raises(FMUExportError, match="'f' does not trace"):
+        export_fmu(user, "f", tmp_path / "f.fmu")
+    assert not (tmp_path / "f.fmu").exists()
 
 
 def test_a_missing_compiler_is_named_and_nothing_is_written(tmp_path, monkeypatch):

@@ -93,11 +93,15 @@ def test_export_command_errors_are_one_line_with_exit_code_2(tmp_path, capsys):
     assert "has no block 'nope'" in err and "Traceback" not in err
     assert (
         export_command(
-            "export", str(DIAGRAMS / "figure1.yaml"), "controller", "-o", str(tmp_path / "x.fmu")
+            "export",
+            str(DIAGRAMS / "figure1_continuous.yaml"),
+            "controller",
+            "-o",
+            str(tmp_path / "x.fmu"),
         )
         == 2
     )
-    assert "has no native FMU export" in capsys.readouterr().err
+    assert "'controller' is continuous" in capsys.readouterr().err
     assert not (tmp_path / "x.fmu").exists()
 
 

@@ -143,8 +143,9 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         track_block=False,
         expression=_c_expression,
         leaf=lambda leaf: _LEAF.sub(lambda m: f"{_LEAF_ARRAYS[m[1]]}[{m[2]}]", leaf),
-        assign=lambda name, dtype, text: f"const {'int' if dtype == 'b' else 'double'} "
-        f"{name} = {text};",
+        assign=lambda name, dtype, text: (
+            f"const {'int' if dtype == 'b' else 'double'} {name} = {text};"
+        ),
     )
     faults: list[str] = []
     functions: list[str] = []

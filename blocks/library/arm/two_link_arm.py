@@ -84,6 +84,10 @@ class TwoLinkArm(Block):
         with a SingularConfigurationError (the controller needs J⁻¹).
     """
 
+    fault_description = (
+        "the arm reached a singular configuration (|det J| < min_det): stretched out or folded"
+    )
+
     def __init__(
         self,
         l1: Any = 1.0,

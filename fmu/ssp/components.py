@@ -1,0 +1,166 @@
+"""A diagram cut into SSP components: which blocks each FMU holds, and its connectors.
+
+Every block but the recorders is one component FMU named after it
+(:func:`fmu.export.export_fmu`); a ``--group NAME=a,b,c`` makes blocks a, b, c
+one component NAME (:func:`fmu.export.export_group_fmu`), the connections
+among them inside the FMU. Recorders are not components: what they record is
+written as blocks's record annotation.
+
+Each FMU's variables become the component's connectors: their names, kinds,
+types, units and start values come from the FMU's own model description (what
+a host will load); where each input and output sits in the diagram
+(``block.port`` and component) comes from :func:`fmu.export.interface`, which
+says it without compiling.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy.model_description import ModelDescription
+
+from blocks.engine.diagram import Diagram
+from fmu.description import load_description
+from fmu.ssp.errors import SSPExportError
+from fmu.ssp.model import BASE_UNITS, Connector, Parameter, Unit, Value
+
+#: FMI variable types by the SSP type element that stands for them (SSP 1.0, 4.5.1).
+_SSP_TYPES = {
+    "Real": "Real",
+    "Float64": "Real",
+    "Float32": "Real",
+    "Boolean": "Boolean",
+    "String": "String",
+    **{
+        t: "Integer"
+        for t in ("Integer", "Int8", "Int16", "Int32", "Int64", "UInt8", "UInt16", "UInt32")
+    },
+}
+#: A component name: what an fmu block may be called, so that the package imports again.
+_NAME = re.compile(r"[A-Za-z_]\w*")
+
+Endpoint = tuple[str, str, int]  # (block, port, 1-based component)
+
+
+@dataclass
+class ComponentPlan:
+    """One component: its name, its blocks, its FMU and what the FMU shows the outside.
+
+    ``endpoints`` maps each input and output variable to its place in the
+    diagram; ``units`` holds the definitions of the units the connectors use.
+    """
+
+    name: str
+    blocks: list[str]
+    fmu: Path
+    connectors: list[Connector] = field(default_factory=list)
+    parameters: list[Parameter] = field(default_factory=list)
+    endpoints: dict[str, Endpoint] = field(default_factory=dict)
+    units: dict[str, Unit] = field(default_factory=dict)
+    description: str = ""
+
+
+def partition(diagram: Diagram, groups: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
+    """Component name -> its blocks, in diagram order; SSPExportError for a wrong grouping."""
+    recorders = set(diagram.recorders())
+    blocks = [n for n in diagram.blocks if n not in recorders]
+    owner: dict[str, str] = {}
+    for group, members in groups.items():
+        where = f"--group {group}"
+        if not _NAME.fullmatch(group):
+            raise SSPExportError(f"{where}: the name must be an identifier")
+        if group in diagram.blocks and group not in members:
+            raise SSPExportError(f"{where}: the name is that of another block of the diagram")
+        if not members:
+            raise SSPExportError(f"{where}: names no block")
+        for block in members:
+            if block in recorders:
+                raise SSPExportError(f"{where}: {block!r} is a recorder, not a component")
+            if block not in diagram.blocks:
+                raise SSPExportError(
+                    f"{where}: the diagram has no block {block!r}; its blocks are "
+                    + ", ".join(blocks)
+                )
+            if block in owner:
+                raise SSPExportError(f"{where}: block {block!r} is in group {owner[block]!r}")
+            owner[block] = group
+    components: dict[str, list[str]] = {}
+    for block in blocks:
+        components.setdefault(owner.get(block, block), []).append(block)
+    return components
+
+
+def plan_component(
+    diagram: Diagram, name: str, blocks: list[str], folder: Path, fmi_version: str
+) -> ComponentPlan:
+    """Export the component's FMU into ``folder`` and read its connectors from it."""
+    from fmu.export import export_fmu, export_group_fmu, interface
+
+    path = folder / f"{name}.fmu"
+    if len(blocks) == 1 and blocks[0] == name:
+        export_fmu(diagram, name, path, fmi_version)
+    else:
+        export_group_fmu(diagram, blocks, path, fmi_version, model_name=name)
+    md = load_description(str(path), path.name)
+    rows = interface(diagram, blocks).variables
+    plan = ComponentPlan(name, blocks, path, description=md.description or "")
+    by_name = {v.name: v for v in md.modelVariables}
+    for row in rows:
+        if row.name not in by_name:
+            raise SSPExportError(
+                f"component {name!r}: fmu.export.interface names a variable {row.name!r} that "
+                f"its FMU does not have"
+            )
+        if row.causality in ("input", "output"):
+            plan.endpoints[row.name] = (row.block, row.port, row.index)
+    plan.units = _units(md)
+    for variable in md.modelVariables:
+        kind, ssp_type = variable.causality, _SSP_TYPES.get(variable.type)
+        if kind not in ("input", "output", "parameter") or ssp_type is None:
+            continue
+        unit = variable.unit or (variable.declaredType.unit if variable.declaredType else None)
+        known = unit if unit in plan.units else None  # a unit the FMU only names is left out
+        plan.connectors.append(Connector(variable.name, kind, ssp_type, known))
+        if kind == "parameter" and variable.start is not None:
+            value = _value(ssp_type, variable.start)
+            plan.parameters.append(Parameter(variable.name, ssp_type, value))
+    return plan
+
+
+def _value(ssp_type: str, start: object) -> Value:
+    """A start value of the model description as the Python value of its SSP type."""
+    text = str(start).strip()
+    if ssp_type == "Real":
+        return float(text)
+    if ssp_type == "Integer":
+        return int(text)
+    if ssp_type == "Boolean":
+        return text in ("true", "1", "True")
+    return str(start)
+
+
+def _units(md: ModelDescription) -> dict[str, Unit]:
+    """The units the FMU defines, with their SI exponents (a unit it only names is left out)."""
+    units = {}
+    for unit in md.unitDefinitions:
+        base = getattr(unit, "baseUnit", None)
+        if base is None:
+            continue
+        units[unit.name] = Unit(
+            unit.name,
+            tuple(int(getattr(base, k, 0) or 0) for k in BASE_UNITS),
+            float(getattr(base, "factor", 1.0) or 1.0),
+            float(getattr(base, "offset", 0.0) or 0.0),
+        )
+    return units
+
+
+def recorded_signals(diagram: Diagram) -> list[str]:
+    """The ``block.port`` signals the diagram's recorders log, in order, each once."""
+    signals: dict[str, None] = {}
+    for recorder in diagram.recorders().values():
+        signals.update(dict.fromkeys(recorder.signals))
+    return list(signals)
