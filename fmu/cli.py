@@ -48,6 +48,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="A,B,C",
         help="export these blocks together as one FMU (a sub-diagram; variables block.port[i])",
     )
+    export.add_argument(
+        "--without",
+        metavar="A,B",
+        help="export every block but these (and the recorders) as one FMU",
+    )
     export.add_argument("-o", "--output", metavar="FILE", help="the FMU to write (BLOCK.fmu)")
     export.add_argument(
         "--name", metavar="NAME", help="the FMU's model name (default: the block, or DIAGRAM_part)"
@@ -72,16 +77,16 @@ def run_export(args: argparse.Namespace) -> int:
     from blocks.errors import BlocksError
 
     try:
-        names = _block_names(args)
-        output = Path(args.output or f"{args.name or names[0]}.fmu")
         from blocks.diagram_file import load_diagram
         from blocks.diagram_file.loader import shipped_hint
 
         if not Path(args.diagram).is_file():
             hint = shipped_hint(Path(args.diagram).name)
             raise _Usage(f"{args.diagram}: no such diagram file{hint}")
-        output_file(output, "-o", make=False)
         loaded = load_diagram(args.diagram)
+        names = _block_names(args, loaded.diagram)
+        output = Path(args.output or f"{args.name or names[0]}.fmu")
+        output_file(output, "-o", make=False)
         if args.python:
             from fmu.export.python_fmu import export_python_fmu
 
@@ -109,22 +114,35 @@ def run_export(args: argparse.Namespace) -> int:
         if rows:
             print(f"  {causality}s: {' '.join(rows)}")
     for (block, parameter), why in found.fixed.items():
+        if why.startswith(("not a number", "it sets the sample time")):
+            continue  # structure (widths, signs, methods, sample times), not a value to tune
         label = parameter if len(names) == 1 else f"{block}.{parameter}"
         print(f"  fixed at the diagram's value: {label} ({why})")
     return EXIT_OK
 
 
-def _block_names(args: argparse.Namespace) -> list[str]:
-    if args.blocks and args.block:
-        raise _Usage("give BLOCK or --blocks, not both")
+def _block_names(args: argparse.Namespace, diagram: Any) -> list[str]:
+    from blocks.engine.recorder import Recorder
+
+    given = [a for a in ("block", "blocks", "without") if getattr(args, a)]
+    if len(given) != 1:
+        raise _Usage("name the block to export (BLOCK), or the blocks (--blocks a,b,c), or the "
+                     "blocks to leave out (--without a,b): one of them")  # fmt: skip
+    if args.block:
+        return [args.block]
+    names = [n.strip() for n in (args.blocks or args.without).split(",") if n.strip()]
+    if not names:
+        raise _Usage(f"--{given[0]} names no block")
     if args.blocks:
-        names = [n.strip() for n in args.blocks.split(",") if n.strip()]
-        if not names:
-            raise _Usage("--blocks names no block")
         return names
-    if not args.block:
-        raise _Usage("name the block to export (BLOCK), or the blocks (--blocks a,b,c)")
-    return [args.block]
+    for name in names:
+        if name not in diagram.blocks:
+            raise _Usage(f"--without {name}: the diagram has no block {name!r}")
+    return [
+        n
+        for n, b in diagram.blocks.items()
+        if n not in names and not isinstance(b, Recorder)
+    ]
 
 
 class _Usage(Exception):
