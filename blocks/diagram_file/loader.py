@@ -13,6 +13,7 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,10 @@ from blocks.diagram_file.wiring import (
 from blocks.engine.continuous.options import SolverOptions
 from blocks.engine.diagram import Diagram, jsonable
 from blocks.errors import DiagramError, ParameterError
+
+#: Entry-point group of other diagram file formats: a suffix (``ssp``) -> a function called
+#: as :func:`load_diagram` is, returning a DiagramFile (``fmu.ssp.to_diagram:load_diagram``).
+FORMATS_GROUP = "blocks.diagram_formats"
 
 
 @dataclass
@@ -92,6 +97,8 @@ def load_diagram(
     and the blocks get a placeholder that refuses to be called (check, show).
     """
     file = Path(path)
+    for entry in entry_points(group=FORMATS_GROUP, name=file.suffix.lower().lstrip(".")):
+        return entry.load()(file, overrides=overrides, duration=duration, resolve_code=resolve_code)
     try:
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
