@@ -138,11 +138,7 @@ def _block_names(args: argparse.Namespace, diagram: Any) -> list[str]:
     for name in names:
         if name not in diagram.blocks:
             raise _Usage(f"--without {name}: the diagram has no block {name!r}")
-    return [
-        n
-        for n, b in diagram.blocks.items()
-        if n not in names and not isinstance(b, Recorder)
-    ]
+    return [n for n, b in diagram.blocks.items() if n not in names and not isinstance(b, Recorder)]
 
 
 class _Usage(Exception):
