@@ -28,11 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from blocks.engine.backend import SCALAR
 from blocks.engine.block import Block
 from blocks.engine.members import Members
-from blocks.engine.schedule import compile_plan
-from blocks.engine.trace.diagram_trace import DiagramTrace, trace_plan
+from blocks.engine.trace.diagram_trace import DiagramTrace, trace_diagram
 from blocks.engine.trace.lines import ConstantTable
 from fmu.export.group import Group
 
@@ -79,8 +77,7 @@ class Binding:
 
 def trace_group(group: Group) -> DiagramTrace:
     """The traced programs of the group's sub-diagram, equal constants kept apart."""
-    plan = compile_plan(group.sub, SCALAR, group.base_step)
-    return trace_plan(plan, merge_constants=False)
+    return trace_diagram(group.sub, group.base_step, merge_constants=False)
 
 
 def bind_parameters(group: Group) -> Binding:

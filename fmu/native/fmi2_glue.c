@@ -46,11 +46,15 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                               const fmi2String categories[]) { return fmi2OK; }
+                               const fmi2String categories[]) {
+    (void)c; (void)on; (void)n; (void)categories;
+    return fmi2OK;
+}
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging) {
+    (void)resources; (void)visible; (void)logging;
     instance *c;
     if (!cb || !cb->logger) return NULL;
     if (type != fmi2CoSimulation) {
@@ -92,6 +96,7 @@ void fmi2FreeInstance(fmi2Component c) {
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined,
                                fmi2Real stopTime) {
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     instance *i = c;
     if (i->phase != INSTANTIATED) return refuse(i, "fmi2SetupExperiment", "called out of order");
     i->time = startTime;
@@ -203,49 +208,61 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                          fmi2String v[]) {
+    (void)vr; (void)v;
     return n ? refuse(c, "fmi2GetString", "the model has no string variables") : fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                          const fmi2String v[]) {
+    (void)vr; (void)v;
     return n ? refuse(c, "fmi2SetString", "the model has no string variables") : fmi2OK;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    (void)s;
     return refuse(c, "fmi2GetFMUstate", "not supported");
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
+    (void)s;
     return refuse(c, "fmi2SetFMUstate", "not supported");
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    (void)s;
     return refuse(c, "fmi2FreeFMUstate", "not supported");
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
+    (void)s; (void)n;
     return refuse(c, "fmi2SerializedFMUstateSize", "not supported");
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
+    (void)s; (void)b; (void)n;
     return refuse(c, "fmi2SerializeFMUstate", "not supported");
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n,
                                    fmi2FMUstate *s) {
+    (void)b; (void)n; (void)s;
     return refuse(c, "fmi2DeSerializeFMUstate", "not supported");
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz,
                                         const fmi2Real dv[], fmi2Real dz[]) {
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
     return refuse(c, "fmi2GetDirectionalDerivative", "not supported");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real v[]) {
+    (void)vr; (void)n; (void)order; (void)v;
     return refuse(c, "fmi2SetRealInputDerivatives", "not supported (inputs are held)");
 }
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real v[]) {
+    (void)vr; (void)n; (void)order; (void)v;
     return refuse(c, "fmi2GetRealOutputDerivatives", "not supported");
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    (void)noSetPrior;
     instance *i = c;
     char message[256] = "";
     if (i->phase != STEPPING) return refuse(i, "fmi2DoStep", "called before initialization");
@@ -273,6 +290,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2OK;
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) {
+    (void)s; (void)v;
     return refuse(c, "fmi2GetIntegerStatus", "not supported");
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) {
@@ -281,5 +299,6 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     return fmi2OK;
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) {
+    (void)s; (void)v;
     return refuse(c, "fmi2GetStringStatus", "not supported");
 }

@@ -21,6 +21,7 @@ from itertools import accumulate, count
 from typing import Any
 
 from blocks.engine.block import Block
+from blocks.engine.diagram import Diagram
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import ExecutionPlan
 from blocks.engine.trace.ir import Program
@@ -138,6 +139,20 @@ def trace_plan(plan: ExecutionPlan, merge_constants: bool = True) -> DiagramTrac
         continuous=continuous,
         continuous_untraced=untraced,
     )
+
+
+def trace_diagram(
+    diagram: Diagram, base_step: float | None = None, merge_constants: bool = True
+) -> DiagramTrace:
+    """The traced programs of a single run of ``diagram`` at ``base_step`` (s).
+
+    For code generators outside the engine (an FMU exporter): the plan is
+    compiled here, so callers need not know the engine's backends.
+    """
+    from blocks.engine.backend import SCALAR
+    from blocks.engine.schedule import compile_plan
+
+    return trace_plan(compile_plan(diagram, SCALAR, base_step), merge_constants)
 
 
 def _trace_continuous_part(plan: ExecutionPlan) -> tuple[Any, str | None]:
