@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import ctypes
 import math
-import shutil
 import subprocess
 
 import numpy as np
@@ -145,52 +143,3 @@ def test_member_arrays_give_the_float_results():
         np.testing.assert_allclose([c[i] for c in got], one, rtol=1e-15, atol=1e-15)
 
 
-@pytest.fixture(scope="module")
-def c_library(tmp_path_factory):
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    from blocks.library.arm import codegen
-
-    out = tmp_path_factory.mktemp("arm") / "libarm.so"
-    subprocess.run(
-        [cc, "-O2", "-shared", "-fPIC", "-Wall", "-Werror", str(codegen.C_PATH), "-o", str(out),
-         "-lm"],
-        check=True,
-    )  # fmt: skip
-    return ctypes.CDLL(str(out))
-
-
-class ArmParams(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_double) for n in ("l1", "l2", "m1", "m2", "g", "x1e", "ke", "be")] + [
-        ("wall", ctypes.c_int)
-    ]
-
-
-def test_c_model_agrees_with_the_python_block_code(c_library):
-    lib = c_library
-    vec4, vec2 = ctypes.c_double * 4, ctypes.c_double * 2
-    lib.arm_advance.argtypes = [ctypes.c_void_p, vec4, vec2, ctypes.c_double, ctypes.c_int,
-                                ctypes.c_double]  # fmt: skip
-    lib.arm_det_jacobian.restype = ctypes.c_double
-    p = ArmParams(**PARAMS, wall=1)
-    state = (-1.318, 2.636, 0.3, -0.2)
-    x = vec4(*state)
-    Fa = (8.0, 12.0)
-    for _ in range(500):
-        assert lib.arm_advance(ctypes.byref(p), x, vec2(*Fa), 0.001, 2, 1e-3) == 0
-        state = PLANT.advance(*state, *Fa, 0.001, 2, 1e-3)
-    np.testing.assert_allclose(list(x), state, rtol=1e-12, atol=1e-12)
-    q, qd, pos, vel, F = (vec2() for _ in range(5))
-    lib.arm_outputs(ctypes.byref(p), x, q, qd, pos, vel, F)
-    np.testing.assert_allclose([*pos, *vel, *F], PLANT.outputs(*state), rtol=1e-12, atol=1e-12)
-    assert lib.arm_det_jacobian(ctypes.byref(p), x) == pytest.approx(
-        PLANT.det_jacobian(state[0], state[1])[0], abs=1e-14
-    )
-    dx = vec4()
-    lib.arm_derivatives(ctypes.byref(p), x, vec2(*Fa), dx)
-    np.testing.assert_allclose(list(dx), PLANT.derivatives(*state, *Fa), rtol=1e-12, atol=1e-12)
-    # a stretched-out arm: 1 from C, None from Python
-    straight = vec4(0.0, 0.02, 0.0, -3.0)
-    assert lib.arm_advance(ctypes.byref(p), straight, vec2(0, 0), 0.01, 2, 1e-2) == 1
-    assert PLANT.advance(0.0, 0.02, 0.0, -3.0, 0.0, 0.0, 0.01, 2, 1e-2) is None

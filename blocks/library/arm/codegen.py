@@ -1,17 +1,13 @@
 """Generate the arm's run-time code from its symbolic model.
 
-``python -m blocks.library.arm.codegen`` writes
-
-* ``generated.py``: straight-line Python in two factories, ``plant_functions``
-  and ``regressor_functions``, that take the backend's ``cos``/``sin`` (so the
-  same text serves Python floats and numpy member arrays) and bind the physical
-  parameters as constants;
-* ``c/arm_model.h`` and ``c/arm_model.c``: the C API of the FMU wrapper.
-
-Both come from :mod:`blocks.library.arm.symbolic` through the same common
-subexpressions, so the Python block and the C code compute the same numbers
-in the same order. ``--check`` compares instead of writing (exit 1 on a
-difference). sympy is needed here only, never at run time.
+``python -m blocks.library.arm.codegen`` writes ``generated.py``: straight-line
+Python in two factories, ``plant_functions`` and ``regressor_functions``, that
+take the backend's ``cos``/``sin`` (so the same text serves Python floats, numpy
+member arrays and traced values) and bind the physical parameters as constants.
+It is the arm's one definition: the compiled engines and the exported FMU's C
+are generated from its traced programs, not from a second printer.
+``--check`` compares instead of writing (exit 1 on a difference). sympy is
+needed here only, never at run time.
 """
 
 from __future__ import annotations
@@ -22,19 +18,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from blocks.library.arm import symbolic as S
-from blocks.library.arm.emit_c import C_HEADER, c_source
 from blocks.library.arm.emit_python import python_module
 
 HERE = Path(__file__).parent
 PY_PATH = HERE / "generated.py"
-H_PATH = HERE / "c" / "arm_model.h"
-C_PATH = HERE / "c" / "arm_model.c"
 
 
 def generate() -> dict[Path, str]:
     """The text of every generated file, by path."""
     model = S.build_model()
-    return {PY_PATH: python_module(model), H_PATH: C_HEADER, C_PATH: c_source(model)}
+    return {PY_PATH: python_module(model)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -129,10 +129,11 @@ def shared_constants(fns: list[Straight]) -> list[tuple[sp.Symbol, sp.Expr]]:
 
 
 class ArithmeticPrinting:
-    """How both emitters print powers: squares as products, reciprocals as divisions.
+    """How the emitter prints powers: squares as products, reciprocals as divisions.
 
     A mixin for sympy printers (listed before the printer class), so that the
-    Python and the C code compute the same floating-point operations.
+    generated Python computes plain floating-point operations that every
+    generated engine (numba, C) reproduces bit for bit.
     """
 
     def _print_Pow(self, expr: sp.Pow) -> str:
