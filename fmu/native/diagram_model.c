@@ -163,7 +163,7 @@ int model_step(void *m, double h, char *message, size_t size) {
         if (code != 0) {
             const char *what = code > 0 && code <= MODEL_FAULTS ? faults[code - 1]
                                                                 : "an unknown fault";
-            snprintf(message, size, "at t = %.17g s: %s", t, what);
+            snprintf(message, size, "at t = %.10g s: %s", t, what);
             return MODEL_FAILED;
         }
         d->k += 1;
