@@ -108,12 +108,9 @@ class _Builder:
             stop_time=_float(experiment, "stopTime"),
             recorded=self.recorded(root),
         )
-        for tag, what in (
-            (q("ssd", "SignalDictionaries"), "signal dictionaries (ssd:SignalDictionaries)"),
-        ):
-            found = system.find(tag)
-            if found is not None:
-                raise self.unsupported(found, what)
+        dictionaries = system.find(q("ssd", "SignalDictionaries"))
+        if dictionaries is not None:
+            raise self.unsupported(dictionaries, "signal dictionaries (ssd:SignalDictionaries)")
         holder = system.find(q("ssd", "Elements"))
         for element in holder.iterchildren() if holder is not None else ():
             if isinstance(element.tag, str):

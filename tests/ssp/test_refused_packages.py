@@ -270,3 +270,38 @@ def test_what_blocks_does_not_import_is_said_plainly(tmp_path, capsys):
     )
     err = run_refused(write_ssp(tmp_path / "scaled.ssp", scaled), tmp_path, capsys)
     assert "blocks does not import connection transformations (ssc:LinearTransformation)" in err
+
+
+def test_system_bindings_and_ssv_files_are_read(tmp_path):
+    ssv = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<ssv:ParameterSet version="1.0" name="tuning" '
+        'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">\n'
+        '  <ssv:Parameters><ssv:Parameter name="k"><ssv:Real value="7"/></ssv:Parameter>'
+        "</ssv:Parameters>\n</ssv:ParameterSet>\n"
+    )
+    binding = (
+        '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/tuning.ssv" prefix="a."/>'
+        "</ssd:ParameterBindings>\n    <ssd:Elements>"
+    )
+    ssd = broken("<ssd:Elements>", binding)
+    members = {**PLACEHOLDER_FMUS, "resources/tuning.ssv": ssv.encode()}
+    structure = read_package(str(write_ssp(tmp_path / "bound.ssp", ssd, members))).structure
+    assert [(p.name, p.value) for p in structure.component("a").parameters] == [
+        ("k", 2.5),
+        ("k", 7.0),  # the system's binding comes last: it wins (SSP 1.0, 5.2.3)
+    ]
+    bad = ssv.replace('value="7"', 'value="seven"').encode()
+    members["resources/tuning.ssv"] = bad
+    with pytest.raises(SSPFileError, match=r"tuning.ssv:3: ssv:Real value='seven' must be a num"):
+        read_package(str(write_ssp(tmp_path / "bad.ssp", ssd, members)))
+
+
+def test_signal_dictionaries_are_not_imported(tmp_path, capsys):
+    ssd = broken(
+        "</ssd:Connections>",
+        '</ssd:Connections>\n    <ssd:SignalDictionaries><ssd:SignalDictionary name="bus"/>'
+        "</ssd:SignalDictionaries>",
+    )
+    err = run_refused(write_ssp(tmp_path / "bus.ssp", ssd), tmp_path, capsys)
+    assert "blocks does not import signal dictionaries" in err
