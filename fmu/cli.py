@@ -95,12 +95,10 @@ def run_export(args: argparse.Namespace) -> int:
             path = export_python_fmu(loaded.diagram, names[0], output)
             print(f"wrote {path} (FMI 2.0 co-simulation, pythonfmu, needs a Python host)")
             return EXIT_OK
-        from fmu.export import export_group_fmu, interface
+        from fmu.export import interface, write_fmu
 
-        found = interface(loaded.diagram, names, loaded.base_step)
-        path = export_group_fmu(
-            loaded.diagram, names, output, args.fmi_version, args.name, loaded.base_step
-        )
+        found = interface(loaded.diagram, names, loaded.base_step, args.name)
+        path = write_fmu(found, output, args.fmi_version)
     except (_Usage, UsageError, BlocksError, OSError) as exc:
         print(f"blocks fmu export: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

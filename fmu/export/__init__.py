@@ -43,14 +43,20 @@ class FmuInterface:
 
 
 def interface(
-    diagram: Diagram, block_names: Sequence[str], base_step: float | None = None
+    diagram: Diagram,
+    block_names: Sequence[str],
+    base_step: float | None = None,
+    model_name: str | None = None,
 ) -> FmuInterface:
     """What exporting ``block_names`` of ``diagram`` gives, without compiling.
 
     One name: the variables are named after the block's ports and parameters
     (``q[1]``, ``ke``); several: after the endpoints (``arm.q[1]``, ``arm.ke``).
     """
-    return FmuInterface(plan_export(group_of(diagram, block_names, base_step)))
+    group: Group = group_of(diagram, block_names, base_step)
+    if model_name:
+        group.sub.name = model_name
+    return FmuInterface(plan_export(group))
 
 
 def export_fmu(
@@ -92,13 +98,14 @@ def export_group_fmu(
     FMU can set are FMU parameters (``block.param``), with the diagram's
     values as start values.
     """
+    return write_fmu(interface(diagram, block_names, base_step, model_name), path, fmi_version)
+
+
+def write_fmu(found: FmuInterface, path: str | os.PathLike, fmi_version: str = "2.0") -> Path:
+    """Compile the export that :func:`interface` planned into the FMU file ``path``."""
     if fmi_version not in FMI_VERSIONS:
         raise FMUExportError(f"fmi_version must be one of {', '.join(FMI_VERSIONS)}")
-    group: Group = group_of(diagram, block_names, base_step)
-    if model_name:
-        group.sub.name = model_name
-    model = program_model(plan_export(group))
-    return build_fmu(model, path, fmi_version)
+    return build_fmu(program_model(found.plan), path, fmi_version)
 
 
 __all__ = [
@@ -108,4 +115,5 @@ __all__ = [
     "export_fmu",
     "export_group_fmu",
     "interface",
+    "write_fmu",
 ]
