@@ -97,7 +97,9 @@ def load_diagram(
     and the blocks get a placeholder that refuses to be called (check, show).
     """
     file = Path(path)
-    for entry in entry_points(group=FORMATS_GROUP, name=file.suffix.lower().lstrip(".")):
+    suffix = file.suffix.lower().lstrip(".")  # YAML skips the entry-point lookup (5 ms)
+    other = suffix not in ("yaml", "yml")
+    for entry in entry_points(group=FORMATS_GROUP, name=suffix) if other else []:
         return entry.load()(file, overrides=overrides, duration=duration, resolve_code=resolve_code)
     try:
         text = file.read_text(encoding="utf-8")
