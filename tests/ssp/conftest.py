@@ -27,10 +27,10 @@ CONTROLLER = (
 )
 
 
-def open_loop_diagram() -> Diagram:
+def open_loop_diagram(fa: tuple[float, float] = FA) -> Diagram:
     """The arm (a stiffer wall than the default, so that a parameter value travels) pushed by Fa."""
     d = Diagram("open_arm")
-    d.add("Fa", Constant(list(FA), unit="N"))
+    d.add("Fa", Constant(list(fa), unit="N"))
     d.add("arm", block_class("two_link_arm")(ke=2000.0))
     d.connect("Fa.y", "arm.Fa")
     d.record("arm.x", "arm.q", "arm.qd", "arm.F")

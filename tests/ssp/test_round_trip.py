@@ -19,7 +19,7 @@ from blocks.engine import Simulator
 from fmu.block import FMUBlock
 from fmu.ssp.reader import read_package
 
-from .conftest import CONTROLLER, FIGURE1, OPEN_LOOP_DURATION, open_loop_diagram
+from .conftest import CONTROLLER, FA, FIGURE1, OPEN_LOOP_DURATION, open_loop_diagram
 
 
 def test_the_package_holds_the_ssd_and_one_fmu_per_block(open_loop_ssp):
@@ -117,3 +117,23 @@ def test_export_and_inspect_from_the_command_line(tmp_path, capsys):
     assert "recorded: all.arm.x" in text
     loaded = load_diagram(package)
     assert loaded.recorded == ["all.arm_x"]
+
+
+def test_connections_across_array_order_become_ports_of_their_own(open_loop_ssp, tmp_path):
+    """Fa.y[1] -> arm.Fa[2], Fa.y[2] -> arm.Fa[1]: ports y_1, y_2, Fa_1, Fa_2, wired crosswise."""
+    with zipfile.ZipFile(open_loop_ssp) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    ssd = members["SystemStructure.ssd"].decode()
+    ssd = ssd.replace('endConnector="Fa[1]"', 'endConnector="@"')
+    ssd = ssd.replace('endConnector="Fa[2]"', 'endConnector="Fa[1]"').replace("@", "Fa[2]")
+    members["SystemStructure.ssd"] = ssd.encode()
+    crossed = tmp_path / "crossed.ssp"
+    with zipfile.ZipFile(crossed, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    loaded = load_diagram(crossed, duration=0.3)
+    assert [p.name for p in loaded.diagram.blocks["Fa"].output_ports] == ["y_1", "y_2"]
+    assert [p.name for p in loaded.diagram.blocks["arm"].input_ports] == ["Fa_1", "Fa_2"]
+    got = Simulator(loaded.diagram).run(0.3)
+    want = Simulator(open_loop_diagram(fa=FA[::-1])).run(0.3)
+    assert np.array_equal(got["arm.x"], want["arm.x"])
