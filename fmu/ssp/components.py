@@ -1,16 +1,17 @@
 """A diagram cut into SSP components: which blocks each FMU holds, and its connectors.
 
-Every block but the recorders is one component FMU named after it
-(:func:`fmu.export.export_fmu`); a ``--group NAME=a,b,c`` makes blocks a, b, c
-one component NAME (:func:`fmu.export.export_group_fmu`), the connections
-among them inside the FMU. Recorders are not components: what they record is
-written as blocks's record annotation.
+Every block but the recorders is one component FMU named after it; a
+``--group NAME=a,b,c`` makes blocks a, b, c one component NAME, the
+connections among them inside the FMU. Each is planned once with
+:func:`fmu.export.interface` and compiled from that plan with
+:func:`fmu.export.write_fmu` (what ``export_fmu`` and ``export_group_fmu``
+do). Recorders are not components: what they record is written as blocks's
+record annotation.
 
 Each FMU's variables become the component's connectors: their names, kinds,
 types, units and start values come from the FMU's own model description (what
 a host will load); where each input and output sits in the diagram
-(``block.port`` and component) comes from :func:`fmu.export.interface`, which
-says it without compiling.
+(``block.port`` and component) comes from the same plan.
 """
 
 from __future__ import annotations
@@ -97,15 +98,14 @@ def plan_component(
     diagram: Diagram, name: str, blocks: list[str], folder: Path, fmi_version: str
 ) -> ComponentPlan:
     """Export the component's FMU into ``folder`` and read its connectors from it."""
-    from fmu.export import export_fmu, export_group_fmu, interface
+    from fmu.export import interface, write_fmu
 
     path = folder / f"{name}.fmu"
-    if len(blocks) == 1 and blocks[0] == name:
-        export_fmu(diagram, name, path, fmi_version)
-    else:
-        export_group_fmu(diagram, blocks, path, fmi_version, model_name=name)
+    single = len(blocks) == 1 and blocks[0] == name
+    planned = interface(diagram, blocks, model_name=None if single else name)
+    write_fmu(planned, path, fmi_version)  # the export that was planned: traced once
     md = load_description(str(path), path.name)
-    rows = interface(diagram, blocks).variables
+    rows = planned.variables
     plan = ComponentPlan(name, blocks, path, description=md.description or "")
     by_name = {v.name: v for v in md.modelVariables}
     for row in rows:
