@@ -190,7 +190,9 @@ def _save(
 
     with replacing(out, on_swapped) as staging:
         results.write_into(staging)
-        write_new(staging / "diagram.yaml", diagram.read_bytes())
+        suffix = diagram.suffix.lower()
+        copy = "diagram.yaml" if suffix in ("", ".yaml", ".yml") else f"diagram{suffix}"
+        write_new(staging / copy, diagram.read_bytes())  # an .ssp stays a zip named .ssp
         names, problem = _draw(results, plots, staging)
     return [out / name for name in names], problem
 

@@ -20,7 +20,9 @@ class ResultsFolderError(BlocksError, ValueError):
 
 
 #: The files of a run besides its PNG plots: what :meth:`Results.save` and ``blocks run`` write.
-RUN_FILES = frozenset({"results.npz", "results.csv", "metadata.json", "diagram.yaml"})
+RUN_FILES = frozenset(
+    {"results.npz", "results.csv", "metadata.json", "diagram.yaml", "diagram.ssp"}
+)
 
 
 def is_run_file(name: str) -> bool:

@@ -86,6 +86,8 @@ def test_blocks_run_runs_a_package(open_loop_ssp, tmp_path, capsys):
     saved = np.load(out / "results.npz")
     assert {"arm.x", "arm.q", "arm.qd", "arm.F"} <= set(saved.files)
     assert len(saved["t"]) == 1001
+    # the package is kept with the results as what it is, a zip named .ssp
+    assert zipfile.is_zipfile(out / "diagram.ssp") and not (out / "diagram.yaml").exists()
 
 
 def test_set_overrides_a_bound_value(open_loop_ssp):
