@@ -9,6 +9,7 @@ turns a skip into a failure, so that a broken installation cannot hide tests.
 
 from __future__ import annotations
 
+import csv
 import functools
 import importlib
 import os
@@ -18,6 +19,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
 import pytest
 
 #: Set (to anything but empty or 0) to fail instead of skipping when a tool is missing.
@@ -81,3 +83,37 @@ def require_ecospy() -> ModuleType:
     if isinstance(found, str):
         _missing(found)
     return found
+
+
+def run_ecos_host(
+    path: Path, folder: Path, step: float, stop: float, columns: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run ecos's command-line host on an FMU or an SSP package in ``folder``.
+
+    Returns the steps (time / ``step``) and the values of ``columns``
+    (``instance::variable``) from the CSV it writes. The host prints numbers in
+    the stream's default format (6 significant digits): compare to rounding.
+    """
+    ecospy = require_ecospy()  # the host links the same native libraries
+    host = folder / "ecos"
+    # pip installs it without the executable bit: run a copy that has it.
+    shutil.copyfile(Path(ecospy.__file__).parent / "binaries" / "ecos", host)
+    host.chmod(0o755)
+    command = [str(host), "simulate", "--path", str(path), "--stepSize", str(step)]
+    done = subprocess.run(
+        [*command, "--stopTime", str(stop), "-l", "err"],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    (table,) = folder.glob("*.csv")
+    with open(table, newline="") as f:
+        rows = list(csv.reader(f, skipinitialspace=True))
+    header = rows[0]
+    where = {name.removesuffix("[REAL]"): i for i, name in enumerate(header)}
+    data = np.array([[float(c) for c in row] for row in rows[1:]])
+    steps = np.rint(data[:, header.index("time")] / step).astype(int)
+    return steps, data[:, [where[c] for c in columns]]

@@ -21,8 +21,9 @@ from blocks.diagram_file import load_diagram
 from blocks.engine import Simulator
 from blocks.engine.diagram import Diagram
 from fmu.export import export_fmu, export_group_fmu, interface
+from fmu.ssp.writer import export_ssp
 
-from .native_tools import require_c_compiler, require_ecospy
+from .native_tools import require_c_compiler, require_ecospy, run_ecos_host
 
 DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 #: Long enough to reach the wall (about 5 s) and push on it.
@@ -69,6 +70,15 @@ def delayed_fmus(tmp_path_factory, delayed):
                             "controller_side")  # fmt: skip
     arm = export_fmu(loaded.diagram, "arm", root / "arm.fmu")
     return ctrl, arm, cut_connections(loaded.diagram, names)
+
+
+@pytest.fixture(scope="module")
+def delayed_ssp(tmp_path_factory, delayed):
+    """figure1_delayed.yaml as an SSP package: the controller side and the arm."""
+    loaded, _ = delayed
+    path = tmp_path_factory.mktemp("delayed_ssp") / "figure1_delayed.ssp"
+    side = {"controller_side": controller_side(loaded.diagram)}
+    return export_ssp(loaded.diagram, path, duration=DURATION, groups=side)
 
 
 def cut_connections(diagram: Diagram, names: list[str]) -> list[tuple[str, str]]:
@@ -164,3 +174,32 @@ def test_libcosim_runs_the_delayed_split_as_blocks_does(delayed, delayed_fmus):
 
 def _text(name) -> str:
     return name.decode() if isinstance(name, bytes) else str(name)
+
+
+def test_the_ecos_command_line_host_runs_the_delayed_package(delayed, delayed_ssp, tmp_path):
+    _, native = delayed
+    steps, got = run_ecos_host(delayed_ssp, tmp_path, STEP, DURATION, ["arm::x[1]", "arm::x[2]"])
+    assert len(steps) >= round(DURATION / STEP) and steps[0] == 0
+    # The host prints 6 significant digits (|x| < 1 m): equal to that rounding.
+    assert np.max(np.abs(got - native["arm.x"][steps])) <= 5.1e-7
+
+
+def test_libcosim_runs_the_delayed_package(delayed, delayed_ssp):
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    _, native = delayed
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(str(delayed_ssp), step_size=round(STEP * 1e9))
+    arm = execution.slave_index_from_instance_name("arm")
+    refs = {_text(v.name): v.reference for v in execution.slave_variables(arm)}
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    done = 0
+    for step in (1000, 5000, 5500, 6000):  # before the wall, at contact, pushing on it
+        assert execution.step(step - done)
+        done = step
+        got = observer.last_real_values(arm, [refs["x[1]"], refs["x[2]"]])
+        assert np.max(np.abs(np.array(got) - native["arm.x"][step])) <= 1e-9

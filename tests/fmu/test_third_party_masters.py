@@ -9,16 +9,11 @@ The ecospy tests skip, saying why, when its native library cannot be loaded
 
 from __future__ import annotations
 
-import csv
-import shutil
-import subprocess
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from .arm_fmus import FA, native_arm, open_loop
-from .native_tools import require_ecospy
+from .native_tools import require_ecospy, run_ecos_host
 
 OUTPUTS = [f"{s}[{i}]" for s in ("q", "qd", "x", "x_dot", "F") for i in (1, 2)]
 CHECKPOINTS = (500, 1000, 1500, 2000)  # steps of 1 ms
@@ -82,44 +77,11 @@ def test_ecospy_runs_the_fmi2_and_fmi3_arm(arm_fmu, native):
 
 
 def test_the_ecos_command_line_host_runs_the_arm(arm_fmu, tmp_path):
-    ecospy = require_ecospy()  # the host links the same native libraries
-    shipped = Path(ecospy.__file__).parent / "binaries" / "ecos"
-    assert shipped.is_file(), "ecospy ships its native host binaries/ecos"
-    # pip installs it without the executable bit: run a copy that has it.
-    host = tmp_path / "ecos"
-    shutil.copyfile(shipped, host)
-    host.chmod(0o755)
-    done = subprocess.run(
-        [
-            str(host),
-            "simulate",
-            "--path",
-            str(arm_fmu),
-            "--stepSize",
-            "0.001",
-            "--stopTime",
-            "0.8",
-            "-l",
-            "err",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
-    assert done.returncode == 0, done.stdout + done.stderr
-    (table,) = tmp_path.glob("*.csv")
-    with open(table, newline="") as f:
-        rows = list(csv.reader(f, skipinitialspace=True))
-    header = rows[0]
-    column = {name.split("::", 1)[-1].removesuffix("[REAL]"): i for i, name in enumerate(header)}
-    data = np.array([[float(c) for c in row] for row in rows[1:]])
-    steps = np.rint(data[:, header.index("time")] / 1e-3).astype(int)
-    got = data[:, [column[n] for n in OUTPUTS]]
+    columns = [f"instance::{n}" for n in OUTPUTS]
+    steps, got = run_ecos_host(arm_fmu, tmp_path, 1e-3, 0.8, columns)
     # The command line gives no inputs: Fa stays 0 and the arm falls (singular at 0.87 s).
     native = flat_outputs(open_loop(native_arm(), 0.8, fa=(0.0, 0.0)))
-    # The host writes the fixed-point text %f (6 decimals): equal to rounding.
+    # The host writes 6 significant digits: equal to rounding.
     assert len(steps) > 700
     assert np.max(np.abs(got - native[steps])) <= 5.1e-7
     assert np.ptp(got[:, OUTPUTS.index("x[2]")]) > 0.01  # the arm moved

@@ -9,9 +9,6 @@ saying why, when ecospy's native library cannot be loaded.
 
 from __future__ import annotations
 
-import csv
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +17,7 @@ import pytest
 from blocks.diagram_file import load_diagram
 from blocks.engine import Simulator
 from fmu.ssp.writer import export_ssp
-from tests.fmu.native_tools import require_c_compiler, require_ecospy
+from tests.fmu.native_tools import require_c_compiler, run_ecos_host
 
 from .conftest import OPEN_LOOP_DURATION, open_loop_diagram
 
@@ -71,39 +68,13 @@ def test_libcosim_runs_the_package(open_loop_ssp, blocks_run):
     assert ke == [2000.0]  # the package's parameter binding, applied by libcosim
 
 
-def _ecos(package: Path, folder: Path, stop: float) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``ecos simulate`` on ``package``: the steps and OUTPUTS of arm, from its CSV."""
-    ecospy = require_ecospy()  # the host links the same native libraries
-    host = folder / "ecos"
-    # pip installs it without the executable bit: run a copy that has it.
-    shutil.copyfile(Path(ecospy.__file__).parent / "binaries" / "ecos", host)
-    host.chmod(0o755)
-    command = [str(host), "simulate", "--path", str(package), "--stepSize", str(STEP)]
-    done = subprocess.run(
-        [*command, "--stopTime", str(stop), "-l", "err"],
-        cwd=folder,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
-    assert done.returncode == 0, done.stdout + done.stderr
-    (table,) = folder.glob("*.csv")
-    with open(table, newline="") as f:
-        rows = list(csv.reader(f, skipinitialspace=True))
-    header = rows[0]
-    column = {name.removesuffix("[REAL]"): i for i, name in enumerate(header)}
-    data = np.array([[float(c) for c in row] for row in rows[1:]])
-    steps = np.rint(data[:, header.index("time")] / STEP).astype(int)
-    return steps, data[:, [column[f"arm::{n}"] for n in OUTPUTS]]
-
-
 @pytest.mark.parametrize("fmi", ["2.0", "3.0"])
 def test_the_ecos_command_line_host_runs_the_package(
     fmi, open_loop_ssp, open_loop_ssp3, blocks_run, tmp_path
 ):
     package = open_loop_ssp if fmi == "2.0" else open_loop_ssp3
-    steps, got = _ecos(package, tmp_path, OPEN_LOOP_DURATION)
+    columns = [f"arm::{n}" for n in OUTPUTS]
+    steps, got = run_ecos_host(package, tmp_path, STEP, OPEN_LOOP_DURATION, columns)
     assert len(steps) >= 999 and steps[0] == 0
     # The host writes the fixed-point text %f (6 decimals): equal to rounding.
     assert np.max(np.abs(got - blocks_run[steps])) <= 5.1e-7
