@@ -22,28 +22,35 @@ def test_there_are_diagrams():
     assert any(p.name == "pid_multirate.yaml" for p in DIAGRAMS)
 
 
-def _export_arm_fmu(folder: Path) -> Path:
-    """figure1_fmu.yaml runs the arm as an FMU exported from figure1.yaml (see its comment):
-    the README's layout, ``diagrams/figure1_fmu.yaml`` naming ``../build/arm.fmu``."""
-    (folder / "diagrams").mkdir()
-    copy = folder / "diagrams" / "figure1_fmu.yaml"
-    shutil.copy(DIAGRAMS[0].parent / "figure1_fmu.yaml", copy)
-    code = main(
-        [
-            "fmu",
-            "export",
-            str(DIAGRAMS[0].parent / "figure1.yaml"),
-            "arm",
-            "-o",
-            str(folder / "build" / "arm.fmu"),
-        ]
-    )
-    assert code == 0
-    return copy
+def _with_fmus(name: str, *exports: list[str]):
+    """A preparation for diagram ``name``, which runs FMUs exported from figure1.yaml (see its
+    comment): the README's layout, ``diagrams/NAME`` naming ``../build/*.fmu``. Each export is
+    the ``blocks fmu export`` arguments after the diagram file."""
+
+    def prepare(folder: Path) -> Path:
+        from tests.fmu.native_tools import require_c_compiler
+
+        require_c_compiler()  # where none is, the test skips saying so
+        (folder / "diagrams").mkdir()
+        copy = folder / "diagrams" / name
+        shutil.copy(DIAGRAMS[0].parent / name, copy)
+        for arguments in exports:
+            source = str(DIAGRAMS[0].parent / "figure1.yaml")
+            assert main(["fmu", "export", source, *arguments]) == 0
+        return copy
+
+    return prepare
 
 
 #: Diagrams that need an artefact built first; they return the diagram to run.
-PREPARE = {"figure1_fmu.yaml": _export_arm_fmu}
+PREPARE = {
+    "figure1_fmu.yaml": _with_fmus("figure1_fmu.yaml", ["arm", "-o", "build/arm.fmu"]),
+    "figure1_two_fmus.yaml": _with_fmus(
+        "figure1_two_fmus.yaml",
+        ["arm", "-o", "build/arm.fmu"],
+        ["--without", "arm", "--name", "controller_side", "-o", "build/controller_side.fmu"],
+    ),
+}
 
 
 @pytest.mark.parametrize("path", DIAGRAMS, ids=lambda p: p.name)
