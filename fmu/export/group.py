@@ -116,7 +116,9 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
             )
         block = diagram.blocks[name]
         if isinstance(block, Recorder):
-            raise FMUExportError(f"block {name!r} is a recorder; it has nothing to export")
+            raise FMUExportError(
+                f"block {name!r} is a recorder; it has nothing to export", block=name
+            )
         if block.is_continuous:
             raise FMUExportError(
                 f"block {name!r} is continuous; the solver is not generated as C, so it "

@@ -151,6 +151,12 @@ def run(fmu: FMUBlock, step: float) -> dict[str, np.ndarray]:
     return {p.name: results[f"m.{p.name}"] for p in fmu.output_ports}
 
 
+#: The rebuild (CMake, a few seconds each) for one FMU of each FMI version, not all six.
+REBUILT = [("controller_side", "2.0"), ("arm", "3.0")]
+
+
+@pytest.mark.parametrize("exported", REBUILT, ids=[f"{k}-fmi{v[0]}" for k, v in REBUILT],
+                         indirect=True)  # fmt: skip
 def test_fmpy_rebuilds_the_binary_from_the_sources_and_it_runs_the_same(exported, tmp_path):
     _require_cmake()
     fmu, step, _ = exported
