@@ -28,8 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from blocks.engine.trace.diagram_trace import DiagramTrace
-from blocks.engine.trace.ir import ARITHMETIC, COMPARISONS, Node
-from blocks.engine.trace.lines import ConstantTable, Dialect, tick_lines
+from blocks.engine.trace.lines import ConstantTable, Dialect, Syntax, tick_lines
 from blocks.errors import BlocksError
 
 #: Python's float ``%`` and ``//`` (sign of the divisor, floor of the quotient), in C.
@@ -57,21 +56,27 @@ static inline double py_floordiv(double a, double b) {
 }
 """
 
-_C_INFIX = {
-    "add": "+",
-    "sub": "-",
-    "mul": "*",
-    "div": "/",
-    "lt": "<",
-    "le": "<=",
-    "gt": ">",
-    "ge": ">=",
-    "eq": "==",
-    "ne": "!=",
-    "and": "&&",
-    "or": "||",
-}
-_C_CALLS = {"pow": "pow", "mod": "py_mod", "floordiv": "py_floordiv"}
+#: C's syntax for the IR (comparisons and logic give ints, used as C's truth values).
+C_SYNTAX = Syntax(
+    infix={
+        "add": "+",
+        "sub": "-",
+        "mul": "*",
+        "div": "/",
+        "lt": "<",
+        "le": "<=",
+        "gt": ">",
+        "ge": ">=",
+        "eq": "==",
+        "ne": "!=",
+        "and": "&&",
+        "or": "||",
+    },
+    calls={"pow": "pow", "mod": "py_mod", "floordiv": "py_floordiv"},
+    invert="!{0}",
+    to_float="{0} ? 1.0 : 0.0",
+    select="{0} ? {1} : {2}",
+)
 _LEAF = re.compile(r"([cxva])(\d+)")
 _LEAF_ARRAYS = {"c": "C", "x": "X", "v": "V"}
 
@@ -141,7 +146,7 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         record=lambda r, comps: [],
         divide_guards=True,
         track_block=False,
-        expression=_c_expression,
+        syntax=C_SYNTAX,
         leaf=lambda leaf: _LEAF.sub(lambda m: f"{_LEAF_ARRAYS[m[1]]}[{m[2]}]", leaf),
         assign=lambda name, dtype, text: (
             f"const {'int' if dtype == 'b' else 'double'} {name} = {text};"
@@ -202,25 +207,6 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         state_count=trace.state_count,
         value_count=trace.value_count,
     )
-
-
-def _c_expression(node: Node, args: list[str], dialect: Dialect) -> str:
-    op = node.op
-    if op in _C_CALLS:
-        return f"{_C_CALLS[op]}({args[0]}, {args[1]})"
-    if op in ARITHMETIC or op in COMPARISONS or op in ("and", "or"):
-        return f"{args[0]} {_C_INFIX[op]} {args[1]}"
-    if op == "neg":
-        return f"-{args[0]}"
-    if op == "not":
-        return f"!{args[0]}"
-    if op == "b2f":
-        return f"{args[0]} ? 1.0 : 0.0"
-    if op == "select":
-        return f"{args[0]} ? {args[1]} : {args[2]}"
-    if op == "call":
-        return dialect.call(node.attr, args)
-    raise CSourceError(f"no C for the op {op!r}")
 
 
 def _no_opaque(*args: Any) -> list[str]:

@@ -86,8 +86,8 @@ class Dialect:
     record: Callable[[int, list[str]], list[str]]  # recorder index, component names -> lines
     divide_guards: bool  # whether division by zero is a guard (numba: Python would raise)
     track_block: bool  # whether to keep ``at`` = the block computing (Python: names exceptions)
-    #: The expression of a computed node from its argument names (default: Python syntax).
-    expression: Callable[[Node, list[str], Dialect], str] | None = None
+    #: How operators are written (default: Python's).
+    syntax: Syntax = field(default_factory=lambda: PYTHON_SYNTAX)
     #: How the body reads a leaf named ``c<i>``, ``x<i>``, ``v<j>`` or ``a<i>`` (C: ``X[i]``).
     leaf: Callable[[str], str] = _same_name
     #: The line that gives node ``name`` (dtype ``"f"`` or ``"b"``) its value.
@@ -175,8 +175,7 @@ def tick_lines(
         if node.op == "opaque":
             body += opaque_call(i, node, args, names)
             continue
-        expression = (dialect.expression or _expression)(node, args, dialect)
-        body.append(dialect.assign(f"{prefix}{i}", node.dtype, expression))
+        body.append(dialect.assign(f"{prefix}{i}", node.dtype, _expression(node, args, dialect)))
     if records_at == len(nodes):
         body += _records(tick, names, dialect)
     faults = [
@@ -208,18 +207,38 @@ def simultaneous_commit(commits: list[tuple[int, str]]) -> list[str]:
     return _simultaneous([f"x{i}" for i, _ in commits], [name for _, name in commits])
 
 
+@dataclass(frozen=True)
+class Syntax:
+    """How a language writes the IR's operators: infix symbols, and templates of the rest.
+
+    ``calls`` are binary ops written as a function call (C has no ``**`` and
+    Python's ``%`` and ``//`` need functions of their own); each template takes
+    the argument names in order.
+    """
+
+    infix: dict[str, str]
+    calls: dict[str, str] = field(default_factory=dict)
+    negate: str = "-{0}"
+    invert: str = "not {0}"
+    to_float: str = "1.0 if {0} else 0.0"
+    select: str = "{1} if {0} else {2}"
+
+
+#: Python's (and numba's) syntax.
+PYTHON_SYNTAX = Syntax(_INFIX)
+
+
 def _expression(node: Node, args: list[str], dialect: Dialect) -> str:
-    op = node.op
+    op, syntax = node.op, dialect.syntax
+    if op in syntax.calls:
+        return f"{syntax.calls[op]}({', '.join(args)})"
     if op in ARITHMETIC or op in COMPARISONS or op in ("and", "or"):
-        return f"{args[0]} {_INFIX[op]} {args[1]}"
-    if op == "neg":
-        return f"-{args[0]}"
-    if op == "not":
-        return f"not {args[0]}"
-    if op == "b2f":
-        return f"1.0 if {args[0]} else 0.0"
+        return f"{args[0]} {syntax.infix[op]} {args[1]}"
+    templates = {"neg": syntax.negate, "not": syntax.invert, "b2f": syntax.to_float}
+    if op in templates:
+        return templates[op].format(*args)
     if op == "select":
-        return f"{args[1]} if {args[0]} else {args[2]}"
+        return syntax.select.format(*args)
     if op == "call":
         return dialect.call(node.attr, args)
     raise ValueError(f"no source for the op {op!r}")
