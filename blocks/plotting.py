@@ -79,16 +79,27 @@ def _check_axes(spec: object, where: str) -> None:
         _check_signal(signal, f"{where}.signals[{k}]")
     if spec.get("x") is not None:
         _check_signal(spec["x"], f"{where}.x")
+    markers = spec.get("markers", [])
+    _list(markers, f"{where}.markers", MAX_HLINES)
+    for k, marker in enumerate(markers):
+        at = f"{where}.markers[{k}]"
+        _dict(marker, at)
+        _check_signal(marker.get("signal"), f"{at}.signal")
+        _finite(marker.get("value"), f"{at}.value")
+        _text(marker, "label", at)
     hlines = spec.get("hlines", [])
     _list(hlines, f"{where}.hlines", MAX_HLINES)
     for k, line in enumerate(hlines):
         _dict(line, f"{where}.hlines[{k}]")
-        value = line.get("value")
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            _refuse(f"{where}.hlines[{k}].value", "a number", value)
-        if not math.isfinite(value):
-            raise PlotSpecError(f"{where}.hlines[{k}].value: {value!r} is not a finite number")
+        _finite(line.get("value"), f"{where}.hlines[{k}].value")
         _text(line, "label", f"{where}.hlines[{k}]")
+
+
+def _finite(value: object, where: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        _refuse(where, "a number", value)
+    if not math.isfinite(value):
+        raise PlotSpecError(f"{where}: {value!r} is not a finite number")
 
 
 def _check_signal(signal: object, where: str) -> None:
@@ -211,10 +222,14 @@ def render_plot(results: Results, plot: dict[str, Any]) -> bytes:
     if len(axes_specs) > 1 and _all_time(axes_specs):
         for ax in grid[:-1, 0]:
             ax.set_xlabel("")
-    figure.suptitle(plot.get("title") or "")
+    title = plot.get("title") or ""
     status = results.status
     if status != "completed":
-        figure.text(0.01, 0.01, f"run {status}"[:80], color="red", fontsize=9)
+        title = f"{title} (run {status})".strip()
+        for ax in grid[:, 0]:
+            _mark_stop(ax, results)
+        figure.text(0.01, 0.01, _stop_text(results)[:160], color="red", fontsize=8)
+    figure.suptitle(title, color="red" if status != "completed" else "black")
     figure.tight_layout()
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
@@ -236,9 +251,14 @@ def _draw_axes(ax: Any, results: Results, spec: dict[str, Any]) -> None:
         ax.axhline(
             line["value"], color="0.35", linestyle="--", linewidth=1.0, label=line.get("label")
         )
+    if x_spec is None and results.members is None:
+        for marker in spec.get("markers", []):
+            _draw_marker(ax, results, marker)
     ax.set_title(spec.get("title") or "", fontsize=10)
     ax.set_xlabel(spec.get("xlabel") or ("time (s)" if x_spec is None else _name(x_spec)))
-    ax.set_ylabel(spec.get("ylabel") or "")
+    names = [_name(signal) for signal in spec["signals"]]
+    units = {_name(signal): results.units.get(signal["name"], "") for signal in spec["signals"]}
+    ax.set_ylabel(spec.get("ylabel") or units_label(names, units))
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8, loc="best")
@@ -294,3 +314,48 @@ def _values(results: Results, name: str) -> np.ndarray:
 def _name(spec: dict[str, Any]) -> str:
     c = spec.get("component")
     return spec["name"] if c is None else f"{spec['name']}[{c}]"
+
+
+def units_label(names: Sequence[str], units: dict[str, str]) -> str:
+    """A y label that says the quantity: ``arm.x[0], trajectory.xd[0] (m)``.
+
+    One unit shared by every name is said once; otherwise each name has its own.
+    """
+    shared = {units.get(n, "") for n in names}
+    if len(shared) == 1 and "" not in shared:
+        return f"{', '.join(names)} ({shared.pop()})"
+    return ", ".join(f"{n} ({units[n]})" if units.get(n) else n for n in names)
+
+
+def first_reach(t: np.ndarray, y: np.ndarray, value: float) -> float | None:
+    """The first time ``y`` reaches ``value`` from the side it starts on (None if never)."""
+    if len(y) == 0 or not math.isfinite(y[0]):
+        return None
+    side = np.sign(y[0] - value)
+    hits = np.nonzero(np.sign(y - value) != side)[0] if side else np.array([0])
+    return float(t[hits[0]]) if len(hits) else None
+
+
+def _draw_marker(ax: Any, results: Results, marker: dict[str, Any]) -> None:
+    signal = marker["signal"]
+    values = _values(results, signal["name"])
+    y = values[:, _component(signal, values)]
+    t = results.times.get(signal["name"], results.t)
+    at = first_reach(t, y, marker["value"])
+    if at is None:
+        return
+    label = marker.get("label") or f"{_name(signal)} = {marker['value']:g}"
+    ax.axvline(at, color="0.2", linestyle=":", linewidth=1.2, label=f"{label}, t = {at:.4g} s")
+
+
+def _mark_stop(ax: Any, results: Results) -> None:
+    """A red line where a run that did not complete stopped."""
+    if len(results.t):
+        ax.axvline(results.t[-1], color="red", linewidth=1.2, alpha=0.8)
+
+
+def _stop_text(results: Results) -> str:
+    where = f" at t = {results.t[-1]:.6g} s" if len(results.t) else ""
+    error = results.metadata.get("error")
+    reason = f": {str(error).splitlines()[0]}" if error else ""
+    return f"run {results.status}{where}{reason}"

@@ -127,31 +127,33 @@ plots:
     file: figure3_trajectories
     axes:
       - signals: ["trajectory.xd[0]", "arm.x[0]"]
-        labels: [x1d, x1]
-        ylabel: x1 (m)
+        labels: ['$x_{1d}$', '$x_1$']
+        ylabel: '$x_1$ (m)'
         hlines: [{value: x1e, label: wall}]
+        markers: [{signal: "arm.x[0]", reaches: x1e, label: contact}]
       - signals: ["trajectory.xd[1]", "arm.x[1]"]
-        labels: [x2d, x2]
-        ylabel: x2 (m)
+        labels: ['$x_{2d}$', '$x_2$']
+        ylabel: '$x_2$ (m)'
       - signals: ["arm.F[0]"]
-        labels: [F1]
-        ylabel: contact force (N)
+        labels: ['$F_1$']
+        ylabel: 'contact force $F_1$ (N)'
         xlabel: t (s)
+        markers: [{signal: "arm.x[0]", reaches: x1e, label: contact}]
   - title: "Figure 4: impedance errors"
     file: figure4_impedance_errors
     axes:
       - signals: ["xi.y[0]", "xi.y[1]"]
-        labels: [xi1, xi2]
-        ylabel: xi (m)
+        labels: ['$\xi_1$', '$\xi_2$']
+        ylabel: 'impedance error $\xi$ (m)'
       - signals: ["xi_dot.y[0]", "xi_dot.y[1]"]
-        labels: [xi1 rate, xi2 rate]
-        ylabel: xi rate (m/s)
+        labels: ['$\dot\xi_1$', '$\dot\xi_2$']
+        ylabel: '$\dot\xi$ (m/s)'
         xlabel: t (s)
   - title: "Figure 5: estimated parameters"
     file: figure5_estimated_parameters
     axes:
       - signals: ["controller.theta_hat[0]", "controller.theta_hat[1]"]
-        labels: [theta1 = m1 estimate, theta2 = m2 estimate]
-        ylabel: kg
+        labels: ['$\hat\theta_1$ (estimate of $m_1$)', '$\hat\theta_2$ (estimate of $m_2$)']
+        ylabel: 'estimated mass $\hat\theta$ (kg)'
         xlabel: t (s)
         hlines: [{value: m1, label: true m1 = m2}]

@@ -5,7 +5,11 @@ signals split into name and component), so that ``blocks plot RESULTS`` can
 redraw the figures from ``metadata.json`` without the diagram file::
 
     {"title": ..., "file": ..., "axes": [{"title", "signals": [{"name", "component",
-     "label"}], "x": {...} | None, "xlabel", "ylabel", "hlines": [{"value", "label"}]}]}
+     "label"}], "x": {...} | None, "xlabel", "ylabel", "hlines": [{"value", "label"}],
+     "markers": [{"signal": {...}, "value", "label"}]}]}
+
+A marker is a vertical line where a signal first reaches a value (the wall's
+contact, ``{signal: "arm.x[0]", reaches: x1e, label: contact}``).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
 
 _SIGNAL = re.compile(r"^\s*([A-Za-z]\w*\.\w+)(?:\[(\d+)\])?\s*$")
-_AXES_KEYS = ("title", "signals", "x", "labels", "xlabel", "ylabel", "hlines")
+_AXES_KEYS = ("title", "signals", "x", "labels", "xlabel", "ylabel", "hlines", "markers")
 
 
 def plotted_signals(plots: list[dict[str, Any]]) -> list[tuple[str, tuple]]:
@@ -29,6 +33,9 @@ def plotted_signals(plots: list[dict[str, Any]]) -> list[tuple[str, tuple]]:
                 found.append((_split(text)[0], (*base, "signals", k)))
             if "x" in axes:
                 found.append((_split(axes["x"])[0], (*base, "x")))
+            for k, marker in enumerate(axes.get("markers", [])):
+                if isinstance(marker, dict) and isinstance(marker.get("signal"), str):
+                    found.append((_split(marker["signal"])[0], (*base, "markers", k, "signal")))
     return found
 
 
@@ -101,6 +108,19 @@ def _resolve_axes(
             problems.add(exc.message and f"reference line: {exc.message}", exc.path)
         except (TypeError, ValueError):
             problems.add("a reference line is one number", (*base, "hlines", k))
+    markers = []
+    for k, marker in enumerate(spec.get("markers", [])):
+        path = (*base, "markers", k)
+        try:
+            value = float(reader.read(marker.get("reaches"), path=(*path, "reaches")))
+        except ValueProblem as exc:
+            problems.add(exc.message and f"marker: {exc.message}", exc.path)
+            continue
+        except (TypeError, ValueError):
+            problems.add("a marker's `reaches` is one number", (*path, "reaches"))
+            continue
+        signal = _signal(marker["signal"], (*path, "signal"), widths, problems)
+        markers.append({"signal": signal, "value": value, "label": marker.get("label", "")})
     return {
         "title": spec.get("title", ""),
         "signals": signals,
@@ -108,6 +128,7 @@ def _resolve_axes(
         "xlabel": spec.get("xlabel", ""),
         "ylabel": spec.get("ylabel", ""),
         "hlines": hlines,
+        "markers": markers,
     }
 
 

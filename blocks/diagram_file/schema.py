@@ -74,6 +74,7 @@ _SINGULAR = {
     "record": "record entry",
     "signals": "signal",
     "hlines": "reference line",
+    "markers": "marker",
     "labels": "label",
 }
 

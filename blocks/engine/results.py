@@ -119,6 +119,14 @@ class Results:
     status: str = "completed"
     members: int | None = None
 
+    @property
+    def units(self) -> dict[str, str]:
+        """The unit of each recorded signal whose port declares one (``{"arm.x": "m"}``)."""
+        found = self.metadata.get("units")
+        if not isinstance(found, Mapping):
+            return {}
+        return {k: v for k, v in found.items() if isinstance(k, str) and isinstance(v, str)}
+
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.signals:
             known = ", ".join(self.signals) or "(none)"
@@ -210,7 +218,8 @@ class Results:
                 t_dim = f"t@{name}"
                 coords[t_dim] = (t_dim, self.times[name], {"units": "s", "long_name": "time"})
             dims = (t_dim, f"{name}_dim")
-            data_vars[name] = (dims if self.members is None else ("member", *dims), values)
+            unit = {"units": self.units[name]} if name in self.units else {}
+            data_vars[name] = (dims if self.members is None else ("member", *dims), values, unit)
         attrs: dict[str, str | int | float] = {}
         for key, value in self.metadata.items():
             if isinstance(value, bool):
@@ -233,10 +242,9 @@ class Results:
         :data:`PLOT_ALL_MAX` of them (else ValueError: name the ones to draw). A
         members run draws each member's line. The x label is ``time (s)``; the y
         label names the signals with their units, taken from ``units`` (``{name:
-        unit}``) else from a ``units`` mapping in ``metadata`` when a run wrote
-        one (runs do not yet record port units). A run that did not complete says
-        so in the title. The drawing is :mod:`blocks.plotting`'s, as for the PNGs
-        of ``blocks run``.
+        unit}``) else from the ports' units the run recorded (:attr:`units`). A
+        run that did not complete says so in the title. The drawing is
+        :mod:`blocks.plotting`'s, as for the PNGs of ``blocks run``.
 
         Without ``ax`` a new matplotlib Figure is made (no pyplot, no display:
         works headless; show it in Jupyter or ``fig.savefig(path)``) and returned;
@@ -250,18 +258,15 @@ class Results:
                 f"{len(names)} signals are recorded, more than {PLOT_ALL_MAX} to draw at once: "
                 f"name the ones to plot, e.g. results.plot({names[0]!r})"
             )
-        known = units if units is not None else self.metadata.get("units")
-        known = known if isinstance(known, Mapping) else {}
-        labels = [f"{n} ({known[n]})" if known.get(n) else n for n in names]
-        shared = {known.get(n) for n in names}
-        if len(shared) == 1 and None not in shared and "" not in shared:
-            labels = [f"{', '.join(names)} ({shared.pop()})"]
+        from blocks.plotting import units_label
+
+        known = dict(units) if units is not None else self.units
         heading = title or ""
         if self.status != "completed":
             heading = f"{heading} (run {self.status})".strip()
         spec = {
             "signals": [{"name": n} for n in names],
-            "ylabel": ", ".join(labels),
+            "ylabel": units_label(names, known),
             "title": heading,
         }
         if ax is not None:
@@ -430,6 +435,14 @@ def build_results(
             signals[key] = data[..., lo : lo + width]  # a view of the recorder's rows
             times[key] = t
             lo += width
+    units = {}
+    for name in plan.recorders:
+        for signal in plan.diagram.blocks[name].signals:
+            block, _, port = signal.partition(".")
+            source = plan.diagram.blocks.get(block)
+            unit = source.output_port(port).unit if source is not None else ""
+            if unit:
+                units[signal] = unit
     meta = {
         "diagram": plan.diagram.name,
         "diagram_sha256": plan.diagram.fingerprint(),
@@ -439,6 +452,7 @@ def build_results(
         "wall_time_s": wall_time,
         "versions": package_versions(),
         "error": error,
+        "units": units,
     } | metadata
     return Results(
         t=first_t if first_t is not None else np.zeros(0),
