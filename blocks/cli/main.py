@@ -34,6 +34,7 @@ _BUILTIN = (
     "blocks.cli.list_types",
     "blocks.cli.plot",
     "blocks.cli.schema",
+    "blocks.cli.sweep",
 )
 
 
