@@ -53,6 +53,9 @@ def default_ports(type_name: str) -> tuple[list, list] | None:
     info = describe(type_name)
     if any(p.required for p in info.parameters):
         return None
+    declared = getattr(block_class(type_name), "declared_ports", None)
+    if declared is not None:  # the type says its ports: building one costs imports
+        return list(declared[0]), list(declared[1])
     try:
         block = block_class(type_name)()
     except Exception:  # a type whose defaults do not build: ports depend on parameters

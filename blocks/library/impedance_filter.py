@@ -8,8 +8,7 @@ import numpy as np
 
 from blocks.engine.members import Members
 from blocks.errors import ParameterError
-from blocks.library.lazy_import import control
-from blocks.library.lti import LTI, continuous_when_zero
+from blocks.library.lti import LTI, Matrices, continuous_when_zero
 from blocks.library.registry import register
 
 FORCE_SIGNS = ("on_robot", "literal")
@@ -97,7 +96,7 @@ class ImpedanceFilter(LTI):
         Bin = np.vstack([zero, sign * Minv])
         C = np.vstack([np.hstack([eye, zero]), np.hstack([zero, eye]), A[n:]])
         D = np.vstack([zero, zero, sign * Minv])
-        system = control.ss(A, Bin, C, D)
+        system = Matrices(A, Bin, C, D)
         lti_dt, lti_method = continuous_when_zero("impedance_filter", dt, method)
         super().__init__(
             system,

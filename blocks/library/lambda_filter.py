@@ -8,8 +8,7 @@ import numpy as np
 
 from blocks.errors import ParameterError
 from blocks.library.impedance_filter import positive_definite
-from blocks.library.lazy_import import control
-from blocks.library.lti import LTI, continuous_when_zero
+from blocks.library.lti import LTI, Matrices, continuous_when_zero
 from blocks.library.registry import register
 
 
@@ -57,7 +56,7 @@ class LambdaFilter(LTI):
         Kpm = positive_definite(Kp, n, "Kp", "lambda_filter")
         Kvm = positive_definite(Kv, n, "Kv", "lambda_filter")
         eye = np.eye(n)
-        system = control.ss(
+        system = Matrices(
             -float(lam) * eye,
             np.hstack([Kpm, Kvm - float(lam) * eye]),
             eye,

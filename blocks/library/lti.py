@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -24,6 +26,27 @@ from blocks.library.registry import register
 METHODS = ("zoh", "foh", "tustin")
 #: The method that samples nothing: the run's solver integrates ẋ = A x + B u.
 CONTINUOUS = "continuous"
+
+
+@dataclass(frozen=True)
+class Matrices:
+    """A continuous state space as plain arrays: ẋ = A x + B u, y = C x + D u.
+
+    A block that knows its equations (the Figure 1 filters) gives these to
+    :class:`LTI` instead of a python-control system, so that python-control
+    (more than a second to import) is imported only when the system is used: to
+    run it sampled with ``foh``/``tustin``, to analyse it, or to run it at all
+    with ``zoh`` (checking a diagram, listing blocks and drawing need none).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A, B, C, D as float arrays."""
+        return tuple(np.asarray(m, dtype=float) for m in (self.A, self.B, self.C, self.D))
 
 
 @register("lti")
@@ -72,7 +95,8 @@ class LTI(Block):
         outputs: Mapping[str, int] | None = None,
         x0: Sequence[float] | None = None,
     ) -> None:
-        if not isinstance(system, (control.StateSpace, control.TransferFunction)):
+        plain = isinstance(system, Matrices)
+        if not plain and not isinstance(system, (control.StateSpace, control.TransferFunction)):
             raise ParameterError(
                 "lti: system must be a control.StateSpace or TransferFunction, "
                 f"got {type(system).__name__}"
@@ -81,34 +105,35 @@ class LTI(Block):
             raise ParameterError(
                 f"lti: method must be one of {', '.join([*METHODS, CONTINUOUS])}, got {method!r}"
             )
-        self.system = system
+        self._system = None if plain else system
+        self._plain: Matrices | None = system if plain else None
         self.method = method
         self.inputs = dict(inputs) if inputs is not None else None
         self.outputs = dict(outputs) if outputs is not None else None
         self.x0 = x0
         #: Whether the run's solver integrates the system (nothing is sampled).
         self.continuous_time: bool = _is_continuous(system, dt, method)
-        ss = realize(system)
-        #: The sampled system that runs (None for a continuous block).
-        self.discrete_system: control.StateSpace | None = None
-        #: The continuous state space that runs (None for a sampled block).
-        self.continuous_realization: control.StateSpace | None = None
+        self._discrete: control.StateSpace | None = None
+        self._realization: control.StateSpace | None = None
+        self._simulated: tuple[np.ndarray, ...] | None = None
         if self.continuous_time:
             self.dt = dt
-            self.continuous_realization = ss
         else:
             self.dt = dt = _period(system, dt)
-            if control.isctime(ss, strict=True):
-                self.discrete_system = control.sample_system(ss, dt, method=method)
-            else:
-                self.discrete_system = control.ss(ss.A, ss.B, ss.C, ss.D, dt)
-        A, B, C, D = self.matrices
+        if plain and (self.continuous_time or method == "zoh"):
+            # What runs is known without python-control: the matrices as given, or a
+            # zero-order hold of them, which keeps D (and so the feedthrough).
+            if self.continuous_time:
+                self._simulated = system.arrays()
+            B, C, D = system.B, system.C, system.D
+            n = system.A.shape[0]
+        else:
+            A, B, C, D = self.matrices
+            n = A.shape[0]
         in_ports = _split(self.inputs, B.shape[1], "u", "inputs")
         out_ports = _split(self.outputs, C.shape[0], "y", "outputs")
-        self._n = A.shape[0]
+        self._n = n
         self._state0 = _initial(x0, self._n)
-        self._state_rows = _rows(np.hstack([A, B]))
-        self._output_rows = _rows(np.hstack([C, D]))
         self._out_bounds = _bounds(out_ports)
         super().__init__(
             inputs=in_ports,
@@ -119,6 +144,36 @@ class LTI(Block):
         )
 
     @property
+    def system(self) -> Any:
+        """The system as written: a ``control.StateSpace`` or ``TransferFunction``."""
+        if self._system is None:
+            p = self._plain
+            self._system = control.ss(p.A, p.B, p.C, p.D)
+        return self._system
+
+    @property
+    def discrete_system(self) -> control.StateSpace | None:
+        """The sampled system that runs (None for a continuous block)."""
+        if self.continuous_time:
+            return None
+        if self._discrete is None:
+            ss = realize(self.system)
+            if control.isctime(ss, strict=True):
+                self._discrete = control.sample_system(ss, self.dt, method=self.method)
+            else:
+                self._discrete = control.ss(ss.A, ss.B, ss.C, ss.D, self.dt)
+        return self._discrete
+
+    @property
+    def continuous_realization(self) -> control.StateSpace | None:
+        """The continuous state space that runs (None for a sampled block)."""
+        if not self.continuous_time:
+            return None
+        if self._realization is None:
+            self._realization = realize(self.system)
+        return self._realization
+
+    @property
     def simulated_system(self) -> control.StateSpace:
         """The state space that runs: ``discrete_system``, or ``continuous_realization``."""
         return self.continuous_realization if self.continuous_time else self.discrete_system
@@ -126,8 +181,20 @@ class LTI(Block):
     @property
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A, B, C, D of the system as simulated (discrete or continuous), as float arrays."""
-        d = self.simulated_system
-        return tuple(np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
+        if self._simulated is None:
+            d = self.simulated_system
+            self._simulated = tuple(np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
+        return self._simulated  # type: ignore[return-value]
+
+    @cached_property
+    def _state_rows(self) -> tuple:
+        A, B, _, _ = self.matrices
+        return _rows(np.hstack([A, B]))
+
+    @cached_property
+    def _output_rows(self) -> tuple:
+        _, _, C, D = self.matrices
+        return _rows(np.hstack([C, D]))
 
     @property
     def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -141,6 +208,8 @@ class LTI(Block):
     @property
     def continuous_system(self) -> Any:
         """The system as written, when it is continuous (else None)."""
+        if self._plain is not None:
+            return self.system  # the filters' matrices are continuous
         return self.system if control.isctime(self.system, strict=True) else None
 
     def initial_state(self) -> tuple:
@@ -228,7 +297,7 @@ def _is_continuous(system: Any, dt: Any, method: str) -> bool:
         raise ParameterError(
             f"lti: method continuous has no sample period, but dt is {dt!r} (leave it out, or 0)"
         )
-    if control.isdtime(system, strict=True):
+    if not isinstance(system, Matrices) and control.isdtime(system, strict=True):
         raise ParameterError(
             f"lti: a continuous block integrates a continuous system, but the system is "
             f"discrete (dt = {system.dt}); give dt, the block's period, to run it sampled"
@@ -247,7 +316,7 @@ def _number(value: Any) -> float:
 def _period(system: Any, dt: float | None) -> float:
     if dt is not None:
         dt = _seconds(dt)
-    sys_dt = system.dt
+    sys_dt = 0 if isinstance(system, Matrices) else system.dt
     if sys_dt in (0, None) or (sys_dt is not True and float(sys_dt) == 0.0):
         if dt is None:
             raise ParameterError("lti: a continuous system needs dt, the block's sample period")

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from blocks.engine.block import Port
 from blocks.errors import ParameterError
 from blocks.library.lazy_import import control
 from blocks.library.lti import LTI
@@ -35,6 +36,10 @@ class TransferFcn(LTI):
     x0
         Initial state of the realization; default zeros (the system at rest).
     """
+
+    #: Every transfer_fcn is SISO: its ports, for ``blocks list`` without building one
+    #: (building one realizes it with python-control, more than a second to import).
+    declared_ports = ((Port("u", 1),), (Port("y", 1),))
 
     def __init__(
         self,

@@ -1,10 +1,11 @@
-"""What ``blocks check`` imports: nothing heavy that the diagram does not use.
+"""What ``blocks check`` and ``blocks list`` import: nothing heavy that they do not use.
 
 python-control (with scipy.signal, scipy.stats and matplotlib.pyplot: about a
 second), the solver's tables (scipy.integrate) and numba are imported when a
-block or a run needs them, not when the library loads; a diagram without LTI
-blocks is checked without any of them. Checked by what a fresh process has
-imported, not by timing it.
+block runs or is analysed, not when the library loads or a diagram is checked:
+the Figure 1 filters hand their matrices to ``lti`` (``Matrices``), which makes
+the python-control system when the filter first runs. Checked by what a fresh
+process has imported, not by timing it.
 """
 
 from __future__ import annotations
@@ -45,8 +46,27 @@ def test_checking_a_diagram_without_lti_blocks_imports_none_of_the_heavy_package
     assert seen == {"code": 0, "heavy": []}
 
 
-def test_checking_figure1_imports_python_control_for_its_filters_and_nothing_to_run():
+def test_checking_figure1_imports_none_of_them():
     seen = imported_by("check", "diagrams/figure1.yaml")
-    assert seen["code"] == 0
-    assert "control" in seen["heavy"]  # the filters are python-control systems
-    assert "numba" not in seen["heavy"]  # nothing is compiled to check a file
+    assert seen == {"code": 0, "heavy": []}
+
+
+def test_listing_the_block_types_imports_none_of_them():
+    seen = imported_by("list")
+    assert seen == {"code": 0, "heavy": []}
+
+
+def test_running_the_filter_makes_its_python_control_system_the_same_as_before():
+    import numpy as np
+
+    from blocks.library import ImpedanceFilter
+    from blocks.library.lazy_import import control
+
+    block = ImpedanceFilter(M=2.0, B=5.0, K=30.0, dt=0.01, method="zoh")
+    written = block.system
+    assert isinstance(written, control.StateSpace)
+    eager = control.sample_system(written, 0.01, method="zoh")
+    for ours, theirs in zip(block.matrices, (eager.A, eager.B, eager.C, eager.D), strict=True):
+        assert np.array_equal(ours, np.asarray(theirs, dtype=float))
+    assert block.feedthrough_map["xa_ddot"] == frozenset({"F_error"})
+    assert block.feedthrough_map["xa"] == frozenset()
