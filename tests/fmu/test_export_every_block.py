@@ -220,6 +220,45 @@ CASES: dict[str, Case] = {
         fmi3=True,
     ),
     "noise_power": Case(make("noise", mean=0.25, power=0.003, dt=DT, seed=7)),
+    # The blocks engineers reach for (tests/library/test_reach_for_blocks.py).
+    "abs": Case(make("abs", width=2)),
+    "min": Case(make("min", count=3, width=2)),
+    "max_over_components": Case(make("max", count=1, width=3)),
+    "dead_zone": Case(make("dead_zone", lower=[-0.4, -0.1], upper=[0.2, 0.5], width=2)),
+    "quantizer": Case(make("quantizer", q=[0.25, 0.1], width=2), {"u": (-3.0, 3.0)}),
+    "switch": Case(make("switch", threshold=0.2, criterion=">", width=2)),
+    "selector": Case(make("selector", indices=[2, 0, 2], width=3)),
+    "rate_limiter": Case(
+        make("rate_limiter", rising=[20.0, 5.0], falling=-8.0, dt=DT, initial=0.3, width=2),
+        fmi3=True,
+    ),
+    "relay": Case(
+        make("relay", on_threshold=0.3, off_threshold=-0.2, on_value=2.0, off_value=-1.0),
+        fmi3=True,
+    ),
+    "backlash": Case(make("backlash", deadband=[0.5, 0.2], initial=0.1, dt=2 * DT, width=2)),
+    "transport_delay": Case(
+        make("transport_delay", ticks=4, initial=[0.5, -0.5], dt=DT, width=2), fmi3=True
+    ),
+    "moving_average": Case(make("moving_average", samples=5, initial=0.2, width=2)),
+    "first_order_hold": Case(make("first_order_hold", dt=5 * DT, initial=0.4, width=2)),
+    "first_order_hold_interpolate": Case(
+        make("first_order_hold", dt=3 * DT, method="interpolate", initial=-0.2)
+    ),
+    "lookup_2d": Case(
+        make(
+            "lookup_2d",
+            row_breakpoints=[-1.0, 0.0, 0.5],
+            column_breakpoints=[-0.5, 0.25, 1.0],
+            table=[[0.0, 1.0, -2.0], [1.5, -1.0, 0.5], [3.0, 0.25, 1.0]],
+            width=2,
+        ),
+        {"u1": (-1.5, 1.0), "u2": (-1.0, 1.5)},
+    ),
+    "ramp": Case(make("ramp", slope=-1.5, start_time=0.555, initial=0.25, width=2)),
+    "pulse": Case(make("pulse", amplitude=2.0, period=0.1, duty=0.3, delay=0.05)),
+    "square": Case(make("square", amplitude=0.7, frequency=3.1, duty=0.4, phase=0.5, bias=0.1)),
+    "chirp": Case(make("chirp", amplitude=1.5, f0=0.5, f1=8.0, T=1.5, phase=0.3, bias=-0.2)),
 }
 
 VERSIONED = [pytest.param(name, "2.0", id=f"{name}-fmi2") for name in CASES] + [

@@ -1,0 +1,117 @@
+"""2-D lookup table: bilinear interpolation on a grid, inputs clamped to the grid."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from blocks.engine import ops
+from blocks.engine.block import Block
+from blocks.errors import ParameterError
+from blocks.library.integrator import check_width
+from blocks.library.registry import register
+
+#: The most breakpoints per axis and the most table entries: every entry is a
+#: multiply-add per component and hit in the tick program.
+MAX_BREAKPOINTS = 64
+MAX_ENTRIES = 1024
+
+
+@register("lookup_2d")
+class Lookup2D(Block):
+    """Bilinear interpolation y = f(u1, u2) of a table on a grid (r_i, c_j), clamped.
+
+    u1 is clamped to [r_0, r_{n−1}] and u2 to [c_0, c_{m−1}] (the end values hold
+    outside the grid); inside, in the cell r_i ≤ u1 ≤ r_{i+1}, c_j ≤ u2 ≤ c_{j+1}, with
+    a = (u1 − r_i)/(r_{i+1} − r_i) and b = (u2 − c_j)/(c_{j+1} − c_j):
+
+    y = (1−a)(1−b) T_ij + a(1−b) T_{i+1,j} + (1−a) b T_{i,j+1} + a b T_{i+1,j+1},
+
+    so y = T_ij exactly on a grid point, as MATLAB's ``interp2`` and scipy's
+    ``RegularGridInterpolator`` (linear). It is computed as Σ_i Σ_j T_ij w_i(u1) v_j(u2)
+    with the piecewise-linear hat functions w_i, v_j of each axis (no search, so it
+    traces and compiles: n·m multiply-adds per component). The same table maps every
+    pair (u1_k, u2_k) of components.
+
+    Parameters
+    ----------
+    row_breakpoints
+        r_0 < ... < r_{n−1}, the grid along u1, in its units: 2 to 64 strictly
+        increasing finite numbers.
+    column_breakpoints
+        c_0 < ... < c_{m−1}, the grid along u2: 2 to 64 strictly increasing numbers.
+    table
+        T, n rows (one per row breakpoint) of m finite values (one per column
+        breakpoint), in the units of y; n·m at most 1024.
+    width
+        Width of u1, u2 and y.
+
+    Example: ``Lookup2D([0, 1], [0, 10], [[0, 1], [2, 3]])`` maps (0.5, 5) to 1.5 and
+    (2, −1) to 2 (clamped to the grid point (1, 0)).
+    """
+
+    def __init__(
+        self,
+        row_breakpoints: Any = (0.0, 1.0),
+        column_breakpoints: Any = (0.0, 1.0),
+        table: Any = ((0.0, 1.0), (1.0, 2.0)),
+        width: int = 1,
+    ) -> None:
+        name = "lookup_2d"
+        self.width = check_width(name, width)
+        rows = _axis(name, "row_breakpoints", row_breakpoints)
+        cols = _axis(name, "column_breakpoints", column_breakpoints)
+        try:
+            grid = np.asarray(table, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name}: table must be rows of numbers, got {table!r}") from None
+        if grid.shape != (rows.size, cols.size):
+            raise ParameterError(
+                f"{name}: table must have {rows.size} rows of {cols.size} values (one per "
+                f"row and column breakpoint), got shape {grid.shape}"
+            )
+        if grid.size > MAX_ENTRIES or not np.all(np.isfinite(grid)):
+            raise ParameterError(f"{name}: table must hold at most {MAX_ENTRIES} finite numbers")
+        self.row_breakpoints = [float(x) for x in rows]
+        self.column_breakpoints = [float(x) for x in cols]
+        self.table = [[float(x) for x in row] for row in grid]
+        super().__init__(inputs={"u1": width, "u2": width}, outputs={"y": width})
+
+    def output(self, t, state, inputs):
+        values = []
+        for x, y in zip(inputs[0], inputs[1], strict=True):
+            w = _hats(self.row_breakpoints, x)
+            v = _hats(self.column_breakpoints, y)
+            total = 0.0
+            for wi, row in zip(w, self.table, strict=True):
+                total = total + wi * sum(vj * tij for vj, tij in zip(v, row, strict=True))
+            values.append(total)
+        return (tuple(values),)
+
+
+def _hats(b: list[float], u: Any) -> list[Any]:
+    """The hat functions of breakpoints ``b`` at u clamped to [b_0, b_{n−1}]."""
+    x = ops.clip(u, b[0], b[-1])
+    n = len(b)
+    rises = [(x - b[i - 1]) / (b[i] - b[i - 1]) for i in range(1, n)]  # w_i left of b_i
+    falls = [(b[i + 1] - x) / (b[i + 1] - b[i]) for i in range(n - 1)]  # w_i right of b_i
+    weights = [ops.clip(falls[0], 0.0, 1.0)]
+    for i in range(1, n - 1):
+        weights.append(ops.maximum(ops.minimum(rises[i - 1], falls[i]), 0.0))
+    weights.append(ops.clip(rises[-1], 0.0, 1.0))
+    return weights
+
+
+def _axis(block: str, name: str, value: Any) -> np.ndarray:
+    try:
+        b = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{block}: {name} must be a list of numbers, got {value!r}") from None
+    if b.ndim != 1 or not 2 <= b.size <= MAX_BREAKPOINTS:
+        raise ParameterError(f"{block}: {name} must be a list of 2 to {MAX_BREAKPOINTS} numbers")
+    if not np.all(np.isfinite(b)) or not np.all(np.diff(b) > 0.0):
+        raise ParameterError(
+            f"{block}: {name} must be strictly increasing finite numbers, got {value!r}"
+        )
+    return b
