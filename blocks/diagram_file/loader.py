@@ -3,7 +3,8 @@
 The stages, each reporting all the mistakes it finds before the next starts:
 YAML syntax; the schema (unknown keys, wrong shapes); parameters, base step,
 duration; blocks (types, parameters, constructors); connections and records;
-unconnected inputs, algebraic loops and sample times; plots.
+unconnected inputs, algebraic loops and sample times; plots. The ``sweep`` section is
+checked with the connections and records.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from blocks.diagram_file.plots import plotted_signals, resolve_plots
 from blocks.diagram_file.problems import DiagramFileError, Problems
 from blocks.diagram_file.run_size import check_run_size
 from blocks.diagram_file.schema import schema_errors
+from blocks.diagram_file.sweep_section import read_sweep
 from blocks.diagram_file.values import Reader, ValueProblem
 from blocks.diagram_file.wiring import (
     check_schedule,
@@ -35,6 +37,7 @@ from blocks.diagram_file.wiring import (
 from blocks.engine.continuous.options import SolverOptions
 from blocks.engine.diagram import Diagram, jsonable
 from blocks.errors import DiagramError, ParameterError
+from blocks.sweep.spec import SweepSpec
 
 #: Entry-point group of other diagram file formats: a suffix (``ssp``) -> a function called
 #: as :func:`load_diagram` is, returning a DiagramFile (``fmu.ssp.to_diagram:load_diagram``).
@@ -68,6 +71,8 @@ class DiagramFile:
     warnings: list[str] = field(default_factory=list)
     #: The ``solver:`` section (None: the engine's default solver).
     solver: SolverOptions | None = None
+    #: The ``sweep:`` section (None: the file has none; see :mod:`blocks.sweep`).
+    sweep: SweepSpec | None = None
 
     def metadata(self) -> dict[str, Any]:
         """What a run's metadata.json should say about the file (JSON-ready)."""
@@ -185,6 +190,7 @@ def load_text(
     signals, period = _record_section(data.get("record", []), reader, problems)
     recorded = record_all(signals + plotted_signals(plots), period, diagram, declared, problems)
 
+    sweep = read_sweep(data.get("sweep"), reader, problems, diagram)
     if not problems and set(blocks) <= set(diagram.blocks):
         check_unconnected(diagram, problems)
     if not problems:
@@ -217,6 +223,7 @@ def load_text(
         overrides=overrides,
         warnings=warnings,
         solver=solver,
+        sweep=sweep,
     )
 
 

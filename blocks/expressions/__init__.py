@@ -50,7 +50,13 @@ class Expression:
         return self._text
 
     def evaluate(
-        self, env: Mapping[str, Any], guard: Guard | None = None, suggest: Suggest | None = None
+        self,
+        env: Mapping[str, Any],
+        guard: Guard | None = None,
+        suggest: Suggest | None = None,
+        *,
+        functions: Mapping[str, Callable[..., Any]] | None = None,
+        numpy_errors: str = "raise",
     ) -> Any:
         """The value with names from ``env``: a float, or a numpy array elementwise.
 
@@ -59,9 +65,12 @@ class Expression:
         ``guard(op, left, right)`` runs before each binary operation and may
         refuse it (ExpressionError): objects with their own arithmetic can cost
         much more than numbers. ``suggest(name, known)`` gives the close names
-        of an undefined one (default: difflib's closest three).
+        of an undefined one (default: difflib's closest three). ``functions``
+        implements the extra function names the expression was parsed with
+        (:func:`parse_expression`); ``numpy_errors="ignore"`` lets failing array
+        arithmetic give NaN or inf where it fails instead of raising.
         """
-        return _evaluate(self.tree, env, self._text, guard, suggest)
+        return _evaluate(self.tree, env, self._text, guard, suggest, functions, numpy_errors)
 
     def compile(
         self, variables: Sequence[str], constants: Mapping[str, float] | None = None
@@ -91,9 +100,19 @@ class Expression:
         return hash(self.tree)
 
 
-def parse_expression(text: str) -> Expression:
-    """Parse ``text``; ExpressionError naming the offending part when it is not allowed."""
-    return Expression(parse(text), text.strip() if isinstance(text, str) else None)
+def parse_expression(
+    text: str, *, functions: Mapping[str, int] | None = None, signals: bool = False
+) -> Expression:
+    """Parse ``text``; ExpressionError naming the offending part when it is not allowed.
+
+    ``functions`` accepts more function names, each with its argument count
+    (negative: at least that many), over the built-in ones; ``signals`` accepts
+    signal references ``block.port`` and ``block.port[i]`` as names (the name
+    is the reference's text, e.g. ``"arm.F[0]"``). Both are for callers that
+    evaluate with their own functions and values (the metrics of a sweep).
+    """
+    tree = parse(text, functions, signals)
+    return Expression(tree, text.strip() if isinstance(text, str) else None)
 
 
 __all__ = [

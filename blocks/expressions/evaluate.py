@@ -108,11 +108,20 @@ def evaluate(
     text: str,
     guard: Guard | None = None,
     suggest: Suggest | None = None,
+    functions: Mapping[str, Callable[..., Any]] | None = None,
+    numpy_errors: str = "raise",
 ) -> Any:
-    """The value of ``node`` with names from ``env``; ExpressionError for any failure."""
+    """The value of ``node`` with names from ``env``; ExpressionError for any failure.
+
+    ``functions`` implements function names beyond (or instead of) the built-in
+    ones: each is called with the evaluated arguments. ``numpy_errors`` is what
+    numpy does on array arithmetic that fails (``np.errstate``): ``"raise"`` (an
+    ExpressionError) or ``"ignore"`` (NaN or inf in the entries concerned).
+    """
     try:
-        with np.errstate(all="raise"):
-            return _Evaluator(env, text, guard, suggest or _close_names).value(node)
+        with np.errstate(all=numpy_errors):
+            evaluator = _Evaluator(env, text, guard, suggest or _close_names, functions or {})
+            return evaluator.value(node)
     except ExpressionError:
         raise
     except (ArithmeticError, ValueError, TypeError, FloatingPointError) as exc:
@@ -136,12 +145,18 @@ _NOT_VALUES = (
 
 class _Evaluator:
     def __init__(
-        self, env: Mapping[str, Any], text: str, guard: Guard | None, suggest: Suggest
+        self,
+        env: Mapping[str, Any],
+        text: str,
+        guard: Guard | None,
+        suggest: Suggest,
+        functions: Mapping[str, Callable[..., Any]],
     ) -> None:
         self.env = env
         self.text = text
         self.guard = guard
         self.suggest = suggest
+        self.functions = functions
 
     def value(self, node: Node) -> Any:
         if isinstance(node, Num):
@@ -157,6 +172,8 @@ class _Evaluator:
             return BINARY[node.op](left, right)
         if isinstance(node, Call):
             args = [self.value(a) for a in node.args]
+            if node.function in self.functions:
+                return self.functions[node.function](*args)
             if any(isinstance(a, np.ndarray) for a in args):
                 return ARRAY_FUNCTIONS[node.function](*args)
             result = FUNCTIONS[node.function][1](*args)  # type: ignore[operator]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import difflib
+from collections.abc import Mapping
 
 from blocks.errors import ParameterError
 from blocks.expressions.nodes import (
@@ -85,8 +86,15 @@ class ExpressionError(ParameterError):
         self.column = column
 
 
-def parse(text: str) -> Node:
-    """The tree of ``text``; ExpressionError naming what is wrong and where."""
+def parse(text: str, functions: Mapping[str, int] | None = None, signals: bool = False) -> Node:
+    """The tree of ``text``; ExpressionError naming what is wrong and where.
+
+    ``functions`` adds function names with their argument counts (as in
+    :data:`FUNCTIONS`: negative means at least that many), taking precedence
+    over the built-in ones of the same name. ``signals`` accepts signal
+    references ``block.port`` and ``block.port[i]`` (a whole-number literal
+    index), each read as one name, e.g. ``Var("arm.F[0]")``.
+    """
     if not isinstance(text, str):
         raise ExpressionError(f"an expression is a string, got {type(text).__name__}")
     if len(text) > MAX_LENGTH:
@@ -107,7 +115,7 @@ def parse(text: str) -> Node:
             f"invalid expression {_short(source)}: {type(exc).__name__}", text=source
         ) from exc
     try:
-        return _Converter(source).convert(tree.body)
+        return _Converter(source, functions or {}, signals).convert(tree.body)
     except RecursionError as exc:
         raise ExpressionError(f"expression {_short(source)} is nested too deeply") from exc
 
@@ -117,9 +125,11 @@ def _short(text: str) -> str:
 
 
 class _Converter:
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, functions: Mapping[str, int], signals: bool) -> None:
         self.source = source
         self.depth = 0
+        self.arities = {name: arity for name, (arity, _f) in FUNCTIONS.items()} | dict(functions)
+        self.signals = signals
 
     def refuse(self, node: ast.AST, what: str) -> ExpressionError:
         segment = ast.get_source_segment(self.source, node) or type(node).__name__
@@ -169,6 +179,29 @@ class _Converter:
             return Num(CONSTANTS[node.id], node.id)
         return Var(node.id)
 
+    def _Attribute(self, node: ast.Attribute) -> Node:
+        """``block.port``, with ``signals``: one name."""
+        if not self.signals:
+            raise self.refuse(node, "attribute access not allowed")
+        if not isinstance(node.value, ast.Name):
+            raise self.refuse(node, "a signal is written block.port or block.port[i]")
+        return Var(f"{node.value.id}.{node.attr}")
+
+    def _Subscript(self, node: ast.Subscript) -> Node:
+        """``block.port[i]``, with ``signals``: one name."""
+        index = node.slice
+        whole = (
+            isinstance(index, ast.Constant)
+            and isinstance(index.value, int)
+            and not isinstance(index.value, bool)
+        )
+        if not self.signals:
+            raise self.refuse(node, "subscripts not allowed")
+        if not isinstance(node.value, ast.Attribute) or not whole:
+            raise self.refuse(node, "a component is written block.port[i], i a whole number")
+        signal = self._Attribute(node.value)
+        return Var(f"{signal.name}[{index.value}]")
+
     def _UnaryOp(self, node: ast.UnaryOp) -> Node:
         operand = self.convert(node.operand)
         if isinstance(node.op, ast.UAdd):
@@ -208,15 +241,15 @@ class _Converter:
         if not isinstance(node.func, ast.Name):
             raise self.refuse(node, "only calls of the math functions are allowed")
         name = node.func.id
-        if name not in FUNCTIONS:
-            close = difflib.get_close_matches(name, list(FUNCTIONS), n=3)
+        if name not in self.arities:
+            close = difflib.get_close_matches(name, list(self.arities), n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
-            known = ", ".join(sorted(FUNCTIONS))
+            known = ", ".join(sorted(self.arities))
             raise self.refuse(node, f"unknown function {name!r}{hint} (known: {known})")
         if node.keywords:
             raise self.refuse(node, "keyword arguments are not allowed")
         args = tuple(self.convert(a) for a in node.args)
-        arity = FUNCTIONS[name][0]
+        arity = self.arities[name]
         if (arity >= 0 and len(args) != arity) or (arity < 0 and len(args) < -arity):
             wanted = f"{arity}" if arity >= 0 else f"at least {-arity}"
             raise self.refuse(node, f"{name}() takes {wanted} arguments, got {len(args)}")
