@@ -137,7 +137,10 @@ def test_an_out_that_holds_a_sweep_needs_resume_or_another_folder(capsys, tmp_pa
 
 def test_a_scheduler_that_cannot_be_reached_is_one_line(capsys, tmp_path, args):
     import dask
+    import distributed  # noqa: F401 - its config defaults must be there before dask.config.set
 
+    # (dask.config.set of a key under a section that is not there yet removes the whole
+    # section on exit, the defaults distributed adds on import with it)
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
         argv = [*args, "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "o")]
         code, _, err = run_cli(capsys, *argv)

@@ -290,7 +290,10 @@ def test_a_sweep_stopped_on_the_client_resumes_with_only_the_missing_chunks(
 
 def test_a_scheduler_that_cannot_be_reached_is_said_in_a_line(tmp_path):
     import dask
+    import distributed  # noqa: F401 - its config defaults must be there before dask.config.set
 
+    # (dask.config.set of a key under a section that is not there yet removes the whole
+    # section on exit, the defaults distributed adds on import with it)
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
         started = time.monotonic()
         with pytest.raises(SchedulerUnreachable, match=r"cannot reach the scheduler at tcp://"):
