@@ -74,6 +74,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default="auto",
         help="how each chunk's members run ticks (as for blocks run); default auto",
     )
+    parser.add_argument(
+        "--no-plots",
+        action="store_true",
+        help="do not draw the metrics' figures (DIR/plots/METRIC.png) when the sweep completes",
+    )
     parser.set_defaults(handler=handle)
     return parser
 
@@ -115,7 +120,22 @@ def _sweep(args: argparse.Namespace, stop: StopSignals) -> int:
         raise UsageError(f"--scheduler {args.scheduler}: {exc}") from None
     finally:
         bar.finish()
-    return _report(args, summary, len(store.errors()), out, stop)
+    code = _report(args, summary, len(store.errors()), out, stop)
+    if summary.complete and not args.no_plots:
+        _draw(store, out)
+    return code
+
+
+def _draw(store: Any, out: Path) -> None:
+    """The metrics' figures of a complete sweep; a figure that cannot be drawn is a note."""
+    from blocks.errors import BlocksError
+    from blocks.sweep.plots import draw_sweep_plots
+
+    try:
+        for path in draw_sweep_plots(store.dataset(), out / "plots"):
+            print(f"wrote {path}")
+    except (BlocksError, ValueError, OSError) as exc:
+        print(f"blocks sweep: note: the figures were not drawn: {exc}", file=sys.stderr)
 
 
 def _check_numbers(args: argparse.Namespace) -> None:
