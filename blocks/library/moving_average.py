@@ -10,8 +10,10 @@ from blocks.library.checks import check_count, finite_vector, optional_period
 from blocks.library.integrator import check_width
 from blocks.library.registry import register
 
-#: The most samples averaged: each is an addition per component and hit in the tick program.
-MAX_SAMPLES = 256
+#: The most samples averaged: each is an addition per component and hit in the tick program,
+#: and a state component (on the 2-core development machine numba compiles 32 samples in
+#: about 7 s, 128 in 14 s, 256 in 100 s).
+MAX_SAMPLES = 128
 
 
 @register("moving_average")
@@ -27,7 +29,7 @@ class MovingAverage(Block):
     Parameters
     ----------
     samples
-        n, the number of samples averaged: 1 to 256 (1 passes u through).
+        n, the number of samples averaged: 1 to 128 (1 passes u through).
     initial
         The inputs assumed before the first hit (units of u): scalar or one per component
         (may be ``Members``).

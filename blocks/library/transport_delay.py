@@ -11,8 +11,10 @@ from blocks.library.integrator import check_width
 from blocks.library.registry import register
 
 #: The most state components (ticks × width) a transport delay keeps: each is a copy per
-#: hit in the generated tick program.
-MAX_COMPONENTS = 4096
+#: hit in the generated tick program, and numba's compile time grows faster than their
+#: number (on the 2-core development machine about 8 s for 50, 20 s for 200, 230 s for 500,
+#: over 280 s for 1000).
+MAX_COMPONENTS = 256
 
 
 @register("transport_delay")
@@ -22,13 +24,14 @@ class TransportDelay(Block):
     The delay is n·dt seconds (n base steps when dt is None). The state holds the last n
     inputs, newest first, (u[k−1], ..., u[k−n]); each hit shifts it by one (a shift
     register: every component is copied, so a long delay of a wide signal costs n·width
-    copies per hit, at most 4096 components). y depends on the state alone (no direct
+    copies per hit, at most 256 components). y depends on the state alone (no direct
     feedthrough), so the block breaks algebraic loops; n = 1 is a ``unit_delay``.
 
     Parameters
     ----------
     ticks
-        The delay n, in samples: a whole number ≥ 1, ticks × width at most 4096.
+        The delay n, in samples: a whole number ≥ 1, ticks × width at most 256 (a longer delay:
+        a slower ``dt``, or several blocks in a row).
     initial
         Output for the first n hits (units of u): scalar or one per component (may be
         ``Members``).

@@ -348,10 +348,10 @@ def test_chirp_is_scipys_linear_chirp():
         ("transport_delay", {"ticks": 2.5}, "ticks must be a whole number"),
         (
             "transport_delay",
-            {"ticks": 2000, "width": 4},
-            "ticks must be at least 1 and at most 1024",
+            {"ticks": 65, "width": 4},
+            "ticks must be at least 1 and at most 64",
         ),
-        ("moving_average", {"samples": 300}, "samples must be at least 1 and at most 256"),
+        ("moving_average", {"samples": 129}, "samples must be at least 1 and at most 128"),
         ("pulse", {"duty": 0.0}, r"duty must lie in \(0, 1\]"),
         ("square", {"frequency": -1.0}, "frequency must be positive"),
         ("chirp", {"T": 0.0}, "T must be positive"),
