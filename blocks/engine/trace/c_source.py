@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from blocks.engine.trace.diagram_trace import DiagramTrace
-from blocks.engine.trace.lines import ConstantTable, Dialect, Syntax, tick_lines
+from blocks.engine.trace.lines import PYTHON_INFIX, ConstantTable, Dialect, Syntax, tick_lines
 from blocks.errors import BlocksError
 
 #: Python's float ``%`` and ``//`` (sign of the divisor, floor of the quotient), in C.
@@ -58,20 +58,8 @@ static inline double py_floordiv(double a, double b) {
 
 #: C's syntax for the IR (comparisons and logic give ints, used as C's truth values).
 C_SYNTAX = Syntax(
-    infix={
-        "add": "+",
-        "sub": "-",
-        "mul": "*",
-        "div": "/",
-        "lt": "<",
-        "le": "<=",
-        "gt": ">",
-        "ge": ">=",
-        "eq": "==",
-        "ne": "!=",
-        "and": "&&",
-        "or": "||",
-    },
+    infix={op: text for op, text in PYTHON_INFIX.items() if op not in ("pow", "mod", "floordiv")}
+    | {"and": "&&", "or": "||"},
     calls={"pow": "pow", "mod": "py_mod", "floordiv": "py_floordiv"},
     invert="!{0}",
     to_float="{0} ? 1.0 : 0.0",

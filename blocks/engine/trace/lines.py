@@ -23,7 +23,8 @@ from typing import Any
 from blocks.engine.trace.diagram_trace import DiagramTrace, TickProgram
 from blocks.engine.trace.ir import ARITHMETIC, COMPARISONS, Node, is_member_constant
 
-_INFIX = {
+#: Python's infix operator of each binary op (numba compiles the same text).
+PYTHON_INFIX = {
     "add": "+",
     "sub": "-",
     "mul": "*",
@@ -225,7 +226,7 @@ class Syntax:
 
 
 #: Python's (and numba's) syntax.
-PYTHON_SYNTAX = Syntax(_INFIX)
+PYTHON_SYNTAX = Syntax(PYTHON_INFIX)
 
 
 def _expression(node: Node, args: list[str], dialect: Dialect) -> str:
