@@ -66,6 +66,9 @@ class ChunkResult:
     seconds: float = 0.0
     engine: str = ""
     runs: int = 0
+    #: Why the chunk's task raised (no member's fault), or None: such a chunk is computed
+    #: again by a resumed sweep.
+    chunk_error: str | None = None
 
     @property
     def members(self) -> int:
@@ -91,6 +94,7 @@ class ChunkResult:
         """The result of a chunk whose task could not run: every member failed with ``error``."""
         result = cls.empty(task)
         result.errors = [error] * task.members
+        result.chunk_error = error
         return result
 
 

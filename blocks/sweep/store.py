@@ -161,13 +161,14 @@ class SweepStore:
         return sorted(i for i in found if i < len(self.chunks))
 
     def pending(self, plan: SweepPlan | None = None) -> list[int]:
-        """The chunks not done (no marker), in order: what a resumed sweep computes.
+        """The chunks a resumed sweep computes, in order: those with no marker, and those
+        whose task raised (written failed: no member's fault, so worth another try).
 
         ``plan`` is checked to be this store's (SweepStoreError otherwise).
         """
         if plan is not None:
             self.check(plan)
-        finished = set(self.done())
+        finished = {i for i in self.done() if not self._marker(i).get("chunk_error")}
         return [i for i in range(len(self.chunks)) if i not in finished]
 
     # -- writing --------------------------------------------------------------------------
@@ -209,6 +210,7 @@ class SweepStore:
             "seconds": result.seconds,
             "engine": result.engine,
             "runs": result.runs,
+            "chunk_error": getattr(result, "chunk_error", None),
         }
         _write_atomic(self.path / MARKERS / f"{index:06d}.json", json.dumps(marker).encode())
 

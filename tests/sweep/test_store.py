@@ -56,6 +56,18 @@ def test_resumed_writes_give_the_dataset_of_one_uninterrupted_write(tmp_path, pl
     np.testing.assert_array_equal(whole["final_y"].values[2:4], results[1].metrics["final_y"])
 
 
+def test_a_chunk_whose_task_raised_is_computed_again_by_a_resume(tmp_path, plan, results):
+    from blocks.sweep.chunk import ChunkResult
+
+    store = written(tmp_path / "out", plan, results, [0, 2])
+    store.write(1, ChunkResult.failed(plan.tasks[1], "MemoryError: (at chunk.py:1 in run)"))
+    assert store.done() == [0, 1, 2]  # written, its members failed with the error
+    assert store.errors()[2] == "MemoryError: (at chunk.py:1 in run)"
+    assert SweepStore.open(tmp_path / "out", plan).pending(plan) == [1, 3]  # tried again
+    store.write(1, results[1])
+    assert store.pending(plan) == [3] and 2 not in store.errors()
+
+
 def test_a_chunk_written_without_its_marker_is_computed_again(tmp_path, plan, results, monkeypatch):
     store = written(tmp_path / "out", plan, results, [0])
     real = store_module._write_atomic
