@@ -183,11 +183,11 @@ def _compute(client, run, tasks, sizes, store, summary: SweepSummary, progress) 
                 summary.failed_chunks[index] = error
                 result = failed_result(tasks[index], error)
             future.release()
-            with _signals_deferred():
+            with _signals_deferred():  # the chunk on disk and counted, or neither
                 store.write(index, result)
-            summary.done += sizes[index]
-            summary.computed += sizes[index]
-            summary.failed += failed_members(result)
+                summary.done += sizes[index]
+                summary.computed += sizes[index]
+                summary.failed += failed_members(result)
             if progress is not None:
                 progress(summary.done, summary.members)
             submit()
