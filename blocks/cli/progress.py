@@ -56,8 +56,13 @@ class ProgressBar:
             f"t = {fraction * self.duration:.3g} of {self.duration:.3g} s, "
             f"{remaining:.{1 if remaining < 10 else 0}f} s to go"
         )
+        self.show(text, fraction)
+
+    def show(self, text: str, fraction: float, clear: str = "") -> None:
+        """Draw the bar's ``text``: in place on a terminal (then ``clear``, e.g. the ANSI
+        erase-to-end-of-line), else as a line at each further 25 % of ``fraction``."""
         if self.tty:
-            self.stream.write("\r" + text)
+            self.stream.write("\r" + text + clear)
             self.shown = True
         else:
             quarter = int(fraction * 4)

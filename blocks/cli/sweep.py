@@ -246,12 +246,4 @@ class MembersBar(ProgressBar):
             f"[{'#' * round(WIDTH * fraction):<{WIDTH}}] {fraction:4.0%}  "
             f"{k} of {n} members, {rate:.3g} members/s, {left}"
         )
-        if self.tty:
-            self.stream.write("\r" + text + "\033[K")
-            self.shown = True
-        else:
-            quarter = int(fraction * 4)
-            if quarter > self.last_quarter:
-                self.last_quarter = quarter
-                self.stream.write(text + "\n")
-        self.stream.flush()
+        self.show(text, fraction, clear="\033[K")  # the line shortens as the time left does
