@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from blocks.engine.trace.c_source import CSourceError, c_literal, c_program, c_string
-from blocks.engine.trace.diagram_trace import DiagramTrace
+from blocks.engine.trace.diagram_trace import DiagramTrace, Layout
 from blocks.errors import BlocksError
 from blocks.library.registry import describe
 from fmu.errors import FMUExportError
@@ -34,7 +34,11 @@ class ExportPlan:
     group: Group
     binding: Binding
     variables: list[InterfaceVariable]
-    parameters: list[BoundParameter]
+
+    @property
+    def parameters(self) -> list[BoundParameter]:
+        """The bound parameters, in the order of their variables (after the ports')."""
+        return self.binding.bound
 
 
 def plan_export(group: Group) -> ExportPlan:
@@ -59,7 +63,7 @@ def plan_export(group: Group) -> ExportPlan:
                 start=p.value,
             )
         )
-    return ExportPlan(group, binding, variables, list(binding.bound))
+    return ExportPlan(group, binding, variables)
 
 
 def program_model(plan: ExportPlan) -> NativeModel:
@@ -70,15 +74,14 @@ def program_model(plan: ExportPlan) -> NativeModel:
         program = c_program(trace, names)
     except CSourceError as exc:
         raise FMUExportError(f"{exc}", block=_first_block(str(exc), group)) from exc
-    value_index = _value_index(trace)
+    layout = Layout.of(trace.plan)
     rows, targets, export = [], [], []
     tunable = _tunable(group)
     n_ports = len(plan.variables) - len(plan.parameters)
     for vr, v in enumerate(plan.variables):
         first = len(targets)
         if v.causality in ("input", "output"):
-            end = _driver_of(group, v) if v.causality == "input" else (v.block, v.port)
-            targets.append((0, value_index[end][v.index - 1]))
+            targets.append((0, _flat_index(group, layout, v)))
             kind = v.causality
             start = 0.0
         else:
@@ -129,7 +132,7 @@ def program_model(plan: ExportPlan) -> NativeModel:
         headers=[NATIVE_DIR / "blocks_model.h"],
         config=config,
         generated={"model_program.c": program.source},
-        dependencies=_dependencies(plan, trace, value_index),
+        dependencies=_dependencies(plan, trace, layout),
     )
 
 
@@ -142,16 +145,11 @@ def _first_block(text: str, group: Group) -> str | None:
     return next((n for n in group.names if repr(n) in text), None)
 
 
-def _value_index(trace: DiagramTrace) -> dict[tuple[str, str], list[int]]:
-    """The flat held-value indices of every output port, by (block, port)."""
-    plan = trace.plan
-    index: dict[tuple[str, str], list[int]] = {}
-    offsets = trace.value_offset
-    for slot, signal in enumerate(plan.slot_names):
-        block, port = signal.split(".", 1)
-        lo = offsets[slot]
-        index[(block, port)] = list(range(lo, lo + trace.value_widths[slot]))
-    return index
+def _flat_index(group: Group, layout: Layout, v: InterfaceVariable) -> int:
+    """The flat held-value index an input variable writes (its Inport's) or an output reads."""
+    block, port = _driver_of(group, v) if v.causality == "input" else (v.block, v.port)
+    ports = [p.name for p in group.sub.blocks[block].output_ports]
+    return layout.output_components(block)[ports.index(port)][v.index - 1]
 
 
 def _driver_of(group: Group, v: InterfaceVariable) -> tuple[str, str]:
@@ -211,17 +209,15 @@ def _description(group: Group) -> str:
     )
 
 
-def _dependencies(
-    plan: ExportPlan, trace: DiagramTrace, value_index: dict[tuple[str, str], list[int]]
-) -> dict[int, list[int]]:
+def _dependencies(plan: ExportPlan, trace: DiagramTrace, layout: Layout) -> dict[int, list[int]]:
     """Output vr -> the input vrs its value depends on within a tick (direct feedthrough)."""
     input_of: dict[int, int] = {}
     output_at: dict[int, int] = {}
     for vr, v in enumerate(plan.variables):
         if v.causality == "input":
-            input_of[value_index[_driver_of(plan.group, v)][v.index - 1]] = vr
+            input_of[_flat_index(plan.group, layout, v)] = vr
         elif v.causality == "output":
-            output_at[value_index[(v.block, v.port)][v.index - 1]] = vr
+            output_at[_flat_index(plan.group, layout, v)] = vr
     found: dict[int, set[int]] = {vr: set() for vr in output_at.values()}
     for tick in trace.programs:
         nodes = tick.program.nodes
