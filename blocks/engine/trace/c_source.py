@@ -142,17 +142,17 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
     )
     faults: list[str] = []
     functions: list[str] = []
+    value_names = _value_names(trace)
     for p, tick in enumerate(trace.programs):
         source = tick_lines(tick, p, constants, dialect, _no_opaque)
-        program = tick.program
-        guards = [g for g in program.guards]
         body = [f"static int program_{p}(double t, double *X, double *V, const double *C,"]
         body.append("                     int commit) {")
         body += ["    " + line for line in source.body]
-        for guard, name in zip(guards, source.guards, strict=True):
+        for guard, name in zip(tick.program.guards, source.guards, strict=True):
             faults.append(_guard_text(trace, names, guard))
             body.append(f"    if ({name}) return {len(faults)};")
-        for name, what in zip(source.checked, _checked_texts(trace, names, tick), strict=True):
+        checked = _checked_texts(names, tick, value_names)
+        for name, what in zip(source.checked, checked, strict=True):
             faults.append(what)
             body.append(f"    if (!isfinite({name})) return {len(faults)};")
         finals = [(f"V[{j}]", name) for j, name in source.write_pairs]
@@ -214,15 +214,19 @@ def _guard_text(trace: DiagramTrace, names: list[str], guard: Any) -> str:
     return f"{where}: {what}"
 
 
-def _checked_texts(trace: DiagramTrace, names: list[str], tick: Any) -> list[str]:
-    """What each checked value of ``tick`` is, in its order: outputs, then new states."""
-    plan = trace.plan
-    value_name: dict[int, str] = {}
+def _value_names(trace: DiagramTrace) -> dict[int, str]:
+    """``block.port[i]`` (1-based, as the FMU names it) of every flat held value."""
+    found: dict[int, str] = {}
     offsets = trace.value_offset
-    for slot, signal in enumerate(plan.slot_names):
+    for slot, signal in enumerate(trace.plan.slot_names):
         for i in range(trace.value_widths[slot]):
-            value_name[offsets[slot] + i] = f"{signal}[{i + 1}]"
-    texts = [f"output {value_name[j]} is not finite" for j, _ in tick.writes]
+            found[offsets[slot] + i] = f"{signal}[{i + 1}]"
+    return found
+
+
+def _checked_texts(names: list[str], tick: Any, value_names: dict[int, str]) -> list[str]:
+    """What each checked value of ``tick`` is, in its order: outputs, then new states."""
+    texts = [f"output {value_names[j]} is not finite" for j, _ in tick.writes]
     for b, nodes in tick.new_states:
         texts += [
             f"block {names[b]!r}: new state component {i + 1} is not finite"
