@@ -169,8 +169,9 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         d = "M " + " L ".join(f"{_num(px)} {_num(py)}" for px, py in line)
         color = "#b04a2f" if i in feedback else "#333"
         parts.append(
-            f'<path class="wire" d="{d}" fill="none" stroke="{color}" stroke-width="1.3" '
-            f'marker-end="url(#arrow)"><title>{escape(str(c))}</title></path>'
+            f'<path class="wire" data-source={quoteattr(str(c.source))} '
+            f'data-target={quoteattr(str(c.target))} d="{d}" fill="none" stroke="{color}" '
+            f'stroke-width="1.3" marker-end="url(#arrow)"><title>{escape(str(c))}</title></path>'
         )
     parts.append("</svg>")
     svg = "\n".join(parts) + "\n"
