@@ -228,7 +228,7 @@ def render_plot(results: Results, plot: dict[str, Any]) -> bytes:
         title = f"{title} (run {status})".strip()
         for ax in grid[:, 0]:
             _mark_stop(ax, results)
-        figure.text(0.01, 0.01, _stop_text(results)[:160], color="red", fontsize=8)
+        figure.text(0.01, 0.01, stop_text(results)[:160], color="red", fontsize=8)
     figure.suptitle(title, color="red" if status != "completed" else "black")
     figure.tight_layout()
     buffer = io.BytesIO()
@@ -354,7 +354,8 @@ def _mark_stop(ax: Any, results: Results) -> None:
         ax.axvline(results.t[-1], color="red", linewidth=1.2, alpha=0.8)
 
 
-def _stop_text(results: Results) -> str:
+def stop_text(results: Results) -> str:
+    """How a run that did not complete ended: ``run failed at t = 2.5 s: <first error line>``."""
     where = f" at t = {results.t[-1]:.6g} s" if len(results.t) else ""
     error = results.metadata.get("error")
     reason = f": {str(error).splitlines()[0]}" if error else ""

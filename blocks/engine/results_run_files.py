@@ -25,10 +25,17 @@ RUN_FILES = frozenset(
 )
 
 
+#: Files made from a run's files afterwards (``blocks report``): a save may replace them with
+#: the folder, but does not carry them over, since they would describe the old run.
+DERIVED_FILES = frozenset({"report.html"})
+
+
 def is_run_file(name: str) -> bool:
-    """Whether a folder entry is one a run writes, or a temporary file that older versions
-    left when killed while writing one (``.results.npz.XXXX.tmp``)."""
-    if name in RUN_FILES or (name.endswith(".png") and not name.startswith(".")):
+    """Whether a folder entry is one a run writes or one made from them (:data:`DERIVED_FILES`),
+    or a temporary file left by a kill while writing one (``.results.npz.XXXX.tmp``)."""
+    if name in RUN_FILES or name in DERIVED_FILES:
+        return True
+    if name.endswith(".png") and not name.startswith("."):
         return True
     if not (name.startswith(".") and name.endswith(".tmp")):
         return False

@@ -26,7 +26,8 @@ import pytest
 REQUIRE_ENV = "BLOCKS_TESTS_REQUIRE_NATIVE"
 
 
-def _missing(reason: str):
+def missing_tool(reason: str) -> None:
+    """Skip the test for want of a tool on this machine (fail instead where CI requires it)."""
     if os.environ.get(REQUIRE_ENV, "") not in ("", "0"):
         pytest.fail(f"{reason} ({REQUIRE_ENV} is set: this machine must have it)")
     pytest.skip(reason)
@@ -61,7 +62,7 @@ def require_c_compiler() -> None:
     """Skip the calling test (or fixture) unless a C compiler builds shared libraries here."""
     problem = _compiler_problem()
     if problem:
-        _missing(problem)
+        missing_tool(problem)
 
 
 @functools.cache
@@ -81,7 +82,7 @@ def require_ecospy() -> ModuleType:
     """The ecospy module, imported (which loads its native library), or skip saying why not."""
     found = _ecospy()
     if isinstance(found, str):
-        _missing(found)
+        missing_tool(found)
     return found
 
 

@@ -1,0 +1,158 @@
+"""The report as one HTML document: the template of ``assets/`` filled with a run's content.
+
+Every text that comes from the results folder (names, parameters, errors, the
+metadata) is HTML-escaped; the signals travel as JSON inside a
+``<script type="application/json">`` element with ``<`` escaped, so no text of
+a folder can end that element. The page's Content-Security-Policy lets it load
+nothing (no network, no other file): scripts and styles are inline, images are
+``data:`` URLs.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from html import escape
+from importlib import resources
+from importlib.util import find_spec
+from pathlib import Path
+from string import Template
+from typing import Any
+
+from blocks.report.content import ReportContent, signals_payload
+
+#: Metadata shown in the run table, in order, with their labels (the rest is in the JSON).
+_RUN_ROWS = (
+    ("diagram", "diagram"),
+    ("status", "status"),
+    ("duration", "duration (s)"),
+    ("base_step", "base step (s)"),
+    ("wall_time_s", "wall time (s)"),
+    ("members", "members"),
+    ("diagram_file", "diagram file"),
+    ("diagram_sha256", "diagram fingerprint"),
+)
+
+
+class PlotlyMissingError(RuntimeError):
+    """plotly (whose plotly.js the page embeds) is not installed."""
+
+
+def plotly_js() -> str:
+    """The minified plotly.js that the ``plotly`` package ships, read without importing it."""
+    spec = find_spec("plotly")
+    if spec is None or not spec.submodule_search_locations:
+        raise PlotlyMissingError("the report embeds plotly.js: pip install plotly")
+    path = Path(next(iter(spec.submodule_search_locations))) / "package_data" / "plotly.min.js"
+    if not path.is_file():
+        raise PlotlyMissingError(f"plotly.js is missing from the plotly package ({path})")
+    return path.read_text(encoding="utf-8").replace("</script", "<\\/script")
+
+
+def _asset(name: str) -> str:
+    return resources.files("blocks.report").joinpath("assets", name).read_text(encoding="utf-8")
+
+
+def render_page(content: ReportContent, folder: Path, *, max_points: int) -> str:
+    """The whole HTML document of ``content`` (read from ``folder``)."""
+    from blocks import __version__
+    from blocks.plotting import stop_text
+
+    results = content.results
+    data: dict[str, Any] = signals_payload(results, max_points)
+    status = results.status
+    if status != "completed" and len(results.t):
+        data["stop"] = {"t": float(results.t[-1]), "text": stop_text(results)}
+    span = f"{results.t[-1]:g} s simulated, {len(results.t)} rows" if len(results.t) else "no rows"
+    status_line = (
+        f"Completed: {span}, {len(results.signals)} signals."
+        if status == "completed"
+        else f"{stop_text(results)} ({span}, {len(results.signals)} signals)."
+    )
+    return Template(_asset("report.html")).substitute(
+        version=escape(__version__),
+        title=escape(content.title),
+        status_class=status if status in ("completed", "failed", "interrupted") else "other",
+        status_line=escape(status_line),
+        notes="".join(f'<p class="note">{escape(n)}</p>' for n in content.notes),
+        drawing_note=escape(content.drawing_note),
+        svg=content.svg or "",
+        signal_buttons=_signal_buttons(data["signals"]),
+        plot_hint=escape(
+            "Nothing was recorded in this run." if not results.signals else "No signal chosen yet."
+        ),
+        figures=_figures(content),
+        run_table=_run_table(results.metadata, status),
+        parameters_table=_parameters_table(results.metadata),
+        metadata_json=escape(json.dumps(results.metadata, indent=2, default=str)),
+        folder=escape(str(folder)),
+        data=json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c"),
+        css=_asset("report.css"),
+        plotly=plotly_js(),
+        script=_asset("report.js"),
+    )
+
+
+def _signal_buttons(signals: dict[str, Any]) -> str:
+    buttons = []
+    for name, s in signals.items():
+        unit = f" {s['unit']}" if s["unit"] else ""
+        text = f"{name} [{s['width']}]{unit}"
+        buttons.append(
+            f'<button type="button" data-signal="{escape(name)}">{escape(text)}</button>'
+        )
+    return "".join(buttons)
+
+
+def _figures(content: ReportContent) -> str:
+    if not content.figures:
+        return ""
+    items = []
+    for figure in content.figures:
+        src = "data:image/png;base64," + base64.b64encode(figure.png).decode("ascii")
+        items.append(
+            f'<figure><img alt="{escape(figure.name)}" src="{src}">'
+            f"<figcaption>{escape(figure.name)}</figcaption></figure>"
+        )
+    return '<section id="figures">\n<h2>Figures</h2>\n' + "\n".join(items) + "\n</section>"
+
+
+def _run_table(metadata: dict[str, Any], status: str) -> str:
+    rows = []
+    for key, label in _RUN_ROWS:
+        value = status if key == "status" else metadata.get(key)
+        if value is None or value == "":
+            continue
+        rows.append(f"<tr><th>{escape(label)}</th><td>{escape(_text(value))}</td></tr>")
+    error = metadata.get("error")
+    if error:
+        rows.append(f"<tr><th>error</th><td><pre>{escape(str(error))}</pre></td></tr>")
+    versions = metadata.get("versions")
+    if isinstance(versions, dict) and versions:
+        text = ", ".join(f"{k} {v}" for k, v in versions.items())
+        rows.append(f"<tr><th>versions</th><td>{escape(text)}</td></tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _parameters_table(metadata: dict[str, Any]) -> str:
+    parameters = metadata.get("parameters")
+    overrides = metadata.get("overrides")
+    overridden = set(overrides) if isinstance(overrides, dict) else set()
+    if not isinstance(parameters, dict) or not parameters:
+        return ""
+    rows = [
+        f'<tr><th>{escape(str(k))}</th><td class="number">{escape(_text(v))}</td>'
+        f"<td>{'set for this run' if k in overridden else ''}</td></tr>"
+        for k, v in parameters.items()
+    ]
+    return "<h3>Parameters</h3><table>" + "".join(rows) + "</table>"
+
+
+def _text(value: Any) -> str:
+    """A metadata value as a short text: numbers with 6 significant digits."""
+    if isinstance(value, float) and math.isfinite(value):
+        return f"{value:.6g}"
+    if isinstance(value, (dict, list)):
+        return json.dumps(value, default=str)[:500]
+    return str(value)
