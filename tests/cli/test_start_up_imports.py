@@ -11,6 +11,9 @@ process has imported, not by timing it.
 from __future__ import annotations
 
 import json
+import math
+import os
+import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -70,3 +73,35 @@ def test_running_the_filter_makes_its_python_control_system_the_same_as_before()
         assert np.array_equal(ours, np.asarray(theirs, dtype=float))
     assert block.feedthrough_map["xa_ddot"] == frozenset({"F_error"})
     assert block.feedthrough_map["xa"] == frozenset()
+
+
+def cpu_seconds_of(argv: list[str]) -> float:
+    """The least CPU time (user + system, s) of three runs of ``argv`` in a fresh process.
+
+    CPU time, not wall time, so that other work on the machine weighs less; the least of
+    three, so that the first run's writing of bytecode caches does not count (the variable
+    that forbids writing them is dropped, as a user's shell does not set it).
+    """
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    best = math.inf
+    for _ in range(3):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(argv, cwd=ROOT, env=env, capture_output=True, check=True, timeout=120)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        used = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        best = min(best, used)
+    return best
+
+
+def test_start_up_costs_a_bounded_multiple_of_starting_python():
+    """``blocks --help``, ``list`` and ``check figure1`` against ``python -c pass``.
+
+    Measured here (2 cores): pass 0.013 s of CPU; --help 0.28 s (21×), list 0.38 s (29×),
+    check 0.46 s (36×); in wall time about 0.17, 0.26 and 0.34 s. A heavy import creeping
+    back in (python-control with scipy.signal and matplotlib costs about a second) would
+    at least double them; the bound leaves room for a slower file system.
+    """
+    baseline = cpu_seconds_of([sys.executable, "-c", "pass"])
+    for argv in (["--help"], ["list"], ["check", "diagrams/figure1.yaml"]):
+        ratio = cpu_seconds_of([sys.executable, "-m", "blocks", *argv]) / baseline
+        assert ratio < 60, f"blocks {' '.join(argv)}: {ratio:.0f}x python -c pass"
