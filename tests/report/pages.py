@@ -14,22 +14,6 @@ from blocks.cli.main import main
 ROOT = Path(__file__).resolve().parents[2]
 FIGURE1 = ROOT / "diagrams" / "figure1.yaml"
 
-DIVERGING = """\
-base_step: 0.01
-duration: 1.0
-blocks:
-  one: {type: constant, value: 1.0}
-  acc: {type: sum, signs: "++"}
-  grow: {type: gain, K: 1e200}
-  delay: {type: unit_delay}
-connections:
-  - one.y -> acc.u1
-  - delay.y -> grow.u
-  - grow.y -> acc.u2
-  - acc.y -> delay.u
-record: [acc.y]
-"""
-
 
 def run(*argv: object) -> int:
     """``blocks ARGV...``, its exit code."""

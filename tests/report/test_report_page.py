@@ -17,7 +17,8 @@ from blocks import Diagram, Members, Simulator
 from blocks.engine.results import Results, check_replaceable
 from blocks.library import Constant, Gain
 from blocks.report import REPORT_FILE, report_html, write_report
-from tests.report.pages import DIVERGING, FIGURE1, decode, page_data, run
+from tests.cli.test_cli import DIVERGING  # a run that fails at its 11th tick
+from tests.report.pages import FIGURE1, decode, page_data, run
 
 
 @pytest.fixture(scope="module")
