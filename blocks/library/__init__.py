@@ -24,6 +24,7 @@ from blocks.library.lambda_filter import LambdaFilter
 from blocks.library.lookup_2d import Lookup2D
 from blocks.library.lookup_table import LookupTable
 from blocks.library.lti import LTI
+from blocks.library.math_function import MathFunction
 from blocks.library.minmax import Max, Min
 from blocks.library.moving_average import MovingAverage
 from blocks.library.mux import Demux, Mux
@@ -69,6 +70,7 @@ __all__ = [
     "LambdaFilter",
     "Lookup2D",
     "LookupTable",
+    "MathFunction",
     "Max",
     "Min",
     "MovingAverage",

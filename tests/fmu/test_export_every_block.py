@@ -259,6 +259,9 @@ CASES: dict[str, Case] = {
     "pulse": Case(make("pulse", amplitude=2.0, period=0.1, duty=0.3, delay=0.05)),
     "square": Case(make("square", amplitude=0.7, frequency=3.1, duty=0.4, phase=0.5, bias=0.1)),
     "chirp": Case(make("chirp", amplitude=1.5, f0=0.5, f1=8.0, T=1.5, phase=0.3, bias=-0.2)),
+    # The blocks of tests/library/test_more_blocks.py (which exports every math function).
+    "math_log10": Case(make("math", function="log10", width=2), {"u": (0.05, 20.0)}),
+    "math_sign": Case(make("math", function="sign", width=2)),
 }
 
 VERSIONED = [pytest.param(name, "2.0", id=f"{name}-fmi2") for name in CASES] + [

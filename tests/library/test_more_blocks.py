@@ -1,0 +1,287 @@
+"""The ``math`` block against numpy, and against Python's math for where each domain ends.
+
+Each function is driven by hand (``output``, no engine) and compared with numpy's,
+bit for bit (tanh with libm's, which numpy's own SIMD tanh is within 2 ulps of); an
+input outside a domain stops the interpreted, generated Python and numba-compiled runs
+at the same tick naming the block and the input, and every function runs as C in one
+exported FMU, whose guard stops it there too.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blocks import Block, Diagram, Simulator
+from blocks.errors import BlockFailure, ParameterError
+from blocks.library import (
+    Gain,
+    MathFunction,
+    Ramp,
+)
+from blocks.library.math_function import EXP_LIMIT, FUNCTIONS, HYPERBOLIC_LIMIT, POW10_LIMIT
+
+RNG = np.random.default_rng(20250611)
+H = 0.01  # the base step of the runs, s
+ROOT = Path(__file__).resolve().parents[2]
+ENGINES = ("interpreted", "python", "compiled")
+
+
+def out(block, *inputs, t=0.0):
+    (y,) = block.output(t, block.initial_state(), list(inputs))
+    return np.array(y)
+
+
+def drive(block, *signals, times=None):
+    """Run one block by hand: ``signals[p][k]`` is input port p at hit k; returns y[k]."""
+    ticks = len(signals[0]) if signals else len(times)
+    times = np.arange(ticks) * H if times is None else times
+    state = block.initial_state()
+    rows = []
+    for k in range(ticks):
+        ports = [np.atleast_1d(s[k]).tolist() for s in signals]
+        (y,) = block.output(float(times[k]), state, ports)
+        rows.append(y)
+        state = block.update(float(times[k]), state, ports)
+    return np.array(rows)
+
+
+def ulps(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest difference of a and b in units of b's last place."""
+    return float(np.max(np.abs(a - b) / np.spacing(np.maximum(np.abs(b), 1e-300))))
+
+
+# -- math ---------------------------------------------------------------------------------------
+
+#: numpy's version of each function: the reference.
+NUMPY = {
+    "sqrt": np.sqrt,
+    "exp": np.exp,
+    "log": np.log,
+    "log10": np.log10,
+    "pow10": lambda u: np.power(10.0, u),
+    "square": np.square,
+    "reciprocal": np.reciprocal,
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "asin": np.arcsin,
+    "acos": np.arccos,
+    "atan": np.arctan,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "tanh": np.tanh,
+    "abs": np.abs,
+    "sign": np.sign,
+    "floor": np.floor,
+    "ceil": np.ceil,
+}
+#: Where each function is tried: random inputs in (lo, hi) and the ends of its domain.
+RANGES = {
+    "sqrt": (0.0, 100.0, [0.0, -0.0, 1e-300, 4.0]),
+    "exp": (-50.0, 50.0, [EXP_LIMIT, -745.2, 0.0]),
+    "log": (1e-9, 1e9, [1e-300, 1.0, math.e]),
+    "log10": (1e-9, 1e9, [1e-300, 1.0, 1000.0]),
+    "pow10": (-30.0, 30.0, [POW10_LIMIT, -330.0, 2.0]),
+    "square": (-1e5, 1e5, [-0.0, 1e150]),
+    "reciprocal": (0.1, 10.0, [-1e-300, 3.0, -0.5]),
+    "asin": (-1.0, 1.0, [1.0, -1.0, 0.0]),
+    "acos": (-1.0, 1.0, [1.0, -1.0, 0.0]),
+    "sinh": (-20.0, 20.0, [HYPERBOLIC_LIMIT, -HYPERBOLIC_LIMIT]),
+    "cosh": (-20.0, 20.0, [HYPERBOLIC_LIMIT, -HYPERBOLIC_LIMIT]),
+    "sign": (-2.0, 2.0, [0.0, -0.0, 1e-300, -1e-300]),
+    "floor": (-10.0, 10.0, [-0.0, -2.0, 2.5, -2.5]),
+    "ceil": (-10.0, 10.0, [-0.0, -2.0, 2.5, -2.5]),
+}
+
+
+def test_every_function_has_a_numpy_reference():
+    assert set(FUNCTIONS) == set(NUMPY)
+
+
+@pytest.mark.parametrize("function", list(FUNCTIONS))
+def test_math_is_numpys_function(function):
+    lo, hi, edges = RANGES.get(function, (-6.0, 6.0, [0.0, -0.0]))
+    u = np.concatenate([RNG.uniform(lo, hi, 300), edges])
+    u = np.concatenate([u, np.zeros((-len(u)) % 3)]).reshape(-1, 3)
+    y = drive(MathFunction(function, width=3), u)
+    reference = NUMPY[function](u)
+    if function == "tanh":
+        # numpy has a tanh of its own (SIMD, within an ulp or two); the block's is libm's, as in
+        # every compiled engine and in C: Python's math.tanh.
+        assert np.array_equal(y, np.vectorize(math.tanh)(u))
+        assert ulps(y, reference) <= 2.0
+    else:
+        assert np.array_equal(y, reference), np.max(np.abs(y - reference))
+    assert np.all(np.isfinite(y))
+
+
+def test_math_keeps_the_sign_of_zero_where_numpy_does():
+    # Not floor and ceil: ops.floor/ops.ceil of a float go through Python's int (math.floor),
+    # so floor(-0.0) is 0.0 where numpy, numba and C give -0.0 (equal values, one sign bit).
+    for function in ("sqrt", "abs", "sign", "square", "sin", "tan", "atan", "sinh", "tanh"):
+        y = out(MathFunction(function, width=2), [-0.0, 0.0])
+        assert np.array_equal(np.signbit(y), np.signbit(NUMPY[function](np.array([-0.0, 0.0]))))
+
+
+#: (function, an input just outside its domain, the error, what the message says of it, the
+#: largest/smallest input inside). Python's math module raises at the same inputs.
+OUTSIDE = [
+    ("sqrt", -1e-300, ValueError, "is negative", -0.0),
+    ("log", 0.0, ValueError, "is not positive", 5e-324),
+    ("log", -0.0, ValueError, "is not positive", 5e-324),
+    ("log10", -2.0, ValueError, "is not positive", 5e-324),
+    ("asin", math.nextafter(1.0, 2.0), ValueError, "is outside asin's [-1, 1]", 1.0),
+    ("acos", math.nextafter(-1.0, -2.0), ValueError, "is outside acos's [-1, 1]", -1.0),
+    ("exp", math.nextafter(EXP_LIMIT, 1e3), OverflowError, "overflows exp", EXP_LIMIT),
+    ("pow10", math.nextafter(POW10_LIMIT, 1e3), OverflowError, "overflows 10^u", POW10_LIMIT),
+    ("sinh", -math.nextafter(HYPERBOLIC_LIMIT, 1e3), OverflowError, "overflows sinh", -710.0),
+    ("cosh", math.nextafter(HYPERBOLIC_LIMIT, 1e3), OverflowError, "overflows cosh", 710.0),
+    ("reciprocal", -0.0, ZeroDivisionError, "is 0", 1e-300),
+]
+PYTHON_MATH = {
+    "sqrt": math.sqrt,
+    "log": math.log,
+    "log10": math.log10,
+    "asin": math.asin,
+    "acos": math.acos,
+    "exp": math.exp,
+    "pow10": lambda u: 10.0**u,
+    "sinh": math.sinh,
+    "cosh": math.cosh,
+    "reciprocal": lambda u: 1.0 / u,
+}
+
+
+@pytest.mark.parametrize(("function", "bad", "error", "says", "inside"), OUTSIDE)
+def test_an_input_outside_the_domain_is_refused_naming_the_input(
+    function, bad, error, says, inside
+):
+    with pytest.raises(error):  # where Python's math draws the line
+        PYTHON_MATH[function](bad)
+    assert math.isfinite(PYTHON_MATH[function](inside))
+    block = MathFunction(function, width=2)
+    with pytest.raises(error) as info:
+        out(block, [inside, bad])
+    assert str(info.value).startswith(f"math: {function} of input u[1] = {bad!r}, which {says}")
+    assert block.fault_description.startswith(f"an input of {function} {says}")
+    members = out(block, [np.array([inside, inside]), np.array([inside, inside])])
+    assert np.all(np.isfinite(members))
+    with pytest.raises(error, match=rf"u\[0\] = {re.escape(repr(bad))} in member 2"):
+        out(block, [np.array([inside, inside, bad]), np.array([inside] * 3)])
+
+
+def test_math_refuses_an_unknown_function_listing_the_known_ones():
+    with pytest.raises(ParameterError, match="math: function must be one of sqrt, exp, log"):
+        MathFunction("cbrt")
+    with pytest.raises(ParameterError, match="math: width must be a positive integer"):
+        MathFunction("sin", width=0)
+
+
+def fault_diagram(function: str = "sqrt", start: float = 0.5) -> Diagram:
+    """A ramp falling from ``start`` at 1/s into ``function``: it leaves sqrt's domain at 0.5 s."""
+    d = Diagram("fault")
+    d.add("r", Ramp(slope=-1.0, initial=start))
+    d.add("m", MathFunction(function))
+    d.connect("r.y", "m.u")
+    d.record("m.y")
+    return d
+
+
+def test_a_domain_error_stops_every_engine_at_the_same_tick_naming_block_and_input():
+    for engine in ENGINES:
+        with pytest.raises(BlockFailure) as info:
+            Simulator(fault_diagram(), base_step=H, engine=engine).run(1.0)
+        message = str(info.value)
+        assert "block 'm' failed in output(): ValueError: math: sqrt of input u[0] = " in message
+        assert "which is negative (sqrt needs u >= 0)" in message, engine
+        assert round(info.value.time / H) == 51, engine  # 0.5 − 0.51 < 0 first at tick 51
+        assert len(info.value.results["m.y"]) == 51, engine
+
+
+@pytest.mark.parametrize(
+    ("function", "start", "error"),
+    [("log", 0.3, "ValueError"), ("asin", 1.3, "ValueError"), ("reciprocal", 0.25, "ZeroDivision")],
+)
+def test_other_domain_errors_stop_the_traced_python_as_the_interpreted_run(function, start, error):
+    ticks = {}
+    for engine in ("interpreted", "python"):
+        with pytest.raises(BlockFailure, match=f"{error}.*math: {function} of input u") as info:
+            Simulator(fault_diagram(function, start), base_step=0.05, engine=engine).run(2.0)
+        ticks[engine] = round(info.value.time / 0.05)
+    assert ticks["interpreted"] == ticks["python"]
+
+
+#: Each function's input: x (within ±1.3), e^x (positive) or x/2 (within asin's domain).
+POSITIVE = ("sqrt", "log", "log10", "reciprocal")
+WITHIN_ONE = ("asin", "acos")
+
+
+# -- math as C: every function in an exported FMU --------------------------------------------
+
+
+class Samples(Block):
+    """A new random value every hit: row round(t/dt) of ``values`` (the same in every run)."""
+
+    traceable = False
+
+    def __init__(self, values: np.ndarray, dt: float = H) -> None:
+        self.values = np.asarray(values, dtype=float)
+        self.dt = dt
+        super().__init__(outputs={"y": self.values.shape[1]}, feedthrough=False, sample_time=dt)
+
+    def output(self, t, state, inputs):
+        return (tuple(float(v) for v in self.values[round(t / self.dt)]),)
+
+
+def math_group(values: np.ndarray, part=None) -> Diagram:
+    """``values`` into every math function (as ``every_block`` feeds them), or into ``part``."""
+    d = Diagram("math")
+    d.add("in", Samples(values))
+    if part is not None:
+        d.add("part", part)
+        d.connect("in.y", "part.x_u")
+        d.record(*(f"part.m_{f}_y" for f in FUNCTIONS))
+        return d
+    d.add("x", Gain(1.0, width=2))
+    d.add("half", Gain(0.5, width=2))
+    d.connect("in.y", "x.u")
+    d.connect("x.y", "half.u")
+    for function in FUNCTIONS:
+        d.add(f"m_{function}", MathFunction(function, width=2))
+    for function in FUNCTIONS:
+        source = (
+            "half.y" if function in WITHIN_ONE else "m_exp.y" if function in POSITIVE else "x.y"
+        )
+        d.connect(source, f"m_{function}.u")
+    d.record(*(f"m_{f}.y" for f in FUNCTIONS))
+    return d
+
+
+def test_every_math_function_runs_as_c_and_a_domain_error_stops_the_fmu(tmp_path):
+    from fmu.block import FMUBlock
+    from fmu.export import export_fmu, export_group_fmu
+    from tests.fmu.native_tools import require_c_compiler
+
+    require_c_compiler()
+    values = RNG.uniform(-1.9, 1.9, (201, 2))
+    names = ["x", "half", *(f"m_{f}" for f in FUNCTIONS)]
+    path = export_group_fmu(math_group(values), names, tmp_path / "math.fmu", "2.0", "math")
+    native = Simulator(math_group(values), base_step=H).run(2.0)
+    fmu = Simulator(math_group(values, FMUBlock(str(path), dt=H)), base_step=H).run(2.0)
+    for f in FUNCTIONS:
+        assert np.array_equal(native[f"m_{f}.y"], fmu[f"part.m_{f}_y"]), f
+    # The guard of the C program stops the FMU where the engines stop.
+    sqrt = export_fmu(MathFunction("sqrt"), "m", tmp_path / "sqrt.fmu", "2.0", H)
+    d = Diagram("c")
+    d.add("r", Ramp(slope=-1.0, initial=0.5))
+    d.add("m", FMUBlock(str(sqrt), dt=H))
+    d.connect("r.y", "m.u")
+    d.record("m.y")
+    with pytest.raises(BlockFailure) as info:
+        Simulator(d, base_step=H).run(1.0)
+    assert "at t = 0.51 s: block 'm' in output(): an input of sqrt is negative" in str(info.value)
