@@ -30,7 +30,7 @@ from blocks.library.moving_average import MovingAverage
 from blocks.library.mux import Demux, Mux
 from blocks.library.noise import Noise
 from blocks.library.pid import PID
-from blocks.library.product import Product
+from blocks.library.product import Divide, Product
 from blocks.library.pulse import Pulse, Square
 from blocks.library.quantizer import Quantizer
 from blocks.library.ramp import Ramp
@@ -63,6 +63,7 @@ __all__ = [
     "Derivative",
     "DiscreteCallable",
     "DiscreteIntegrator",
+    "Divide",
     "FirstOrderHold",
     "FunctionBlock",
     "Gain",

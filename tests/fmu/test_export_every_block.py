@@ -262,6 +262,10 @@ CASES: dict[str, Case] = {
     # The blocks of tests/library/test_more_blocks.py (which exports every math function).
     "math_log10": Case(make("math", function="log10", width=2), {"u": (0.05, 20.0)}),
     "math_sign": Case(make("math", function="sign", width=2)),
+    "divide": Case(make("divide", width=2), {"u2": (0.5, 2.0)}),
+    "product_matrix": Case(
+        make("product", ops="**", multiplication="matrix", shapes=[[2, 3], [3, 2]]), fmi3=True
+    ),
 }
 
 VERSIONED = [pytest.param(name, "2.0", id=f"{name}-fmi2") for name in CASES] + [

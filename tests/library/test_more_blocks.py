@@ -1,10 +1,11 @@
-"""The ``math`` block against numpy, and against Python's math for where each domain ends.
+"""math, divide and product's matrix mode, each against numpy.
 
-Each function is driven by hand (``output``, no engine) and compared with numpy's,
-bit for bit (tanh with libm's, which numpy's own SIMD tanh is within 2 ulps of); an
-input outside a domain stops the interpreted, generated Python and numba-compiled runs
-at the same tick naming the block and the input, and every function runs as C in one
-exported FMU, whose guard stops it there too.
+Each block is driven by hand (``output``, no engine) and compared with numpy: math's
+functions bit for bit (tanh with libm's, which numpy's own SIMD tanh is within 2 ulps
+of), divide with ``/`` and the matrix product with ``numpy.matmul``. An input outside a
+math domain stops the interpreted, generated Python and numba-compiled runs at the same
+tick naming the block and the input, and every math function runs as C in one exported
+FMU, whose guard stops it there too.
 """
 
 from __future__ import annotations
@@ -19,9 +20,12 @@ import pytest
 from blocks import Block, Diagram, Simulator
 from blocks.errors import BlockFailure, ParameterError
 from blocks.library import (
+    Divide,
     Gain,
     MathFunction,
+    Product,
     Ramp,
+    block_class,
 )
 from blocks.library.math_function import EXP_LIMIT, FUNCTIONS, HYPERBOLIC_LIMIT, POW10_LIMIT
 
@@ -285,3 +289,69 @@ def test_every_math_function_runs_as_c_and_a_domain_error_stops_the_fmu(tmp_path
     with pytest.raises(BlockFailure) as info:
         Simulator(d, base_step=H).run(1.0)
     assert "at t = 0.51 s: block 'm' in output(): an input of sqrt is negative" in str(info.value)
+
+
+# -- divide and product's matrix mode -----------------------------------------------------------
+
+
+def test_divide_is_numpys_quotient_and_names_a_zero_divisor():
+    a, b = RNG.uniform(-3.0, 3.0, (2, 60, 2))
+    assert np.array_equal(drive(Divide(width=2), a, b), a / b)
+    assert Divide().parameters() == {"width": 1}
+    assert block_class("divide") is Divide and Divide.type_name == "divide"
+    assert Product.type_name == "product"
+    with pytest.raises(ZeroDivisionError, match=r"divide: input u2\[1\] is 0 and divides"):
+        out(Divide(width=2), [1.0, 2.0], [1.0, 0.0])
+    assert out(Divide(), [3.0], [1.5]).tolist() == [2.0]
+
+
+@pytest.mark.parametrize(
+    "shapes",
+    [[(2, 3), (3, 2)], [(1, 4), (4, 1)], [(3, 3), (3, 3), (3, 1)], [(4, 2), (2, 5)], [(1, 1)]],
+    ids=["2x3.3x2", "dot", "chain", "4x2.2x5", "one"],
+)
+def test_the_matrix_product_is_numpys_matmul(shapes):
+    block = Product("*" * len(shapes), multiplication="matrix", shapes=[list(s) for s in shapes])
+    assert [p.width for p in block.input_ports] == [r * c for r, c in shapes]
+    assert block.output_port("y").width == shapes[0][0] * shapes[-1][1]
+    worst = 0.0
+    for _ in range(40):
+        matrices = [RNG.normal(size=s) for s in shapes]
+        y = out(block, *[m.ravel().tolist() for m in matrices])
+        reference = matrices[0]
+        for m in matrices[1:]:
+            reference = np.matmul(reference, m)
+        worst = max(worst, float(np.max(np.abs(y - reference.ravel()))))
+        assert np.allclose(y, reference.ravel(), rtol=1e-14, atol=1e-14)
+    assert worst <= 1e-14
+
+
+def test_the_matrix_product_is_exact_on_integers_and_row_major():
+    block = Product(multiplication="matrix", shapes=[[2, 3], [3, 2]])
+    a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]  # [[1, 2, 3], [4, 5, 6]]
+    b = [7.0, 8.0, 9.0, 10.0, 11.0, 12.0]  # [[7, 8], [9, 10], [11, 12]]
+    assert out(block, a, b).tolist() == [58.0, 64.0, 139.0, 154.0]
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"multiplication": "dot"}, "multiplication must be element or matrix"),
+        ({"multiplication": "matrix"}, "multiplication: matrix needs shapes"),
+        (
+            {"multiplication": "matrix", "ops": "*/", "shapes": [[1, 1], [1, 1]]},
+            "a matrix product multiplies",
+        ),
+        ({"multiplication": "matrix", "shapes": [[2, 3], [2, 3]]}, "u1 is 2x3 and u2 is 2x3"),
+        ({"multiplication": "matrix", "shapes": [[2, 3]]}, "shapes must be one \\[rows, cols\\]"),
+        ({"multiplication": "matrix", "shapes": [[2, 0], [0, 1]]}, "shapes must be one \\["),
+        (
+            {"multiplication": "matrix", "shapes": [[1, 1], [1, 1]], "width": 2},
+            "a matrix product takes shapes",
+        ),
+        ({"shapes": [[1, 1], [1, 1]]}, "shapes are for multiplication: matrix"),
+    ],
+)
+def test_product_refuses_bad_matrix_parameters(parameters, message):
+    with pytest.raises(ParameterError, match=f"product: {message}"):
+        Product(**parameters)
