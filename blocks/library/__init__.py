@@ -15,6 +15,7 @@ from blocks.library.constant import Constant
 from blocks.library.dead_zone import DeadZone
 from blocks.library.delay import UnitDelay
 from blocks.library.derivative import Derivative
+from blocks.library.discrete_transfer_fcn import DiscreteTransferFcn
 from blocks.library.first_order_hold import FirstOrderHold
 from blocks.library.gain import Gain
 from blocks.library.hold import ZeroOrderHold
@@ -63,6 +64,7 @@ __all__ = [
     "Derivative",
     "DiscreteCallable",
     "DiscreteIntegrator",
+    "DiscreteTransferFcn",
     "Divide",
     "FirstOrderHold",
     "FunctionBlock",

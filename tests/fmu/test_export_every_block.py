@@ -266,6 +266,16 @@ CASES: dict[str, Case] = {
     "product_matrix": Case(
         make("product", ops="**", multiplication="matrix", shapes=[[2, 3], [3, 2]]), fmi3=True
     ),
+    "discrete_transfer_fcn": Case(
+        make(
+            "discrete_transfer_fcn",
+            num=[0.5, -0.2, 0.1],
+            den=[1.0, -1.1, 0.4],
+            dt=2 * DT,
+            x0=[0.1, -0.2],
+        ),
+        fmi3=True,
+    ),
 }
 
 VERSIONED = [pytest.param(name, "2.0", id=f"{name}-fmi2") for name in CASES] + [

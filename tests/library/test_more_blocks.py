@@ -1,11 +1,13 @@
-"""math, divide and product's matrix mode, each against numpy.
+"""math, divide, product's matrix mode and discrete_transfer_fcn against independent math.
 
-Each block is driven by hand (``output``, no engine) and compared with numpy: math's
-functions bit for bit (tanh with libm's, which numpy's own SIMD tanh is within 2 ulps
-of), divide with ``/`` and the matrix product with ``numpy.matmul``. An input outside a
-math domain stops the interpreted, generated Python and numba-compiled runs at the same
-tick naming the block and the input, and every math function runs as C in one exported
-FMU, whose guard stops it there too.
+Each block is driven by hand (its ``output``/``update``, no engine) and compared with
+numpy (math's functions bit for bit, tanh with libm's, which numpy's own SIMD tanh is
+within 2 ulps of; ``/``; ``numpy.matmul``), and the transfer function with
+``scipy.signal`` (``tf2ss``, ``dstep``, ``dimpulse``, ``dlsim``) and python-control
+(``control.tf(num, den, dt)``). An input outside a math domain stops the interpreted,
+generated Python and numba-compiled runs at the same tick naming the block and the
+input, and every math function runs as C in one exported FMU, whose guard stops it
+there too.
 """
 
 from __future__ import annotations
@@ -14,17 +16,21 @@ import math
 import re
 from pathlib import Path
 
+import control
 import numpy as np
 import pytest
+import scipy.signal
 
 from blocks import Block, Diagram, Simulator
 from blocks.errors import BlockFailure, ParameterError
 from blocks.library import (
+    DiscreteTransferFcn,
     Divide,
     Gain,
     MathFunction,
     Product,
     Ramp,
+    Step,
     block_class,
 )
 from blocks.library.math_function import EXP_LIMIT, FUNCTIONS, HYPERBOLIC_LIMIT, POW10_LIMIT
@@ -355,3 +361,93 @@ def test_the_matrix_product_is_exact_on_integers_and_row_major():
 def test_product_refuses_bad_matrix_parameters(parameters, message):
     with pytest.raises(ParameterError, match=f"product: {message}"):
         Product(**parameters)
+
+
+# -- discrete_transfer_fcn ----------------------------------------------------------------------
+
+FUNCTIONS_IN_Z = [
+    ([0.2], [1.0, -0.8]),  # first-order lag, DC gain 1
+    ([1.0, 0.5], [1.0, -0.3, 0.1]),  # strictly proper, second order
+    ([0.5, -0.2, 0.1], [1.0, -1.1, 0.4]),  # biproper: y depends directly on u
+    ([0.3, 0.0, -0.1], [2.0, -1.0, 0.5, -0.1]),  # den not monic, third order
+    ([0.0, 0.0, 1.0], [1.0, 0.0]),  # leading zeros of num: a unit delay
+]
+N = 60
+
+
+@pytest.mark.parametrize(("num", "den"), FUNCTIONS_IN_Z)
+def test_the_realization_is_scipys_tf2ss(num, den):
+    block = DiscreteTransferFcn(num, den, dt=0.1)
+    trimmed = np.trim_zeros(np.asarray(num), "f")  # scipy warns of leading zeros
+    for ours, theirs in zip(block.matrices, scipy.signal.tf2ss(trimmed, den), strict=True):
+        assert np.array_equal(ours, theirs)
+    assert block.has_direct_feedthrough == (np.trim_zeros(np.asarray(num), "f").size == len(den))
+
+
+@pytest.mark.parametrize(("num", "den"), FUNCTIONS_IN_Z)
+def test_step_impulse_and_any_input_are_scipys_and_python_controls(num, den):
+    dt = 0.1
+    block = DiscreteTransferFcn(num, den, dt=dt)
+    system = (np.trim_zeros(np.asarray(num), "f"), den, dt)
+    (step,) = scipy.signal.dstep(system, n=N)[1]
+    (impulse,) = scipy.signal.dimpulse(system, n=N)[1]
+    u = RNG.normal(size=N)
+    forced = scipy.signal.dlsim(system, u)[1][:, 0]
+    assert np.allclose(drive(block, np.ones(N))[:, 0], step[:, 0], rtol=1e-12, atol=1e-12)
+    assert np.allclose(drive(block, np.eye(N)[0])[:, 0], impulse[:, 0], rtol=1e-12, atol=1e-12)
+    y = drive(block, u)[:, 0]
+    assert np.allclose(y, forced, rtol=1e-12, atol=1e-12)
+    T = np.arange(N) * dt
+    tf = control.tf(num, den, dt)
+    assert np.allclose(y, control.forced_response(tf, T, u).outputs, rtol=1e-10, atol=1e-12)
+    assert np.allclose(
+        drive(block, np.ones(N))[:, 0], control.step_response(tf, T).outputs, atol=1e-12
+    )
+    # What python-control sees of the block is the function and the realization that runs.
+    assert block.system.dt == dt and control.isdtime(block.system, strict=True)
+    assert np.allclose(block.system.num[0][0], np.trim_zeros(np.asarray(num), "f") / 1.0)
+    assert block.discrete_system.dt == dt and block.continuous_system is None
+    for z in np.exp(1j * dt * np.array([0.3, 2.0, 20.0])):
+        assert np.isclose(control.evalfr(block.discrete_system, z), control.evalfr(tf, z))
+
+
+def test_the_initial_state_is_dlsims():
+    num, den = [0.5, 0.1], [1.0, -1.2, 0.5]
+    u = RNG.normal(size=N)
+    y = drive(DiscreteTransferFcn(num, den, dt=0.1, x0=[0.3, -0.2]), u)[:, 0]
+    A, B, C, D = scipy.signal.tf2ss(num, den)
+    reference = scipy.signal.dlsim((A, B, C, D, 0.1), u, x0=[0.3, -0.2])[1][:, 0]
+    assert np.allclose(y, reference, rtol=1e-12, atol=1e-12)
+
+
+def test_the_discrete_transfer_fcn_example_of_the_docstring():
+    y = drive(DiscreteTransferFcn([0.2], [1, -0.8], dt=0.1), np.ones(4))[:, 0]
+    assert np.allclose(y, [0.0, 0.2, 0.36, 0.488], atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"num": [1.0, 0.0, 0.0], "den": [1.0, 0.5]}, "num has degree 2 above den's 1"),
+        ({"den": [0.0, 1.0]}, "the leading coefficient of den must be non-zero"),
+        ({"num": [0.0, 0.0]}, "num is all zeros"),
+        ({"num": ["a"]}, "num must be a list of numbers"),
+        ({"den": [1.0, math.nan]}, "den must be a non-empty list of finite numbers"),
+        ({"dt": 0.0}, "dt must be a positive, finite period"),
+        ({"x0": [1.0, 2.0]}, "x0 has 2 entries, the realization has 1 states"),
+    ],
+)
+def test_discrete_transfer_fcn_refuses_bad_parameters(parameters, message):
+    with pytest.raises(ParameterError, match=f"discrete_transfer_fcn: {message}"):
+        DiscreteTransferFcn(**parameters)
+
+
+def test_step_feeds_the_discrete_transfer_fcn_as_dstep_in_a_run():
+    d = Diagram("step")
+    d.add("u", Step(step_time=0.0, initial=0.0, final=1.0))
+    d.add("z", DiscreteTransferFcn([1.0, 0.5], [1.0, -0.3, 0.1], dt=0.05))
+    d.connect("u.y", "z.u")
+    d.record("z.y")
+    res = Simulator(d, base_step=0.05).run(1.0)
+    (step,) = scipy.signal.dstep(([1.0, 0.5], [1.0, -0.3, 0.1], 0.05), n=len(res.t))[1]
+    assert np.allclose(res["z.y"][:, 0], step[:, 0], atol=1e-13)
