@@ -17,6 +17,7 @@ from blocks.library.delay import UnitDelay
 from blocks.library.derivative import Derivative
 from blocks.library.discrete_transfer_fcn import DiscreteTransferFcn
 from blocks.library.first_order_hold import FirstOrderHold
+from blocks.library.from_file import FromFile
 from blocks.library.gain import Gain
 from blocks.library.hold import ZeroOrderHold
 from blocks.library.impedance_filter import ImpedanceFilter
@@ -67,6 +68,7 @@ __all__ = [
     "DiscreteTransferFcn",
     "Divide",
     "FirstOrderHold",
+    "FromFile",
     "FunctionBlock",
     "Gain",
     "ImpedanceFilter",

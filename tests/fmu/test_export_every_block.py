@@ -13,9 +13,14 @@ Each FMU is compiled once per module (gcc, about half a second each).
 
 from __future__ import annotations
 
+import atexit
+import functools
 import math
+import shutil
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import control
 import numpy as np
@@ -67,6 +72,25 @@ class Case:
     fmi3: bool = False
     #: Whether the outputs stay constant over the run (a constant block).
     steady: bool = False
+
+
+@functools.cache
+def sample_file() -> str:
+    """A small CSV table (t from 0 to 1.5 s, columns a and b), written once per session."""
+    folder = Path(tempfile.mkdtemp(prefix="blocks-from-file-"))
+    atexit.register(shutil.rmtree, folder, True)
+    t = np.linspace(0.0, 1.5, 13)
+    path = folder / "samples.csv"
+    rows = np.column_stack([t, np.sin(4.0 * t), 1.0 + t**2])
+    np.savetxt(path, rows, delimiter=",", header="t,a,b", comments="")
+    return str(path)
+
+
+def from_file(**parameters) -> Callable[..., Block]:
+    """``make("from_file", ...)`` of the table ``sample_file``."""
+    return lambda **changed: block_class("from_file")(
+        file=sample_file(), **{**parameters, **changed}
+    )
 
 
 SS = control.ss([[0.9, 0.1], [-0.2, 0.8]], [[1.0, 0.0], [0.5, 1.0]], [[1.0, -1.0]], [[0.2, 0.0]])
@@ -276,6 +300,8 @@ CASES: dict[str, Case] = {
         ),
         fmi3=True,
     ),
+    "from_file": Case(from_file(extrapolation="zero")),
+    "from_file_hold": Case(from_file(columns=["b"], interpolation="hold")),
 }
 
 VERSIONED = [pytest.param(name, "2.0", id=f"{name}-fmi2") for name in CASES] + [

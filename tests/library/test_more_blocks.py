@@ -1,13 +1,14 @@
-"""math, divide, product's matrix mode and discrete_transfer_fcn against independent math.
+"""math, divide, product's matrix mode, discrete_transfer_fcn and from_file.
 
 Each block is driven by hand (its ``output``/``update``, no engine) and compared with
-numpy (math's functions bit for bit, tanh with libm's, which numpy's own SIMD tanh is
-within 2 ulps of; ``/``; ``numpy.matmul``), and the transfer function with
-``scipy.signal`` (``tf2ss``, ``dstep``, ``dimpulse``, ``dlsim``) and python-control
-(``control.tf(num, den, dt)``). An input outside a math domain stops the interpreted,
-generated Python and numba-compiled runs at the same tick naming the block and the
-input, and every math function runs as C in one exported FMU, whose guard stops it
-there too.
+an independent reference: numpy's functions (math, bit for bit; tanh with libm's, which
+numpy's own SIMD tanh is within 2 ulps of) and Python's ``math`` for where a domain
+ends, ``numpy.matmul``, ``scipy.signal`` (``tf2ss``, ``dstep``, ``dimpulse``, ``dlsim``),
+python-control (``control.tf(num, den, dt)``) and ``numpy.interp``. An input outside a
+math domain stops the interpreted, generated Python and numba-compiled runs at the same
+tick naming the block and the input, and every math function runs as C in one exported
+FMU, whose guard stops it there too; a data file named in a diagram file is found
+relative to it.
 """
 
 from __future__ import annotations
@@ -22,10 +23,12 @@ import pytest
 import scipy.signal
 
 from blocks import Block, Diagram, Simulator
+from blocks.diagram_file import load_diagram, load_text
 from blocks.errors import BlockFailure, ParameterError
 from blocks.library import (
     DiscreteTransferFcn,
     Divide,
+    FromFile,
     Gain,
     MathFunction,
     Product,
@@ -451,3 +454,213 @@ def test_step_feeds_the_discrete_transfer_fcn_as_dstep_in_a_run():
     res = Simulator(d, base_step=0.05).run(1.0)
     (step,) = scipy.signal.dstep(([1.0, 0.5], [1.0, -0.3, 0.1], 0.05), n=len(res.t))[1]
     assert np.allclose(res["z.y"][:, 0], step[:, 0], atol=1e-13)
+
+
+# -- from_file ----------------------------------------------------------------------------------
+
+
+def write_csv(path: Path, header: list[str] | None, rows: np.ndarray) -> Path:
+    lines = [",".join(header)] if header else []
+    lines += [",".join(repr(float(x)) for x in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def sample_table(n: int = 40):
+    times = np.cumsum(RNG.uniform(0.01, 0.2, n)) - 0.3  # irregular, starting below 0
+    return times, RNG.normal(size=(n, 2))
+
+
+def zero_order(times, values, q):
+    """The last sample at or before each q (the first before the table): a textbook hold."""
+    k = np.clip(np.searchsorted(times, q, side="right") - 1, 0, len(times) - 1)
+    return values[k]
+
+
+def query_times(times):
+    inside = RNG.uniform(times[0], times[-1], 400)
+    return np.sort(np.concatenate([inside, times, [times[0] - 1.0, times[-1] + 0.5]]))
+
+
+@pytest.mark.parametrize("extrapolation", ["hold", "zero"])
+def test_from_file_is_numpys_interp(tmp_path, extrapolation):
+    times, values = sample_table()
+    # The time column is named t and is not the first one; the other columns are signals.
+    rows = np.column_stack([values[:, 0], times, values[:, 1]])
+    path = write_csv(tmp_path / "data.csv", ["a", "t", "b"], rows)
+    block = FromFile(str(path), extrapolation=extrapolation)
+    assert block.names == ["a", "b"] and block.output_port("y").width == 2
+    q = query_times(times)
+    y = drive(block, times=q)
+    edge = 0.0 if extrapolation == "zero" else None
+    for j in range(2):
+        reference = np.interp(q, times, values[:, j], left=edge, right=edge)
+        assert np.array_equal(y[:, j], reference), np.max(np.abs(y[:, j] - reference))
+    assert np.array_equal(drive(block, times=times), values)  # exact at the samples
+
+
+@pytest.mark.parametrize("extrapolation", ["hold", "zero"])
+def test_from_file_hold_is_a_zero_order_hold(tmp_path, extrapolation):
+    times, values = sample_table()
+    path = write_csv(tmp_path / "data.csv", ["t", "a", "b"], np.column_stack([times, values]))
+    block = FromFile(str(path), interpolation="hold", extrapolation=extrapolation)
+    q = query_times(times)
+    reference = zero_order(times, values, q)
+    if extrapolation == "zero":
+        reference[(q < times[0]) | (q > times[-1])] = 0.0
+    assert np.array_equal(drive(block, times=q), reference)
+
+
+def test_from_file_reads_npz_arrays_and_picks_columns(tmp_path):
+    times, values = sample_table(30)
+    matrix = RNG.normal(size=(30, 3))
+    path = tmp_path / "log.npz"
+    np.savez(path, speed=values[:, 0], t=times, forces=matrix)
+    block = FromFile(str(path))
+    assert block.names == ["speed", "forces[0]", "forces[1]", "forces[2]"]
+    q = query_times(times)
+    y = drive(block, times=q)
+    table = np.column_stack([values[:, 0], matrix])
+    for j in range(4):
+        assert np.array_equal(y[:, j], np.interp(q, times, table[:, j]))
+    picked = FromFile(str(path), columns=["forces"], interpolation="hold")
+    assert np.array_equal(drive(picked, times=q), zero_order(times, matrix, q))
+    np.savez(tmp_path / "other.npz", time_s=times, x=values[:, 1])
+    renamed = FromFile(str(tmp_path / "other.npz"), time="time_s")
+    assert np.array_equal(drive(renamed, times=q)[:, 0], np.interp(q, times, values[:, 1]))
+
+
+def test_from_file_csv_without_header_or_without_t_takes_the_first_column(tmp_path):
+    times, values = sample_table(20)
+    q = query_times(times)
+    bare = write_csv(tmp_path / "bare.csv", None, np.column_stack([times, values]))
+    block = FromFile(str(bare))
+    assert block.names == ["column 2", "column 3"]
+    assert np.array_equal(drive(block, times=q)[:, 1], np.interp(q, times, values[:, 1]))
+    named = write_csv(tmp_path / "named.csv", ["time", "x", "y"], np.column_stack([times, values]))
+    block = FromFile(str(named), columns=["y"])
+    assert np.array_equal(drive(block, times=q)[:, 0], np.interp(q, times, values[:, 1]))
+    assert np.array_equal(
+        drive(FromFile(str(named), time="time", columns=["x"]), times=q)[:, 0],
+        np.interp(q, times, values[:, 0]),
+    )
+    commented = tmp_path / "commented.csv"
+    commented.write_text("\ufeff# a log\n\n t , v \n0, 1\n# a pause\n2,3\n\n")
+    assert drive(FromFile(str(commented)), times=[1.0])[0].tolist() == [2.0]
+
+
+def test_from_file_example_of_the_docstring(tmp_path):
+    path = tmp_path / "drive.csv"
+    path.write_text("t,torque\n0,0\n1,2\n3,2\n")
+    assert drive(FromFile(str(path)), times=[0.5, 1.0, 2.0, 5.0])[:, 0].tolist() == [1, 2, 2, 2]
+    held = FromFile(str(path), interpolation="hold")
+    assert drive(held, times=[0.5, 1.0, 5.0])[:, 0].tolist() == [0, 2, 2]
+
+
+def test_from_file_error_extrapolation_stops_the_run_outside_the_table(tmp_path):
+    path = write_csv(tmp_path / "short.csv", ["t", "x"], np.array([[0.0, 1.0], [0.5, 2.0]]))
+    for engine in ("interpreted", "python"):
+        d = Diagram("short")
+        d.add("f", FromFile(str(path), extrapolation="error"))
+        d.record("f.y")
+        with pytest.raises(BlockFailure, match=r"from_file: t = 0\.51 s is outside the time range"):
+            Simulator(d, base_step=H, engine=engine).run(1.0)
+    block = FromFile(str(path), extrapolation="error")
+    assert block.fault_description == "t is outside the time range [0.0, 0.5] s of short.csv"
+    assert out(block, t=0.5).tolist() == [2.0]
+
+
+def bad_table(tmp_path: Path, name: str, text: str | None = None, **arrays) -> str:
+    path = tmp_path / name
+    if text is not None:
+        path.write_text(text)
+    elif arrays:
+        np.savez(path, **arrays)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "arrays", "parameters", "message"),
+    [
+        ("d.csv", "t,x\n0,1\n1,2\n1,3\n", {}, {}, r"d.csv: the times must be strictly increasing"),
+        ("d.csv", "t,x\n0,1\n2,2\n1,3\n", {}, {}, r"but sample 2 \(t = 1.0 s\) follows t = 2.0"),
+        ("d.csv", "t,x\n0,1\n1,nan\n", {}, {}, r"d.csv: 'x' is nan at t = 1.0 s \(sample 1\)"),
+        ("d.csv", "t,x\n0,1\ninf,2\n", {}, {}, r"the time of sample 1 is inf, not finite"),
+        ("d.csv", "t,x\n0,1\n1,2\n", {}, {"columns": ["y"]}, r"d.csv has no column 'y' \(its"),
+        ("d.csv", "t,x\n0,1\n1,2\n", {}, {"time": "s"}, r"d.csv has no column 's' \(its co"),
+        ("d.csv", "t,x\n0,1\n1,2\n", {}, {"columns": ["t"]}, r"column 't' is the time, not a s"),
+        ("d.csv", "t,x\n0,1\n", {}, {}, r"d.csv has 1 samples; a file may have 2 to 256"),
+        ("d.csv", "t,x\n0,1\n1,oops\n", {}, {}, r"d.csv: could not convert string 'oops'"),
+        ("d.csv", "t,x\n0,1,2\n1,2,3\n", {}, {}, r"the rows have 3 columns, the first row 2"),
+        ("d.csv", "t,x\n", {}, {}, r"d.csv has no rows of samples"),
+        ("d.csv", "t\n0\n1\n", {}, {}, r"d.csv has no signal column besides the time"),
+        ("d.csv", "t,x,x\n0,1,2\n1,2,3\n", {}, {}, r"the header names 'x' twice"),
+        ("d.csv", "0,1\n1,2\n", {}, {"columns": ["x"]}, r"d.csv has no header row"),
+        ("d.txt", "0,1\n1,2\n", {}, {}, r"d.txt is not a .csv or .npz file"),
+        ("gone.csv", None, {}, {}, r"no such file '.*gone.csv'"),
+        ("d.npz", None, {"x": [1.0, 2.0]}, {}, r"d.npz has no array 't' \(its arrays: x\)"),
+        ("d.npz", None, {"t": [0.0, 1.0], "x": [1.0]}, {}, r"'x' must have one value or one row"),
+        ("d.npz", None, {"t": [0.0, 1.0]}, {}, r"d.npz has no signal array besides 't'"),
+        ("d.npz", "not a zip", {}, {}, r"d.npz is not an .npz archive"),
+        ("d.npz", None, {"t": [0, 1], "x": [1, 2]}, {"columns": ["v"]}, r"has no array 'v'"),
+    ],
+)
+def test_from_file_refuses_a_bad_table_naming_the_file(
+    tmp_path, name, text, arrays, parameters, message
+):
+    path = bad_table(tmp_path, name, text, **arrays)
+    with pytest.raises(ParameterError, match=f"from_file: .*{message}"):
+        FromFile(path, **parameters)
+
+
+def test_from_file_refuses_more_samples_than_a_table_takes(tmp_path):
+    t = np.arange(257) * 0.01
+    path = write_csv(tmp_path / "long.csv", ["t", "x"], np.column_stack([t, np.sin(t)]))
+    with pytest.raises(ParameterError, match="long.csv has 257 samples; a file may have 2 to 256"):
+        FromFile(str(path))
+    assert FromFile(str(write_csv(tmp_path / "ok.csv", ["t", "x"], np.column_stack([t, t])[:256])))
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"interpolation": "cubic"}, "interpolation must be linear or hold"),
+        ({"extrapolation": "linear"}, "extrapolation must be hold, error or zero"),
+        ({"columns": "x"}, "columns must be a list of names"),
+        ({"time": 3}, "time must be a column name"),
+        ({"file": 12}, "file must be the path of a .csv or .npz file, got 12"),
+    ],
+)
+def test_from_file_refuses_bad_options(tmp_path, parameters, message):
+    path = write_csv(tmp_path / "d.csv", ["t", "x"], np.array([[0.0, 1.0], [1.0, 2.0]]))
+    with pytest.raises(ParameterError, match=f"from_file: {message}"):
+        FromFile(**{"file": str(path), **parameters})
+
+
+def test_a_diagram_file_names_its_data_file_relative_to_itself(tmp_path, monkeypatch):
+    folder = tmp_path / "project"
+    (folder / "data").mkdir(parents=True)
+    write_csv(folder / "data" / "drive.csv", ["t", "x"], np.array([[0.0, 0.0], [1.0, 4.0]]))
+    (folder / "play.yaml").write_text(
+        """\
+base_step: 0.25
+duration: 1.5
+blocks:
+  f: {type: from_file, file: data/drive.csv, extrapolation: zero}
+connections: []
+record: [f.y]
+"""
+    )
+    monkeypatch.chdir(tmp_path)  # not the diagram's folder
+    loaded = load_diagram("project/play.yaml")
+    block = loaded.diagram.blocks["f"]
+    assert Path(block.file).resolve() == folder / "data" / "drive.csv"
+    res = Simulator(loaded.diagram, base_step=loaded.base_step).run(loaded.duration)
+    assert res["f.y"][:, 0].tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 0.0, 0.0]
+    with pytest.raises(Exception, match=r"from_file: no such file '.*missing.csv'"):
+        load_text(
+            "base_step: 0.1\nduration: 1\nblocks:\n  f: {type: from_file, file: missing.csv}\n"
+            "connections: []\nrecord: [f.y]\n",
+            "x.yaml",
+            folder=folder,
+        )

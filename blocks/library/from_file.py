@@ -1,0 +1,327 @@
+"""From File: a signal y(t) read from a CSV or .npz table of samples, interpolated in time."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from blocks.engine import ops
+from blocks.engine.block import Block
+from blocks.errors import ParameterError
+from blocks.library.lookup_table import MAX_BREAKPOINTS, LookupTable
+from blocks.library.registry import register
+
+INTERPOLATIONS = ("linear", "hold")
+EXTRAPOLATIONS = ("hold", "error", "zero")
+#: The time column or array taken when ``time`` is not given.
+DEFAULT_TIME = "t"
+
+
+@register("from_file")
+class FromFile(Block):
+    """A signal played back from a file of samples: y(t) interpolated between them.
+
+    The file is a table of samples (t_i, y_i), i = 0 .. n−1, read once when the block is
+    built (numpy only):
+
+    * ``.csv``: comma-separated numbers, lines starting with ``#`` ignored. A first row
+      of names is a header: the time is the column named ``time`` (by default the column
+      ``t``, or the first column when none is called ``t``) and the others are signals,
+      taken by name. Without a header the first column is the time and every other
+      column a signal, in order.
+    * ``.npz`` (``numpy.savez``): the time is the array ``time`` (default ``t``), the
+      signals the other arrays, each of n values (one component) or n rows of k (k
+      components), in the order they were saved.
+
+    With ``linear`` interpolation y(t) = y_i + (y_{i+1} − y_i)(t − t_i)/(t_{i+1} − t_i) for
+    t_i ≤ t ≤ t_{i+1}, as ``numpy.interp`` (each column is a ``lookup_table`` of the time,
+    so y = y_i exactly at t = t_i); with ``hold``, y(t) = y_i (a zero-order hold: the
+    last sample at or before t). Outside [t_0, t_{n−1}], ``extrapolation`` holds the end
+    samples (``hold``), gives 0 (``zero``), or stops the run with an error naming the
+    block, t and the file's time range (``error``).
+
+    The samples are the block's constants: the lookup is a chain of one comparison per
+    sample (``ops.where``), so the block traces, compiles and exports as an FMU (with the
+    table inside), and a file may hold 2 to 256 samples (each is a branch of the compiled
+    tick; numba's compile time grows with the square of their number). Resample a longer
+    recording onto at most 256 times first (``numpy.interp``), or cut it into pieces.
+
+    Parameters
+    ----------
+    file
+        Path of the ``.csv`` or ``.npz`` file; in a diagram file, relative to the diagram
+        file's folder.
+    columns
+        The signal columns (CSV header names, or .npz array names) that make y, in order;
+        default every column but the time. A CSV without a header has none to name.
+    interpolation
+        ``linear`` (default) or ``hold`` (zero-order: the last sample at or before t).
+    extrapolation
+        Outside the file's time range: ``hold`` the first/last sample (default), ``zero``,
+        or ``error`` (the run stops).
+    time
+        The name of the time column or array (its values in s, strictly increasing);
+        default ``t`` (in a CSV, the first column when none is called ``t``).
+
+    Example: a file ``drive.csv`` of lines ``t,torque``, ``0,0``, ``1,2``, ``3,2`` gives,
+    with ``FromFile("drive.csv")``, y = 1 at t = 0.5 s, 2 from 1 s to 3 s and after (held);
+    with ``interpolation="hold"`` y = 0 at t = 0.5 s.
+    """
+
+    def __init__(
+        self,
+        file: str | os.PathLike,
+        columns: Sequence[str] | None = None,
+        interpolation: str = "linear",
+        extrapolation: str = "hold",
+        time: str | None = None,
+    ) -> None:
+        self.file = file
+        self.columns = columns
+        self.interpolation = interpolation
+        self.extrapolation = extrapolation
+        self.time = time
+        name = "from_file"
+        if not isinstance(file, (str, os.PathLike)) or not str(file):
+            raise ParameterError(
+                f"{name}: file must be the path of a .csv or .npz file, got {file!r}"
+            )
+        if interpolation not in INTERPOLATIONS:
+            raise ParameterError(
+                f"{name}: interpolation must be linear or hold, got {interpolation!r}"
+            )
+        if extrapolation not in EXTRAPOLATIONS:
+            raise ParameterError(
+                f"{name}: extrapolation must be hold, error or zero, got {extrapolation!r}"
+            )
+        if columns is not None and (
+            isinstance(columns, str) or not all(isinstance(c, str) for c in columns)
+        ):
+            raise ParameterError(f"{name}: columns must be a list of names, got {columns!r}")
+        if time is not None and not isinstance(time, str):
+            raise ParameterError(f"{name}: time must be a column name, got {time!r}")
+        path = Path(file)
+        times, values, names = read_table(path, columns, time)
+        label = path.name
+        _check_table(label, times, values, names)
+        #: The samples: times t_i (s), shape (n,), and values, shape (n, width).
+        self.times, self.values = times, values
+        #: The name of each component of y (a column, or ``array[k]`` of an .npz matrix).
+        self.names = names
+        self._t0, self._t1 = float(times[0]), float(times[-1])
+        self._label = label
+        if interpolation == "linear":
+            self._tables = tuple(
+                LookupTable(times.tolist(), values[:, j].tolist()) for j in range(values.shape[1])
+            )
+        if extrapolation == "error":
+            self.fault_description = (
+                f"t is outside the time range [{self._t0!r}, {self._t1!r}] s of {label}"
+            )
+        super().__init__(outputs={"y": values.shape[1]}, feedthrough=False)
+
+    def output(self, t, state, inputs):
+        outside = None if self.extrapolation == "hold" else (t < self._t0) | (t > self._t1)
+        if self.extrapolation == "error" and ops.any_true(outside):
+            raise ValueError(
+                f"from_file: t = {t!r} s is outside the time range [{self._t0!r}, "
+                f"{self._t1!r}] s of {self._label} (extrapolation: error)"
+            )
+        if self.interpolation == "linear":
+            y = [table.output(t, (), ((t,),))[0][0] for table in self._tables]
+        else:
+            y = [self._held(t, j) for j in range(self.values.shape[1])]
+        if self.extrapolation == "zero":
+            y = [ops.where(outside, 0.0, v) for v in y]
+        return (tuple(y),)
+
+    def _held(self, t: Any, j: int) -> Any:
+        """The sample of column j at the last t_i ≤ t (the first one before t_0)."""
+        b, v = self.times, self.values[:, j]
+        y = float(v[-1])
+        for i in range(len(b) - 2, -1, -1):  # one select per sample, from the top down
+            y = ops.where(t < float(b[i + 1]), float(v[i]), y)
+        return y
+
+
+def read_table(
+    path: Path, columns: Sequence[str] | None, time: str | None
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The times (n,), the values (n, width) and the component names of a .csv or .npz file.
+
+    ParameterError, naming the file, when it cannot be read or lacks a column asked for.
+    """
+    suffix = path.suffix.casefold()
+    if suffix not in (".csv", ".npz"):
+        raise ParameterError(
+            f"from_file: {path.name} is not a .csv or .npz file (the file's type is taken "
+            "from its extension)"
+        )
+    if not path.is_file():
+        raise ParameterError(f"from_file: no such file {str(path)!r}")
+    try:
+        if suffix == ".npz":
+            return _read_npz(path, columns, time)
+        return _read_csv(path, columns, time)
+    except OSError as exc:
+        raise ParameterError(f"from_file: cannot read {path.name}: {exc.strerror or exc}") from None
+
+
+def _read_csv(
+    path: Path, columns: Sequence[str] | None, time: str | None
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    label = path.name
+    with path.open(encoding="utf-8-sig") as handle:
+        lines = handle.read().splitlines()
+    first = next((k for k, line in enumerate(lines) if line.strip() and not _comment(line)), None)
+    if first is None:
+        raise ParameterError(f"from_file: {label} has no rows of samples")
+    fields = [f.strip().strip('"').strip() for f in lines[first].split(",")]
+    header = not all(_is_number(f) for f in fields)
+    body = [line for line in lines[first + 1 if header else first :] if line.strip()]
+    if not any(not _comment(line) for line in body):
+        raise ParameterError(f"from_file: {label} has no rows of samples")
+    try:
+        data = np.loadtxt(
+            body,
+            delimiter=",",
+            comments="#",
+            ndmin=2,
+            dtype=float,
+        )
+    except ValueError as exc:
+        raise ParameterError(f"from_file: {label}: {exc}") from None
+    if data.shape[1] != len(fields):
+        raise ParameterError(
+            f"from_file: {label}: the rows have {data.shape[1]} columns, the first row "
+            f"{len(fields)}"
+        )
+    if not header:
+        if columns is not None or time is not None:
+            raise ParameterError(
+                f"from_file: {label} has no header row, so its columns have no names: leave "
+                "out columns and time (the first column is the time)"
+            )
+        names = [f"column {k + 1}" for k in range(1, len(fields))]
+        return data[:, 0], data[:, 1:], names
+    if len(set(fields)) != len(fields):
+        twice = sorted({f for f in fields if fields.count(f) > 1})
+        raise ParameterError(f"from_file: {label}: the header names {twice[0]!r} twice")
+    if time is not None:
+        if time not in fields:
+            raise ParameterError(_missing(label, "column", time, fields))
+        k_time = fields.index(time)
+    else:
+        k_time = fields.index(DEFAULT_TIME) if DEFAULT_TIME in fields else 0
+    wanted = [f for k, f in enumerate(fields) if k != k_time] if columns is None else columns
+    for c in wanted:
+        if c not in fields:
+            raise ParameterError(_missing(label, "column", c, fields))
+        if c == fields[k_time]:
+            raise ParameterError(f"from_file: {label}: column {c!r} is the time, not a signal")
+    if not wanted:
+        raise ParameterError(f"from_file: {label} has no signal column besides the time")
+    values = np.stack([data[:, fields.index(c)] for c in wanted], axis=1)
+    return data[:, k_time], values, list(wanted)
+
+
+def _read_npz(
+    path: Path, columns: Sequence[str] | None, time: str | None
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    label = path.name
+    time = DEFAULT_TIME if time is None else time
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (ValueError, OSError) as exc:  # not a zip of .npy arrays
+        raise ParameterError(f"from_file: {label} is not an .npz archive: {exc}") from None
+    with archive:
+        stored = list(archive.files)
+        if time not in stored:
+            raise ParameterError(_missing(label, "array", time, stored))
+        wanted = [a for a in stored if a != time] if columns is None else list(columns)
+        if not wanted:
+            raise ParameterError(f"from_file: {label} has no signal array besides {time!r}")
+        arrays = {}
+        for a in (time, *wanted):
+            if a not in stored:
+                raise ParameterError(_missing(label, "array", a, stored))
+            try:
+                arrays[a] = np.asarray(archive[a], dtype=float)
+            except (TypeError, ValueError):
+                raise ParameterError(f"from_file: {label}: array {a!r} is not numbers") from None
+    times = arrays[time]
+    if times.ndim != 1:
+        raise ParameterError(
+            f"from_file: {label}: the time {time!r} must be one value per sample, got shape "
+            f"{times.shape}"
+        )
+    parts, names = [], []
+    for a in wanted:
+        if a == time:
+            raise ParameterError(f"from_file: {label}: array {a!r} is the time, not a signal")
+        x = arrays[a]
+        if x.ndim not in (1, 2) or x.shape[0] != times.size:
+            raise ParameterError(
+                f"from_file: {label}: array {a!r} must have one value or one row per sample "
+                f"({times.size}), got shape {x.shape}"
+            )
+        x = x.reshape(times.size, -1)
+        parts.append(x)
+        names += [a] if arrays[a].ndim == 1 else [f"{a}[{k}]" for k in range(x.shape[1])]
+    return times, np.concatenate(parts, axis=1), names
+
+
+def _check_table(label: str, times: np.ndarray, values: np.ndarray, names: list[str]) -> None:
+    """2 to 256 samples, finite, at strictly increasing times; ParameterError naming the file."""
+    n = times.size
+    if not 2 <= n <= MAX_BREAKPOINTS:
+        raise ParameterError(
+            f"from_file: {label} has {n} samples; a file may have 2 to {MAX_BREAKPOINTS} "
+            "(each is a branch of the compiled tick): resample it onto fewer times"
+        )
+    if values.shape[1] == 0:
+        raise ParameterError(f"from_file: {label} has no signal columns")
+    bad = np.flatnonzero(~np.isfinite(times))
+    if bad.size:
+        raise ParameterError(
+            f"from_file: {label}: the time of sample {bad[0]} is {float(times[bad[0]])!r}, "
+            "not finite"
+        )
+    back = np.flatnonzero(np.diff(times) <= 0.0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise ParameterError(
+            f"from_file: {label}: the times must be strictly increasing, but sample {i} "
+            f"(t = {float(times[i])!r} s) follows t = {float(times[i - 1])!r} s"
+        )
+    rows, cols = np.nonzero(~np.isfinite(values))
+    if rows.size:
+        i, j = int(rows[0]), int(cols[0])
+        raise ParameterError(
+            f"from_file: {label}: {names[j]!r} is {float(values[i, j])!r} at t = "
+            f"{float(times[i])!r} s "
+            f"(sample {i}): the values must be finite"
+        )
+
+
+def _missing(label: str, kind: str, name: str, present: Sequence[str]) -> str:
+    return f"from_file: {label} has no {kind} {name!r} (its {kind}s: {', '.join(present)})"
+
+
+def _comment(line: str) -> bool:
+    return line.lstrip().startswith("#")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+__all__ = ["FromFile", "read_table"]
