@@ -1,4 +1,4 @@
-"""math, divide, product's matrix mode, discrete_transfer_fcn and from_file.
+"""math, divide, product's matrix mode, discrete_transfer_fcn, from_file, lookup_1d.
 
 Each block is driven by hand (its ``output``/``update``, no engine) and compared with
 an independent reference: numpy's functions (math, bit for bit; tanh with libm's, which
@@ -8,7 +8,7 @@ python-control (``control.tf(num, den, dt)``) and ``numpy.interp``. An input out
 math domain stops the interpreted, generated Python and numba-compiled runs at the same
 tick naming the block and the input, and every math function runs as C in one exported
 FMU, whose guard stops it there too; a data file named in a diagram file is found
-relative to it.
+relative to it; ``type: lookup_1d`` is answered with ``lookup_table``.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from blocks.library import (
     Divide,
     FromFile,
     Gain,
+    LookupTable,
     MathFunction,
     Product,
     Ramp,
@@ -664,3 +665,22 @@ record: [f.y]
             "x.yaml",
             folder=folder,
         )
+
+
+# -- lookup_1d ----------------------------------------------------------------------------------
+
+
+def test_lookup_1d_is_answered_with_lookup_table():
+    from blocks.diagram_file.build_blocks import ALIASES
+
+    for name in ("lookup_1d", "lookup1d", "1d_lookup", "1d_lookup_table", "1-D_Lookup_Table"):
+        assert ALIASES[name.casefold().replace("-", "_")] == "lookup_table", name
+    text = (
+        "base_step: 0.1\nduration: 0.1\nblocks:\n  c: {type: constant, value: 0.5}\n"
+        "  l: {type: lookup_1d, breakpoints: [0, 1], values: [0, 10]}\n"
+        "connections: [c.y -> l.u]\nrecord: [l.y]\n"
+    )
+    with pytest.raises(Exception, match="the block type that does it is 'lookup_table'"):
+        load_text(text, "alias.yaml")
+    loaded = load_text(text.replace("lookup_1d", "lookup_table"), "alias.yaml")
+    assert isinstance(loaded.diagram.blocks["l"], LookupTable)
