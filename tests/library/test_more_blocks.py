@@ -1,20 +1,22 @@
 """math, divide, product's matrix mode, discrete_transfer_fcn, from_file, lookup_1d.
 
 Each block is driven by hand (its ``output``/``update``, no engine) and compared with
-an independent reference: numpy's functions (math, bit for bit; tanh with libm's, which
-numpy's own SIMD tanh is within 2 ulps of) and Python's ``math`` for where a domain
-ends, ``numpy.matmul``, ``scipy.signal`` (``tf2ss``, ``dstep``, ``dimpulse``, ``dlsim``),
-python-control (``control.tf(num, den, dt)``) and ``numpy.interp``. An input outside a
-math domain stops the interpreted, generated Python and numba-compiled runs at the same
-tick naming the block and the input, and every math function runs as C in one exported
-FMU, whose guard stops it there too; a data file named in a diagram file is found
-relative to it; ``type: lookup_1d`` is answered with ``lookup_table``.
+an independent reference: numpy's functions (and Python's ``math`` for where a domain
+ends), ``numpy.matmul``, ``scipy.signal`` (``tf2ss``, ``dstep``, ``dimpulse``,
+``dlsim``), python-control (``control.tf(num, den, dt)``) and ``numpy.interp``. Then a
+diagram file with each of them is loaded and run, and one diagram with all of them runs
+interpreted, as generated Python and numba-compiled with the same bits (one compile),
+and as members equal to its single runs; the math functions also run as one exported
+FMU (C), and a domain error stops every engine and the FMU alike.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import control
@@ -22,7 +24,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from blocks import Block, Diagram, Simulator
+from blocks import Block, Diagram, Members, Simulator
 from blocks.diagram_file import load_diagram, load_text
 from blocks.errors import BlockFailure, ParameterError
 from blocks.library import (
@@ -32,8 +34,10 @@ from blocks.library import (
     Gain,
     LookupTable,
     MathFunction,
+    Mux,
     Product,
     Ramp,
+    Sine,
     Step,
     block_class,
 )
@@ -684,3 +688,155 @@ def test_lookup_1d_is_answered_with_lookup_table():
         load_text(text, "alias.yaml")
     loaded = load_text(text.replace("lookup_1d", "lookup_table"), "alias.yaml")
     assert isinstance(loaded.diagram.blocks["l"], LookupTable)
+
+
+# -- a diagram file with each new block ---------------------------------------------------------
+
+
+def test_a_diagram_file_with_the_new_types(tmp_path):
+    times = np.linspace(0.0, 1.0, 11)
+    write_csv(tmp_path / "u.csv", ["t", "a", "b"], np.column_stack([times, times, 1.0 + times]))
+    (tmp_path / "new.yaml").write_text(
+        """\
+base_step: 0.1
+duration: 1
+blocks:
+  f: {type: from_file, file: u.csv}
+  split: {type: demux, widths: [1, 1]}
+  root: {type: math, function: sqrt}
+  q: {type: divide}
+  outer: {type: product, multiplication: matrix, shapes: [[2, 1], [1, 2]]}
+  lag: {type: discrete_transfer_fcn, num: [0.2], den: [1, -0.8], dt: 0.1}
+connections:
+  - f.y -> split.u
+  - split.y1 -> root.u
+  - split.y1 -> q.u1
+  - split.y2 -> q.u2
+  - f.y -> outer.u1
+  - f.y -> outer.u2
+  - q.y -> lag.u
+record: [root.y, q.y, outer.y, lag.y]
+"""
+    )
+    loaded = load_diagram(tmp_path / "new.yaml")
+    res = Simulator(loaded.diagram, base_step=loaded.base_step).run(loaded.duration)
+    t = res.t
+    assert np.allclose(res["root.y"][:, 0], np.sqrt(t), atol=1e-15)
+    assert np.allclose(res["q.y"][:, 0], t / (1.0 + t), atol=1e-15)
+    ab = np.stack([t, 1.0 + t], axis=1)
+    assert np.allclose(res["outer.y"], np.einsum("ki,kj->kij", ab, ab).reshape(-1, 4))
+    (lag,) = scipy.signal.dlsim(([0.2], [1.0, -0.8], 0.1), t / (1.0 + t))[1].T
+    assert np.allclose(res["lag.y"][:, 0], lag, atol=1e-14)
+    assert isinstance(loaded.diagram.blocks["q"], Divide)
+    assert isinstance(loaded.diagram.blocks["lag"], DiscreteTransferFcn)
+
+
+def test_checking_and_listing_import_neither_python_control_nor_scipy_signal(tmp_path):
+    (tmp_path / "drive.csv").write_text("t,a\n0,0\n1,1\n")
+    diagram = tmp_path / "lazy.yaml"
+    diagram.write_text(
+        """\
+base_step: 0.1
+duration: 1
+blocks:
+  f: {type: from_file, file: drive.csv}
+  m: {type: math, function: exp}
+  z: {type: discrete_transfer_fcn, num: [0.2], den: [1, -0.8], dt: 0.1}
+connections: [f.y -> m.u, m.y -> z.u]
+record: [z.y]
+"""
+    )
+    heavy = ("control", "scipy.signal", "scipy.integrate", "matplotlib.pyplot", "numba")
+    probe = (
+        "import json, sys\nfrom blocks.cli.main import main\n"
+        "code = main(sys.argv[1:])\n"
+        f"print(json.dumps([code, [m for m in {heavy!r} if m in sys.modules]]))"
+    )
+    for argv in (["check", str(diagram)], ["list", "discrete_transfer_fcn", "math"]):
+        done = subprocess.run(
+            [sys.executable, "-c", probe, *argv],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            timeout=120,
+            check=False,
+        )
+        assert json.loads(done.stdout.strip().splitlines()[-1]) == [0, []], done.stderr
+
+
+# -- every engine -------------------------------------------------------------------------------
+
+
+def every_block(folder: Path, amplitude=0.8) -> Diagram:
+    """Every new block in one diagram, fed by sines and each other."""
+    d = Diagram("more blocks")
+    d.add("s1", Sine(1.0, 1.3, 0.2, 0.1))
+    d.add("s2", Sine(0.9, 0.45, 1.0, -0.2))
+    d.add("pair", Mux([1, 1]))
+    d.add("scale", Gain(amplitude, width=2))
+    d.add("x", Gain([[1.0, 0.4]]))  # the two sines mixed
+    d.add("half", Gain(0.5))
+    d.connect("s1.y", "pair.u1")
+    d.connect("s2.y", "pair.u2")
+    d.connect("pair.y", "scale.u")
+    d.connect("scale.y", "x.u")
+    d.connect("x.y", "half.u")
+    for function in FUNCTIONS:
+        d.add(f"m_{function}", MathFunction(function))
+    for function in FUNCTIONS:
+        source = (
+            "half.y" if function in WITHIN_ONE else "m_exp.y" if function in POSITIVE else "x.y"
+        )
+        d.connect(source, f"m_{function}.u")
+    d.add("ratio", Divide())
+    d.connect("m_sin.y", "ratio.u1")
+    d.connect("m_exp.y", "ratio.u2")
+    d.add("matrix", Product("**", multiplication="matrix", shapes=[[2, 1], [1, 3]]))
+    d.add("six", Mux([1, 1, 1]))
+    for k, name in enumerate(("m_cos", "m_atan", "m_tanh")):
+        d.connect(f"{name}.y", f"six.u{k + 1}")
+    d.connect("pair.y", "matrix.u1")
+    d.connect("six.y", "matrix.u2")
+    d.add("lag", DiscreteTransferFcn([0.5, -0.2, 0.1], [1.0, -1.1, 0.4], dt=0.02))
+    d.add("delay", DiscreteTransferFcn([0.3], [1.0, -0.5, 0.06], dt=0.01, x0=[0.2, -0.1]))
+    d.connect("s1.y", "lag.u")
+    d.connect("lag.y", "delay.u")
+    times = np.linspace(-0.1, 1.5, 9)
+    table = np.column_stack([times, np.cos(3 * times), times**2])
+    path = write_csv(folder / "drive.csv", ["t", "c", "p"], table)
+    d.add("file", FromFile(str(path)))
+    d.add("file_hold", FromFile(str(path), interpolation="hold", extrapolation="zero"))
+    d.record(*(f"m_{f}.y" for f in FUNCTIONS))
+    d.record("ratio.y", "matrix.y", "lag.y", "delay.y", "file.y", "file_hold.y")
+    return d
+
+
+def test_every_engine_gives_the_same_bits(tmp_path):
+    results = {e: Simulator(every_block(tmp_path), base_step=H, engine=e).run(2.0) for e in ENGINES}
+    ref = results["interpreted"]
+    assert results["compiled"].metadata["engine"] == "compiled"
+    for engine, res in results.items():
+        assert res.signals.keys() == ref.signals.keys()
+        for name in ref.signals:
+            assert np.array_equal(res[name], ref[name]), (engine, name)
+    for name in ref.signals:  # every block acts
+        assert np.ptp(ref[name]) > 0.05 or name == "m_floor.y", name
+    assert set(np.unique(ref["m_sign.y"])) == {-1.0, 1.0}
+    assert np.ptp(ref["m_floor.y"]) >= 2.0  # x crosses 0 and -1
+    t = ref.t
+    samples = np.linspace(-0.1, 1.5, 9)
+    assert np.array_equal(ref["file.y"][:, 1], np.interp(t, samples, samples**2))
+    assert np.all(ref["file_hold.y"][t > 1.5] == 0.0)
+
+
+def test_a_members_run_equals_the_single_runs(tmp_path):
+    amplitudes = [0.3, 0.8, 1.1]
+    batch = Simulator(every_block(tmp_path, Members(amplitudes)), base_step=H).run(1.0)
+    assert batch.members == 3
+    for i, a in enumerate(amplitudes):
+        single = Simulator(every_block(tmp_path, a), base_step=H, engine="interpreted").run(1.0)
+        for name in single.signals:
+            if name in ("m_tanh.y", "matrix.y"):  # numpy's tanh on the members: within 1 ulp
+                assert np.max(np.abs(batch[name][i] - single[name])) <= 1e-15, (name, i)
+                continue
+            assert np.array_equal(batch[name][i], single[name]), (name, i)
