@@ -28,6 +28,23 @@ import numpy as np
 
 from blocks.engine.trace.tracer import Traced, trace_call, trace_guard, trace_select
 
+
+def floor_float(x: float) -> float:
+    """C's ``floor`` of a Python float: ±0, ±inf and NaN kept, −0.0 kept (``math.floor``
+    returns an int, which has no −0.0 and no infinity), so every engine gives the same bits."""
+    if x == 0.0 or not math.isfinite(x):
+        return x
+    return float(math.floor(x))
+
+
+def ceil_float(x: float) -> float:
+    """C's ``ceil`` of a Python float: as :func:`floor_float`, and −0.0 for −1 < x < 0."""
+    if x == 0.0 or not math.isfinite(x):
+        return x
+    up = float(math.ceil(x))
+    return -0.0 if up == 0.0 and x < 0.0 else up
+
+
 #: Functions of one argument: name -> (math version, numpy version).
 UNARY = {
     "sin": (math.sin, np.sin),
@@ -44,8 +61,8 @@ UNARY = {
     "log10": (math.log10, np.log10),
     "sqrt": (math.sqrt, np.sqrt),
     "fabs": (math.fabs, np.abs),
-    "floor": (lambda x: float(math.floor(x)), np.floor),
-    "ceil": (lambda x: float(math.ceil(x)), np.ceil),
+    "floor": (floor_float, np.floor),
+    "ceil": (ceil_float, np.ceil),
 }
 #: Functions of two arguments.
 BINARY = {

@@ -24,7 +24,7 @@ from blocks.library.impedance_filter import ImpedanceFilter
 from blocks.library.integrator import DiscreteIntegrator
 from blocks.library.lambda_filter import LambdaFilter
 from blocks.library.lookup_2d import Lookup2D
-from blocks.library.lookup_table import LookupTable
+from blocks.library.lookup_table import Lookup1D, LookupTable
 from blocks.library.lti import LTI
 from blocks.library.math_function import MathFunction
 from blocks.library.minmax import Max, Min
@@ -73,6 +73,7 @@ __all__ = [
     "Gain",
     "ImpedanceFilter",
     "LambdaFilter",
+    "Lookup1D",
     "Lookup2D",
     "LookupTable",
     "MathFunction",

@@ -84,11 +84,7 @@ class DiscreteTransferFcn(LTI):
                 f"has {A.shape[0]} states (the degree of den)"
             )
         self._coefficients = (n, d)
-        # The matrices are handed over as ``Matrices`` for the ports, the feedthrough and the
-        # state count; they are the discrete ones that run (set below), not a continuous
-        # system: ``system`` and ``discrete_system`` are this block's own.
-        super().__init__(Matrices(A, B, C, D), dt=period, method="zoh", x0=x0)
-        self._simulated = (A, B, C, D)
+        super().__init__(Matrices(A, B, C, D, sampled=True), dt=period, x0=x0)
 
     @property
     def system(self) -> Any:
@@ -97,18 +93,6 @@ class DiscreteTransferFcn(LTI):
             n, d = self._coefficients
             self._system = control.tf(n, d, self.dt)
         return self._system
-
-    @property
-    def discrete_system(self) -> Any:
-        """The state space that runs: ``control.ss(A, B, C, D, dt)`` of the realization."""
-        if self._discrete is None:
-            self._discrete = control.ss(*self._simulated, self.dt)
-        return self._discrete
-
-    @property
-    def continuous_system(self) -> None:
-        """None: the function is discrete."""
-        return None
 
 
 def _coefficients(block: str, name: str, value: Any) -> np.ndarray:

@@ -113,6 +113,15 @@ class LookupTable(Block):
         return y
 
 
+
+@register("lookup_1d")
+class Lookup1D(LookupTable):
+    __doc__ = (
+        "The ``lookup_table`` block under the name that pairs with ``lookup_2d`` (Simulink's "
+        "1-D Lookup Table).\n\n    " + (LookupTable.__doc__ or "")
+    )
+
+
 def _length(block: str, name: str, value: Any) -> int:
     """How many entries a table parameter (or each member of it) has."""
     sample = value.values[0] if isinstance(value, Members) else value

@@ -30,19 +30,22 @@ CONTINUOUS = "continuous"
 
 @dataclass(frozen=True)
 class Matrices:
-    """A continuous state space as plain arrays: ẋ = A x + B u, y = C x + D u.
+    """A state space as plain arrays: ẋ = A x + B u, y = C x + D u (continuous), or,
+    with ``sampled``, x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k] at the block's dt.
 
-    A block that knows its equations (the Figure 1 filters) gives these to
-    :class:`LTI` instead of a python-control system, so that python-control
-    (more than a second to import) is imported only when the system is used: to
-    run it sampled with ``foh``/``tustin``, to analyse it, or to run it at all
-    with ``zoh`` (checking a diagram, listing blocks and drawing need none).
+    A block that knows its equations (the Figure 1 filters, a discrete transfer
+    function's realization) gives these to :class:`LTI` instead of a python-control
+    system, so that python-control (more than a second to import) is imported only
+    when the system is used: to run it sampled with ``foh``/``tustin``, to analyse
+    it, or to run it at all with ``zoh`` (checking a diagram, listing blocks and
+    drawing need none). Sampled matrices run as they are.
     """
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
+    sampled: bool = False
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A, B, C, D as float arrays."""
@@ -120,10 +123,10 @@ class LTI(Block):
             self.dt = dt
         else:
             self.dt = dt = _period(system, dt)
-        if plain and (self.continuous_time or method == "zoh"):
+        if plain and (self.continuous_time or system.sampled or method == "zoh"):
             # What runs is known without python-control: the matrices as given, or a
             # zero-order hold of them, which keeps D (and so the feedthrough).
-            if self.continuous_time:
+            if self.continuous_time or system.sampled:
                 self._simulated = system.arrays()
             B, C, D = system.B, system.C, system.D
             n = system.A.shape[0]
@@ -148,7 +151,7 @@ class LTI(Block):
         """The system as written: a ``control.StateSpace`` or ``TransferFunction``."""
         if self._system is None:
             p = self._plain
-            self._system = control.ss(p.A, p.B, p.C, p.D)
+            self._system = control.ss(p.A, p.B, p.C, p.D, self.dt if p.sampled else 0)
         return self._system
 
     @property
@@ -156,6 +159,8 @@ class LTI(Block):
         """The sampled system that runs (None for a continuous block)."""
         if self.continuous_time:
             return None
+        if self._discrete is None and self._plain is not None and self._plain.sampled:
+            self._discrete = control.ss(*self.matrices, self.dt)  # what runs, as given
         if self._discrete is None:
             ss = realize(self.system)
             if control.isctime(ss, strict=True):
@@ -209,7 +214,7 @@ class LTI(Block):
     def continuous_system(self) -> Any:
         """The system as written, when it is continuous (else None)."""
         if self._plain is not None:
-            return self.system  # the filters' matrices are continuous
+            return None if self._plain.sampled else self.system
         return self.system if control.isctime(self.system, strict=True) else None
 
     def initial_state(self) -> tuple:
@@ -297,7 +302,7 @@ def _is_continuous(system: Any, dt: Any, method: str) -> bool:
         raise ParameterError(
             f"lti: method continuous has no sample period, but dt is {dt!r} (leave it out, or 0)"
         )
-    if not isinstance(system, Matrices) and control.isdtime(system, strict=True):
+    if system.sampled if isinstance(system, Matrices) else control.isdtime(system, strict=True):
         raise ParameterError(
             f"lti: a continuous block integrates a continuous system, but the system is "
             f"discrete (dt = {system.dt}); give dt, the block's period, to run it sampled"

@@ -157,10 +157,9 @@ class MathFunction(Block):
     y is in the unit f makes of u's (sqrt of m² is m; exp, log and the hyperbolic
     functions take a number without unit). Each f is a libm function (the same one in
     the interpreted, generated Python, numba-compiled and C code) or IEEE operations,
-    so every engine gives the same bits, but for two details of blocks.engine.ops: a
-    members run takes numpy's own tanh (within 2 ulps of libm's), and floor and ceil
-    run interpreted or as generated Python give +0.0 where numba and C give −0.0
-    (floor(−0.0), ceil(−0.5): equal values, another sign bit).
+    so every engine gives the same bits, signs of zero included (floor(−0.0) and
+    ceil(−0.5) are −0.0), but for one detail of blocks.engine.ops: a members run takes
+    numpy's own tanh (within 2 ulps of libm's).
     An input outside f's domain stops the run at that tick with an error that names the
     block, the function, the input component and its value, as Python's ``math`` would
     raise, but in every engine and in exported FMUs alike (compiled code would give NaN

@@ -200,6 +200,10 @@ CASES: dict[str, Case] = {
         ),
         {"u": (-1.5, 1.5)},
     ),
+    "lookup_1d": Case(
+        make("lookup_1d", breakpoints=[-1.0, 0.0, 2.0], values=[3.0, -1.0, 0.5]),
+        {"u": (-2.0, 3.0)},
+    ),
     "lookup_table_clip": Case(
         make("lookup_table", breakpoints=[0.0, 0.5, 0.75, 2.0], values=[1.0, -0.5, 0.25, 3.0]),
         {"u": (-0.5, 2.5)},

@@ -139,11 +139,11 @@ def test_math_is_numpys_function(function):
 
 
 def test_math_keeps_the_sign_of_zero_where_numpy_does():
-    # Not floor and ceil: ops.floor/ops.ceil of a float go through Python's int (math.floor),
-    # so floor(-0.0) is 0.0 where numpy, numba and C give -0.0 (equal values, one sign bit).
-    for function in ("sqrt", "abs", "sign", "square", "sin", "tan", "atan", "sinh", "tanh"):
-        y = out(MathFunction(function, width=2), [-0.0, 0.0])
-        assert np.array_equal(np.signbit(y), np.signbit(NUMPY[function](np.array([-0.0, 0.0]))))
+    functions = ("sqrt", "abs", "sign", "square", "sin", "tan", "atan", "sinh", "tanh")
+    for function in (*functions, "floor", "ceil"):
+        u = [-0.0, 0.0, -0.5, 0.5] if function in ("floor", "ceil") else [-0.0, 0.0]
+        y = out(MathFunction(function, width=len(u)), u)
+        assert np.array_equal(np.signbit(y), np.signbit(NUMPY[function](np.array(u)))), function
 
 
 #: (function, an input just outside its domain, the error, what the message says of it, the
@@ -674,20 +674,22 @@ record: [f.y]
 # -- lookup_1d ----------------------------------------------------------------------------------
 
 
-def test_lookup_1d_is_answered_with_lookup_table():
+def test_lookup_1d_is_the_lookup_table_under_the_name_that_pairs_with_lookup_2d():
     from blocks.diagram_file.build_blocks import ALIASES
 
-    for name in ("lookup_1d", "lookup1d", "1d_lookup", "1d_lookup_table", "1-D_Lookup_Table"):
-        assert ALIASES[name.casefold().replace("-", "_")] == "lookup_table", name
+    for name in ("lookup1d", "1d_lookup", "1d_lookup_table", "1-D_Lookup_Table"):
+        assert ALIASES[name.casefold().replace("-", "_")] == "lookup_1d", name
     text = (
-        "base_step: 0.1\nduration: 0.1\nblocks:\n  c: {type: constant, value: 0.5}\n"
+        "base_step: 0.1\nduration: 0.2\nblocks:\n  c: {type: constant, value: 0.5}\n"
         "  l: {type: lookup_1d, breakpoints: [0, 1], values: [0, 10]}\n"
         "connections: [c.y -> l.u]\nrecord: [l.y]\n"
     )
-    with pytest.raises(Exception, match="the block type that does it is 'lookup_table'"):
-        load_text(text, "alias.yaml")
-    loaded = load_text(text.replace("lookup_1d", "lookup_table"), "alias.yaml")
-    assert isinstance(loaded.diagram.blocks["l"], LookupTable)
+    loaded = load_text(text, "alias.yaml")
+    block = loaded.diagram.blocks["l"]
+    assert isinstance(block, LookupTable) and block.type_name == "lookup_1d"
+    assert Simulator(loaded.diagram, base_step=0.1).run(0.2)["l.y"][-1, 0] == 5.0
+    with pytest.raises(Exception, match="the block type that does it is 'lookup_1d'"):
+        load_text(text.replace("lookup_1d", "1d_lookup"), "alias.yaml")
 
 
 # -- a diagram file with each new block ---------------------------------------------------------

@@ -95,8 +95,8 @@ def test_a_run_that_failed_is_marked_on_its_plot():
         metadata={"error": "block 'a' failed in update(): boom"},
         status="failed",
     )
-    from blocks.plotting import _stop_text
+    from blocks.plotting import stop_text
 
-    assert _stop_text(results) == "run failed at t = 1 s: block 'a' failed in update(): boom"
+    assert stop_text(results) == "run failed at t = 1 s: block 'a' failed in update(): boom"
     png = render_plot(results, {"title": "T", "axes": [{"signals": [{"name": "a.y"}]}]})
     assert png.startswith(b"\x89PNG")

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from blocks.engine.ops import ceil_float, floor_float
 from blocks.engine.trace.ir import Node, Program, is_member_constant
 
 Row = np.ndarray | None  # a derivative row; None is identically zero
@@ -382,8 +383,8 @@ CALL_RULES: dict[str, Callable[[list, list[Row]], tuple[float, Row]]] = {
     "log10": _unary(math.log10, _log_slope(math.log(10.0))),
     "sqrt": _unary(math.sqrt, _sqrt_slope),
     "fabs": _unary(math.fabs, _sign),
-    "floor": _piecewise_constant(lambda x: float(math.floor(x))),
-    "ceil": _piecewise_constant(lambda x: float(math.ceil(x))),
+    "floor": _piecewise_constant(floor_float),
+    "ceil": _piecewise_constant(ceil_float),
     "atan2": _atan2,
     "hypot": _hypot,
 }

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from itertools import count
 from typing import Any
 
+from blocks.engine.ops import ceil_float, floor_float
 from blocks.engine.trace.diagram_trace import DiagramTrace
 from blocks.engine.trace.ir import Node
 from blocks.engine.trace.lines import (
@@ -78,8 +79,8 @@ def python_namespace() -> dict[str, Any]:
     namespace: dict[str, Any] = {
         "isfinite": math.isfinite,
         "TickInterrupted": TickInterrupted,
-        "_floor": lambda x: float(math.floor(x)),
-        "_ceil": lambda x: float(math.ceil(x)),
+        "_floor": floor_float,
+        "_ceil": ceil_float,
     }
     for name in ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh"):
         namespace[name] = getattr(math, name)
