@@ -819,8 +819,11 @@ def test_every_engine_gives_the_same_bits(tmp_path):
     assert results["compiled"].metadata["engine"] == "compiled"
     for engine, res in results.items():
         assert res.signals.keys() == ref.signals.keys()
-        for name in ref.signals:
-            assert np.array_equal(res[name], ref[name]), (engine, name)
+        for name in ref.signals:  # the same bits: signs of zero count, as NaNs' payloads
+            assert np.array_equal(res[name].view(np.int64), ref[name].view(np.int64)), (
+                engine,
+                name,
+            )
     for name in ref.signals:  # every block acts
         assert np.ptp(ref[name]) > 0.05 or name == "m_floor.y", name
     assert set(np.unique(ref["m_sign.y"])) == {-1.0, 1.0}
