@@ -1,27 +1,43 @@
 """An SVG picture of a diagram: blocks as boxes in layers, wires as orthogonal arrows.
 
 The layout is a layered (Sugiyama) one, written in pure Python
-(:mod:`blocks.diagram_file.layout`, which says why not graphviz): layers follow
-the signal flow, feedback wires (through a state) are reversed for the layering,
-and barycentre sweeps reduce the crossings. The wires are routed by
+(:mod:`blocks.diagram_file.layout`, which says why not graphviz and how the
+crossings are reduced): layers follow the signal flow, feedback wires (through a
+state) are reversed for the layering. The wires are routed by
 :mod:`blocks.diagram_file.routing`: out of an output port rightwards, into an
 input port from the left, vertical runs only in the gaps between layers and each
 on its own track, feedback wires along their own lanes below all boxes; no wire
-passes through a box and no two wires share a segment (wires from one output
-port share their first run, up to their branch point).
+passes through a box and no two wires share a segment, but the wires of one
+output port, which are one tree: they run together from the port (through the
+layers, on one slot) to where they branch, and a dot marks each branch point.
+:func:`draw` routes several layouts and keeps the one whose wires cross least.
 
 Input ports are on a box's left edge, outputs on its right; a sum's inputs show
-their signs. The recorder is left out. All text is XML-escaped.
+their signs. The recorder is left out. All text is XML-escaped. Boxes are
+``rect.block`` (``data-block``), ports ``circle[data-port]``, wires ``path.wire``
+(``data-source``, ``data-target``, one path per wire even where it shares its
+trunk), branch points ``circle.junction`` (``data-source``).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from xml.sax.saxutils import escape, quoteattr
 
-from blocks.diagram_file.layout import Edge, Layout, layered_layout
-from blocks.diagram_file.routing import LANE, MIN_GAP, TRACK, Hop, assign_tracks, crossings, route
+from blocks.diagram_file.layout import Edge, greedy_order, layered_layout, layering
+from blocks.diagram_file.routing import (
+    LANE,
+    MIN_GAP,
+    TRACK,
+    Hop,
+    Step,
+    Tracks,
+    assign_tracks,
+    crossings,
+    route,
+)
 from blocks.engine.diagram import Connection, Diagram
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import feedthrough_order
@@ -46,11 +62,7 @@ class Drawing:
     width: float
     height: float
     svg: str
-
-    @property
-    def crossings(self) -> int:
-        """How many times two wires cross (wires from one output port not counted together)."""
-        return crossings(self.polylines, [str(c.source) for c in self.wires])
+    crossings: int  # the points where two nets cross (see :func:`routing.crossings`)
 
 
 def diagram_svg(diagram: Diagram) -> str:
@@ -63,28 +75,114 @@ def wire_crossings(diagram: Diagram) -> int:
     return draw(diagram).crossings
 
 
+RESTARTS = 4  # shuffled starts of the crossing reduction for each of the two best layouts
+SEARCH = 40  # rounds of the iterated local search in each of those starts
+RESTART_LIMIT = 60  # diagrams with more blocks are drawn from the order as written only
+
+
 def draw(diagram: Diagram) -> Drawing:
     """Lay out and route ``diagram``: the boxes, the wires, and the SVG document.
 
-    Two choices of the feedback wires are drawn and the one with fewer crossings
-    kept: those against the execution order (a block with a state comes first, so
-    few wires go back), and those that close a loop when following the signal from
-    the sources (what reads well in a loop of blocks without direct feedthrough).
+    Several layouts are routed and the one whose wires cross least is kept (the
+    first of equals, so the drawing is always the same). The feedback wires are
+    chosen up to three ways: those against the execution order (a block with a
+    state comes first, so few wires go back), those that close a loop when
+    following the signal from the sources (what reads well in a loop of blocks
+    without direct feedthrough), and a small feedback set
+    (:func:`~blocks.diagram_file.layout.greedy_order`, one wire per loop where the
+    others cut a loop through two states twice). Each is laid out with the blocks
+    nothing feeds in the first layer and next to what they feed. For a diagram of
+    at most ``RESTART_LIMIT`` blocks, the two layouts that cross least then get
+    ``RESTARTS`` more tries each, from shuffled orders (fixed seeds) and with
+    ``SEARCH`` rounds of local search. The crossings compared are those of the
+    routed wires.
     """
     names = [n for n, b in diagram.blocks.items() if not isinstance(b, Recorder)]
     present = set(names)
-    candidates = [_draw(diagram, names, None)]
+    wires = [
+        c for c in diagram.connections if c.source.block in present and c.target.block in present
+    ]
+    flows: list[list[str] | None] = []
     try:
         order = [n for n in feedthrough_order(diagram) if n in present]
     except Exception:  # an algebraic loop: no execution order to follow
         order = None
     if order is not None and len(order) == len(names):
-        candidates.append(_draw(diagram, names, order))
-    return min(candidates, key=lambda d: d.crossings)
+        flows.append(order)
+    flows.append(None)
+    edges = [Edge(c.source.block, c.target.block, 0.0, 0.0) for c in wires]
+    flows.append(greedy_order(names, edges))
+    small = len(names) <= RESTART_LIMIT
+    seen: set[tuple] = set()
+    tried: list[tuple[int, int, list[str] | None, bool, bool]] = []
+    best: _Routed | None = None
+    for flow in flows:
+        for late in (False, True):
+            _order, back, layer_of = layering(names, edges, flow, late_sources=late)
+            for buses in (True, False) if small else (True,):
+                choice = (tuple(back), tuple(layer_of[n] for n in names), buses)
+                if choice in seen and not small:
+                    continue  # a big diagram draws each choice of layers once
+                routed = _route(diagram, names, flow, seed=None, late_sources=late, buses=buses)
+                if best is None or routed.crossings < best.crossings:
+                    best = routed
+                if choice not in seen and buses:  # restarts of equal choices would be alike
+                    tried.append((routed.crossings, len(tried), flow, late, buses))
+                seen.add(choice)
+    assert best is not None
+    if small:
+        first = best.crossings
+        for count, _i, flow, late, buses in sorted(tried)[:2]:
+            if count > first + max(2, first // 4):
+                continue  # too far behind to catch up
+            for seed in range(1, RESTARTS + 1):
+                if best.crossings == 0:
+                    break
+                routed = _route(
+                    diagram, names, flow, seed=seed, late_sources=late, search=SEARCH, buses=buses
+                )
+                if routed.crossings < best.crossings:
+                    best = routed
+    return _drawing(diagram, best)
 
 
-def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawing:
+def _draw(
+    diagram: Diagram,
+    names: list[str],
+    order: list[str] | None,
+    *,
+    seed: int | None = None,
+    late_sources: bool = False,
+) -> Drawing:
     """The drawing with the feedback wires chosen by ``order`` (see :func:`layered_layout`)."""
+    return _drawing(diagram, _route(diagram, names, order, seed=seed, late_sources=late_sources))
+
+
+@dataclass
+class _Routed:
+    """A layout with its wires routed, before the SVG is written."""
+
+    names: list[str]
+    boxes: dict[str, Box]
+    wires: list[Connection]
+    polylines: list[list[tuple[float, float]]]
+    feedback: set[int]
+    width: float
+    height: float
+    crossings: int
+
+
+def _route(
+    diagram: Diagram,
+    names: list[str],
+    order: list[str] | None,
+    *,
+    seed: int | None,
+    late_sources: bool,
+    search: int = 0,
+    buses: bool = True,
+) -> _Routed:
+    """Lay out and route: the wires of each output port as one tree (see :mod:`routing`)."""
     present = set(names)
     wires = [
         c for c in diagram.connections if c.source.block in present and c.target.block in present
@@ -99,35 +197,66 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         )
         for c in wires
     ]
-    layout = layered_layout(names, heights, edges, margin=MARGIN, order=order)
+    layout = layered_layout(
+        names,
+        heights,
+        edges,
+        margin=MARGIN,
+        order=order,
+        seed=seed,
+        late_sources=late_sources,
+        search=search,
+        buses=buses,
+    )
     n_layers = len(layout.layers)
     box_w = {n: _box_width(diagram, n) for n in names}
     col_w = [
         max((box_w[n] for n in layer if isinstance(n, str)), default=0.0) for layer in layout.layers
     ]
+    layer_of, top = layout.layer_of, layout.top
+    ends = [(top[e.source] + e.source_dy, top[e.target] + e.target_dy) for e in edges]
 
+    lanes = {i: layout.bottom + LANE * (rank + 1) for i, rank in layout.lane_of.items()}
+
+    # the hops: a net's in the gap after its port (with its feedback wires' stubs), then
+    # one per gap for each chain of dummies (the net's bus, or a wire's own), and the
+    # feedback wires' stubs before their targets
+    n_nets, n_wires = len(layout.nets), len(edges)
+    left: dict[tuple[int, int], list[float]] = {}  # (gap, hop key) -> heights in from the left
+    right: dict[tuple[int, int], list[float]] = {}
+    steps: list[list[Step]] = []
+    for i, e in enumerate(edges):
+        n = layout.net_of[i]
+        a, b = layer_of[e.source], layer_of[e.target]
+        y0, y1 = ends[i]
+        if i in lanes:
+            left.setdefault((a, n), [y0]).append(lanes[i])
+            right.setdefault((a, n), [])
+            left[(b - 1, n_nets + i)] = []
+            right[(b - 1, n_nets + i)] = [lanes[i], y1]
+            steps.append(
+                [
+                    Step(a, n, y0, lanes[i], to_left=True),
+                    Step(b - 1, n_nets + i, lanes[i], y1, from_left=False),
+                ]
+            )
+            continue
+        c = layout.chain_of[i]
+        ys = [y0, *(layout.dummy_y[(c, k)] for k in range(a + 1, b)), y1]
+        way = []
+        for k in range(a, b):
+            key = n if k == a else n_nets + n_wires + c
+            left.setdefault((k, key), [ys[k - a]])
+            right.setdefault((k, key), []).append(ys[k - a + 1])
+            way.append(Step(k, key, ys[k - a], ys[k - a + 1]))
+        steps.append(way)
     hops: dict[int, list[Hop]] = {g: [] for g in range(-1, n_layers)}
-    ends: list[tuple[float, float]] = []  # each wire's source y and target y
-    for i, (c, e) in enumerate(zip(wires, edges, strict=True)):
-        y0 = layout.top[c.source.block] + e.source_dy
-        y1 = layout.top[c.target.block] + e.target_dy
-        ends.append((y0, y1))
-        a, b = layout.layer_of[c.source.block], layout.layer_of[c.target.block]
-        if i in layout.forward:
-            ys = [y0, *layout.forward[i], y1]
-            for k in range(b - a):
-                hops[a + k].append(Hop(i, ys[k], ys[k + 1]))
-        else:
-            hops[a].append(Hop(i, y0, None))
-            hops[b - 1].append(Hop(i, None, y1))
-    lanes: dict[int, float] = {}
-    by_span = sorted(
-        layout.feedback,
-        key=lambda i: (edges[i].source != edges[i].target, _span(layout, edges[i]), i),
-    )
-    for rank, i in enumerate(by_span):
-        lanes[i] = layout.bottom + LANE * (rank + 1)
+    for (gap, key), ys in left.items():
+        ins = tuple(dict.fromkeys(ys))
+        outs = tuple(dict.fromkeys(right[(gap, key)]))
+        hops[gap].append(Hop(key, ins, outs))
 
+    tracks: dict[int, Tracks] = {}
     gap_start: dict[int, float] = {}
     col_x: list[float] = []
     x = float(MARGIN)
@@ -135,14 +264,14 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         if g >= 0:
             col_x.append(x)
             x += col_w[g]
-        _tracks, n = assign_tracks(hops[g], lanes)
+        tracks[g] = assign_tracks(hops[g])
+        n = tracks[g].count
         gap_start[g] = x
         inner = 0 <= g < n_layers - 1
         x += max(MIN_GAP if inner else 0.0, TRACK * (n + 1) if n else 0.0)
     width = x + MARGIN
     boxes = {  # every box as wide as its column: output ports on the column's right edge
-        n: (col_x[layout.layer_of[n]], layout.top[n], col_w[layout.layer_of[n]], heights[n])
-        for n in names
+        n: (col_x[layer_of[n]], top[n], col_w[layer_of[n]], heights[n]) for n in names
     }
     ports = [
         (
@@ -151,8 +280,15 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         )
         for c, (y0, y1) in zip(wires, ends, strict=True)
     ]
-    polylines = route(ports, hops, gap_start, lanes)
+    polylines = route(ports, steps, tracks, gap_start)
     height = (max(lanes.values()) if lanes else layout.bottom) + MARGIN
+    count = crossings(polylines, [str(c.source) for c in wires])
+    return _Routed(names, boxes, wires, polylines, set(layout.feedback), width, height, count)
+
+
+def _drawing(diagram: Diagram, routed: _Routed) -> Drawing:
+    """The SVG document of a routed layout."""
+    width, height, boxes = routed.width, routed.height, routed.boxes
     parts = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" height="{height:.0f}" '
         f'viewBox="0 0 {width:.0f} {height:.0f}" font-family="sans-serif" font-size="11">',
@@ -162,10 +298,10 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
         f"<title>{escape(diagram.name)}</title>",
         '<rect width="100%" height="100%" fill="white"/>',
     ]
-    for n in names:
+    for n in routed.names:
         parts.extend(_box(diagram, n, boxes[n]))
-    feedback = set(layout.feedback)
-    for i, (c, line) in enumerate(zip(wires, polylines, strict=True)):
+    feedback = routed.feedback
+    for i, (c, line) in enumerate(zip(routed.wires, routed.polylines, strict=True)):
         d = "M " + " L ".join(f"{_num(px)} {_num(py)}" for px, py in line)
         color = "#b04a2f" if i in feedback else "#333"
         parts.append(
@@ -173,19 +309,61 @@ def _draw(diagram: Diagram, names: list[str], order: list[str] | None) -> Drawin
             f'data-target={quoteattr(str(c.target))} d="{d}" fill="none" stroke="{color}" '
             f'stroke-width="1.3" marker-end="url(#arrow)"><title>{escape(str(c))}</title></path>'
         )
+    for (px, py), source in _junctions(routed):
+        parts.append(
+            f'<circle class="junction" data-source={quoteattr(source)} cx="{_num(px)}" '
+            f'cy="{_num(py)}" r="2.5" fill="#333"/>'
+        )
     parts.append("</svg>")
     svg = "\n".join(parts) + "\n"
-    return Drawing(boxes, wires, polylines, feedback, width, height, svg)
+    return Drawing(
+        boxes, routed.wires, routed.polylines, feedback, width, height, svg, routed.crossings
+    )
+
+
+def _junctions(routed: _Routed) -> list[tuple[tuple[float, float], str]]:
+    """The points where the wires of one output port branch (a dot is drawn on each)."""
+    by_source: dict[str, list[list[tuple[float, float]]]] = {}
+    for c, line in zip(routed.wires, routed.polylines, strict=True):
+        by_source.setdefault(str(c.source), []).append(line)
+    out: dict[tuple[float, float], str] = {}
+    for source, lines in by_source.items():
+        for a, b in itertools.combinations(lines, 2):
+            p = _branch_point(a, b)
+            if p is not None and p != a[0]:
+                out.setdefault(p, source)
+    return sorted(out.items(), key=lambda t: (t[1], t[0]))
+
+
+def _branch_point(a: list[tuple[float, float]], b: list[tuple[float, float]]):
+    """Where two polylines from one point part (None if one is a prefix of the other)."""
+    i = j = 0
+    p = a[0]
+    while i + 1 < len(a) and j + 1 < len(b):
+        da = (_sign(a[i + 1][0] - p[0]), _sign(a[i + 1][1] - p[1]))
+        db = (_sign(b[j + 1][0] - p[0]), _sign(b[j + 1][1] - p[1]))
+        if da != db:
+            return p
+        # walk both to the nearer of their next corners
+        na, nb = a[i + 1], b[j + 1]
+        if abs(na[0] - p[0]) + abs(na[1] - p[1]) <= abs(nb[0] - p[0]) + abs(nb[1] - p[1]):
+            p = na
+        else:
+            p = nb
+        if p == a[i + 1]:
+            i += 1
+        if p == b[j + 1]:
+            j += 1
+    return None
+
+
+def _sign(v: float) -> int:
+    return (v > 0) - (v < 0)
 
 
 def _num(value: float) -> str:
     """A coordinate, exactly (whole numbers without a decimal point)."""
     return f"{value:.10g}"
-
-
-def _span(layout: Layout, edge: Edge) -> int:
-    """How many layers a feedback wire goes back: shorter loops take the upper lanes."""
-    return layout.layer_of[edge.source] - layout.layer_of[edge.target]
 
 
 def _box_height(diagram: Diagram, name: str) -> float:

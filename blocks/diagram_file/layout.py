@@ -9,46 +9,81 @@ Why pure Python rather than graphviz's ``dot``: the drawing must work wherever
 ``blocks`` is installed (CI machines, a Jupyter kernel, a fresh clone), and the
 ``dot`` program is a system package that is often missing (it is not on the
 machine this was written on); the ``graphviz`` Python package is only a wrapper
-that runs ``dot``. The diagrams are small (tens of blocks) and the three classic
-Sugiyama steps are short, so writing them here costs less than a dependency that
-may be absent, and keeps the drawing the same on every machine.
+that runs ``dot``. ``dot`` also knows nothing of our wires' rules (the wires of
+one output port drawn as one tree, ports at fixed places down a box's sides,
+orthogonal wires on tracks between the columns), and those rules are what the
+crossings are counted against. The diagrams are small (tens of blocks) and the
+Sugiyama steps are short, so writing them here costs less than a dependency
+that may be absent, and keeps the drawing the same on every machine.
 
 The steps:
 
-1. **Layers.** Wires that go forward in the execution order are the signal flow;
-   the others (feedback through a state) are *reversed* for layering, so a
-   feedback wire's source lies in a later layer than its target and the loop
-   stays short. Every edge then goes forward in the execution order, which is a
-   topological order, and longest-path layering is one pass over it.
-2. **Dummies.** A forward wire spanning several layers gets a dummy node in each
-   layer it crosses: a slot kept free of boxes that the wire runs through.
-3. **Crossing reduction.** Barycentre sweeps, down and up, a fixed number of
-   times, each followed by swaps of neighbours that lower the crossings (the
-   "transpose" step of Gansner et al.); the order with the fewest crossings
-   between adjacent layers is kept.
-4. **Vertical positions.** Down each layer in order, a node is placed where the
-   ports feeding it are (so wires run straight when they can), but never above
-   the node before it.
+1. **Layers.** The wires that go back against an order of the blocks (feedback,
+   through a state) are *reversed* for layering, so a feedback wire's source lies
+   in a later layer than its target and the loop stays short; the drawing tries
+   three orders (the execution order, a depth-first search from the sources, and
+   :func:`greedy_order`'s small feedback set). Longest-path layering is then one
+   pass. With ``late_sources`` a block that nothing feeds moves right, next to
+   the first block it feeds (a shorter wire, but all of its wires then start on
+   one side of the blocks in its new layer: which is better depends on the
+   diagram, so the drawing tries both).
+2. **Dummies, one per net and layer.** The wires from one output port (a *net*)
+   are one tree: where the net crosses a layer towards targets further right it
+   keeps *one* slot free of boxes (a dummy node), shared by all of its wires, like
+   a bus; a target branches off the bus in the gap before it. A wire crossing a
+   bus is one crossing, not one per wire on it. (With ``buses=False`` each wire
+   keeps its own slots after its port, which can cross less when a net's targets
+   lie far apart; the drawing tries both.)
+3. **Crossing reduction.** Barycentre sweeps, down and up, on port positions (a
+   port is at its box's rank plus its offset down the box, so the order of a
+   box's ports counts), a fixed number of times; then *sifting*: each node in
+   turn moves to the place in its layer with the fewest crossings on both sides
+   (from pairwise crossing numbers, so a pass costs the square of a layer's
+   size), until no move helps. Orders are compared by the crossings of the nets
+   drawn as trees between adjacent layers (:func:`_gap_tree_crossings`, which
+   counts a feedback wire's way down to its lane too): on Figure 1 that count is
+   the routed drawing's exactly. With a ``seed`` the layers start in a random
+   order and ``search`` rounds of iterated local search follow (a few nodes move
+   or a stretch of a layer is reversed, the sifting runs again, the result is
+   kept if it crosses no more); :func:`blocks.diagram_file.drawing.draw` routes a
+   few such restarts and keeps the drawing whose routed wires cross least.
+4. **Vertical positions.** Down each layer in order, a node is placed in line
+   with the port feeding it that is nearest the mean of those ports (so that wire
+   runs straight), but never above the node before it.
 
-Everything is linear or ``n log n`` in the number of blocks and wires, so the
-drawing of a diagram with thousands of blocks stays fast.
+On Figure 1 this takes the crossings from 24 (a dummy per wire, barycentres and
+neighbour swaps) to 15; under these rules no drawing of it has fewer than 13
+(``tests/yaml/test_drawing_layout.py`` gives the argument and checks it).
+
+Everything but the sifting is linear or ``n log n`` in the number of blocks and
+wires; the sifting is skipped in layers of more than ``SIFT_LIMIT`` nodes, and
+the restarts in diagrams of many blocks, so the drawing of a diagram with
+thousands of blocks stays fast.
 """
 
 from __future__ import annotations
 
+import heapq
 import itertools
-from bisect import bisect_right
+import math
+import operator
+import random
+from bisect import bisect_right, insort
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 BOX_GAP = 30.0  # vertical space between two boxes in a layer
 DUMMY_H = 12.0  # the height of the slot a wire running through a layer keeps free
 SWEEPS = 6  # barycentre sweeps (each one down and one up)
-TRANSPOSE_LIMIT = 40  # layers with more nodes skip the neighbour swaps
+SIFT_LIMIT = 40  # layers with more nodes skip the sifting
+SIFT_ROUNDS = 8  # at most this many sifting passes over all layers
 
-Node = str | tuple[int, int]  # a block, or a dummy: (edge index, layer)
+Node = str | tuple[int, int]  # a block, or a dummy: (chain index, layer)
 Near = dict[Node, list[tuple[Node, float, float]]]  # node -> (neighbour, its port dy, own dy)
 Heights = Callable[[Node], float]
+# the feedback wires' stubs: leaving a node's right side, arriving at its left side,
+# each as (its port's fraction of the node's rank, its lane)
+Stubs = tuple[dict[Node, list[tuple[float, int]]], dict[Node, list[tuple[float, int]]]]
 
 
 @dataclass(frozen=True)
@@ -56,7 +91,8 @@ class Edge:
     """A wire for the layout: between two nodes, at given heights below their tops.
 
     ``source_dy`` and ``target_dy`` are the ports' offsets from the top of their box;
-    the layout uses them to line ports up.
+    the layout uses them to line ports up. Edges with the same source and
+    ``source_dy`` leave the same output port: they are one net.
     """
 
     source: str
@@ -71,17 +107,26 @@ class Layout:
 
     ``layer_of`` and ``top`` give each block's layer and the y of its top edge;
     ``layers`` lists each layer's nodes from top to bottom (dummies are
-    ``(edge index, layer)`` pairs); ``forward`` maps the index of each forward edge
-    to the y of its dummies, one per layer crossed; ``feedback`` lists the indices
-    of the edges that go back (to a layer not after the source's).
+    ``(chain index, layer)`` pairs); ``nets`` lists each net's forward edges (edge
+    indices, the same output port); ``net_of`` maps every edge, forward or not, to
+    its net, and ``chain_of`` every forward edge to the chain of dummies it runs
+    through (its net's bus, or its own); ``dummy_y`` gives the y of each dummy's
+    slot (where the chain runs level through the layer); ``feedback`` lists the
+    indices of the edges that go back (to a layer not after the source's), and
+    ``lane_of`` their lanes.
     """
 
     layer_of: dict[str, int]
     top: dict[str, float]
-    layers: list[list[str | tuple[int, int]]]
-    forward: dict[int, list[float]] = field(default_factory=dict)
+    layers: list[list[Node]]
+    nets: list[list[int]] = field(default_factory=list)
+    net_of: dict[int, int] = field(default_factory=dict)
+    chain_of: dict[int, int] = field(default_factory=dict)
+    dummy_y: dict[tuple[int, int], float] = field(default_factory=dict)
     feedback: list[int] = field(default_factory=list)
+    lane_of: dict[int, int] = field(default_factory=dict)  # feedback edge -> its lane, 0 the top
     bottom: float = 0.0
+    estimate: int = 0  # crossings between adjacent layers, as the ordering counted them
 
 
 def layered_layout(
@@ -91,6 +136,10 @@ def layered_layout(
     *,
     margin: float = 30.0,
     order: Sequence[str] | None = None,
+    seed: int | None = None,
+    late_sources: bool = False,
+    search: int = 0,
+    buses: bool = True,
 ) -> Layout:
     """Lay out the nodes ``names`` (in the order written) joined by ``edges``.
 
@@ -99,63 +148,157 @@ def layered_layout(
     depth-first search from the nodes nothing feeds (then the others, in the order
     written): the signal flows from the sources, and what comes back to a block
     already on the path is feedback. Either way they are reversed for the layering.
+    ``seed`` shuffles the layers before the crossing reduction (None: as written),
+    and ``search`` rounds of local search follow it; ``late_sources`` moves the
+    blocks nothing feeds next to what they feed; ``buses=False`` gives each wire its
+    own dummies (a net's wires still leave their port together).
     """
-    if order is None:
-        order, feedback = _flow_order(names, edges)
-    else:
-        at = {n: i for i, n in enumerate(order)}
-        feedback = [i for i, e in enumerate(edges) if at[e.source] >= at[e.target]]
-    preds: dict[str, list[str]] = {n: [] for n in order}
+    order, feedback, layer_of = layering(names, edges, order, late_sources=late_sources)
     feedback_set = set(feedback)
-    for i, e in enumerate(edges):
-        if i not in feedback_set:
-            preds[e.target].append(e.source)
-        elif e.source != e.target:
-            preds[e.source].append(e.target)  # reversed: the loop stays short
-    layer_of: dict[str, int] = {}
-    for n in order:  # topological: every predecessor's layer is known already
-        layer_of[n] = max((layer_of[p] + 1 for p in preds[n]), default=0)
     n_layers = max(layer_of.values(), default=-1) + 1
     layers: list[list[Node]] = [[] for _ in range(n_layers)]
     for n in order:
         layers[layer_of[n]].append(n)
 
-    # each forward edge as a chain of hops between adjacent layers, dummies inside
+    # the nets: forward edges grouped by their output port, in the order written
+    net_index: dict[tuple[str, float], int] = {}
+    net_of: dict[int, int] = {}
+    nets: list[list[int]] = []
+    for i, e in enumerate(edges):
+        key = (e.source, e.source_dy)
+        if key not in net_index:
+            net_index[key] = len(nets)
+            nets.append([])
+        net_of[i] = net_index[key]
+        if i not in feedback_set:
+            nets[net_index[key]].append(i)
+
+    # each net as a bus through the layers it crosses, its targets branching off it; or
+    # without buses, each wire through its own slots (one net still leaves its port once)
+    chains = [m for m in nets if m] if buses else [[i] for m in nets for i in m]
+    chain_of = {i: c for c, members in enumerate(chains) for i in members}
     up: Near = {}  # node -> (predecessor, its port's dy, own port's dy)
     down: Near = {}
-    for i, e in enumerate(edges):
-        if i in feedback_set:
-            continue
-        chain: list[Node] = [e.source]
-        chain += [(i, k) for k in range(layer_of[e.source] + 1, layer_of[e.target])]
-        chain.append(e.target)
-        for k in range(layer_of[e.source] + 1, layer_of[e.target]):
-            layers[k].append((i, k))
-        for a, b in itertools.pairwise(chain):
-            a_dy = e.source_dy if a == e.source else DUMMY_H / 2
-            b_dy = e.target_dy if b == e.target else DUMMY_H / 2
-            up.setdefault(b, []).append((a, a_dy, b_dy))
-            down.setdefault(a, []).append((b, b_dy, a_dy))
+    half = DUMMY_H / 2
+    for c, members in enumerate(chains):
+        source = edges[members[0]].source
+        source_dy = edges[members[0]].source_dy
+        a = layer_of[source]
+        last = max(layer_of[edges[i].target] for i in members)
+        for k in range(a + 1, last):
+            layers[k].append((c, k))
+        for k in range(a, last):
+            here: Node = source if k == a else (c, k)
+            here_dy = source_dy if k == a else half
+            ends: list[tuple[Node, float]] = [((c, k + 1), half)] if k + 1 < last else []
+            ends += [
+                (edges[i].target, edges[i].target_dy)
+                for i in members
+                if layer_of[edges[i].target] == k + 1
+            ]
+            for node, dy in ends:
+                up.setdefault(node, []).append((here, here_dy, dy))
+                down.setdefault(here, []).append((node, dy, here_dy))
 
     def height(node: Node) -> float:
         return heights[node] if isinstance(node, str) else DUMMY_H
 
-    _reduce_crossings(layers, up, down, height)
-    top = _place(layers, up, height, margin)
-    forward = {
-        i: [top[(i, k)] + DUMMY_H / 2 for k in range(layer_of[e.source] + 1, layer_of[e.target])]
-        for i, e in enumerate(edges)
-        if i not in feedback_set
+    rng = random.Random(seed or 0)
+    if seed is not None:
+        for layer in layers:
+            rng.shuffle(layer)
+    # feedback wires: their lanes below the boxes, shorter loops above (nested ones do not
+    # cross), and for the ordering, their stubs down to the lanes at both ends
+    lane_of = {
+        i: rank
+        for rank, i in enumerate(
+            sorted(
+                feedback,
+                key=lambda i: (
+                    edges[i].source != edges[i].target,
+                    layer_of[edges[i].source] - layer_of[edges[i].target],
+                    i,
+                ),
+            )
+        )
     }
+    stubs: Stubs = ({}, {})
+    for i, lane in lane_of.items():
+        e = edges[i]
+        stubs[0].setdefault(e.source, []).append((e.source_dy / (heights[e.source] + 1.0), lane))
+        stubs[1].setdefault(e.target, []).append((e.target_dy / (heights[e.target] + 1.0), lane))
+
+    # for the ordering, a port is at its node's rank plus this fraction of a rank
+    up_f = {
+        n: [(m, dy / (height(m) + 1.0), own / (height(n) + 1.0)) for m, dy, own in near]
+        for n, near in up.items()
+    }
+    down_f = {
+        n: [(m, dy / (height(m) + 1.0), own / (height(n) + 1.0)) for m, dy, own in near]
+        for n, near in down.items()
+    }
+    estimate = _reduce_crossings(layers, up_f, down_f, stubs, rng, search)
+    top = _place(layers, up, height, margin)
+    dummy_y = {n: top[n] + half for layer in layers for n in layer if not isinstance(n, str)}
     bottom = max((top[n] + height(n) for layer in layers for n in layer), default=margin)
     return Layout(
         layer_of=layer_of,
         top={n: top[n] for n in order},
         layers=layers,
-        forward=forward,
+        nets=nets,
+        net_of=net_of,
+        chain_of=chain_of,
+        dummy_y=dummy_y,
         feedback=feedback,
+        lane_of=lane_of,
         bottom=bottom,
+        estimate=estimate,
     )
+
+
+def layering(
+    names: Sequence[str],
+    edges: Sequence[Edge],
+    order: Sequence[str] | None = None,
+    *,
+    late_sources: bool = False,
+) -> tuple[list[str], list[int], dict[str, int]]:
+    """The order followed, the feedback edges and each node's layer (see :func:`layered_layout`).
+
+    Linear in nodes and edges: what a layout would be made of, before any ordering.
+    """
+    if order is None:
+        order, feedback = _flow_order(names, edges)
+    else:
+        order = list(order)
+        at = {n: i for i, n in enumerate(order)}
+        feedback = [i for i, e in enumerate(edges) if at[e.source] >= at[e.target]]
+    return order, feedback, _layers(order, edges, set(feedback), late_sources)
+
+
+def _layers(
+    order: Sequence[str], edges: Sequence[Edge], feedback: set[int], late_sources: bool
+) -> dict[str, int]:
+    """Longest-path layers along ``order`` (feedback edges reversed); sources late if asked."""
+    preds: dict[str, list[str]] = {n: [] for n in order}
+    succs: dict[str, list[str]] = {n: [] for n in order}
+    for i, e in enumerate(edges):
+        if i not in feedback:
+            a, b = e.source, e.target
+        elif e.source != e.target:
+            a, b = e.target, e.source  # reversed: the loop stays short
+        else:
+            continue
+        preds[b].append(a)
+        succs[a].append(b)
+    layer_of: dict[str, int] = {}
+    for n in order:  # topological: every predecessor's layer is known already
+        layer_of[n] = max((layer_of[p] + 1 for p in preds[n]), default=0)
+    if late_sources:
+        for n in order:
+            if not preds[n] and succs[n]:
+                layer_of[n] = min(layer_of[s] for s in succs[n]) - 1
+    return layer_of
 
 
 def _flow_order(names: Sequence[str], edges: Sequence[Edge]) -> tuple[list[str], list[int]]:
@@ -197,88 +340,168 @@ def _flow_order(names: Sequence[str], edges: Sequence[Edge]) -> tuple[list[str],
     return finished, sorted(feedback)
 
 
-def _reduce_crossings(layers: list[list[Node]], up: Near, down: Near, height: Heights) -> None:
-    """Barycentre sweeps on ``layers`` (reordered in place); the best order found is kept."""
+def greedy_order(names: Sequence[str], edges: Sequence[Edge]) -> list[str]:
+    """An order of the nodes with few edges going back against it (Eades, Lin and Smyth).
+
+    Sinks go to the end and sources to the front while there are any; otherwise the
+    node with the most wires out less wires in goes to the front. The edges it
+    leaves going back are a small feedback set, which the layering reverses: a
+    loop through several states is then cut at one wire, not at every state.
+    ``O((n + m) log n)`` (a heap of the differences, stale entries skipped).
+    """
+    out: dict[str, list[str]] = {n: [] for n in names}
+    into: dict[str, list[str]] = {n: [] for n in names}
+    for e in edges:
+        if e.source != e.target:
+            out[e.source].append(e.target)
+            into[e.target].append(e.source)
+    at = {n: i for i, n in enumerate(names)}
+    n_out = {n: len(out[n]) for n in names}
+    n_in = {n: len(into[n]) for n in names}
+    left = set(names)
+    front: list[str] = []
+    back: list[str] = []
+    heap = [(n_in[n] - n_out[n], at[n], n) for n in names]
+    heapq.heapify(heap)
+    sinks = [n for n in names if n_out[n] == 0]
+    sources = [n for n in names if n_in[n] == 0 and n_out[n] > 0]
+
+    def remove(n: str) -> None:
+        left.discard(n)
+        for m in out[n]:
+            if m in left:
+                n_in[m] -= 1
+                heapq.heappush(heap, (n_in[m] - n_out[m], at[m], m))
+                if n_in[m] == 0:
+                    sources.append(m)
+        for m in into[n]:
+            if m in left:
+                n_out[m] -= 1
+                heapq.heappush(heap, (n_in[m] - n_out[m], at[m], m))
+                if n_out[m] == 0:
+                    sinks.append(m)
+
+    while left:
+        if sinks:
+            n = sinks.pop()
+            if n in left:
+                back.append(n)
+                remove(n)
+        elif sources:
+            n = sources.pop()
+            if n in left:
+                front.append(n)
+                remove(n)
+        else:
+            d, _i, n = heapq.heappop(heap)
+            if n in left and d == n_in[n] - n_out[n]:
+                front.append(n)
+                remove(n)
+    return front + back[::-1]
+
+
+def _reduce_crossings(
+    layers: list[list[Node]],
+    up: Near,
+    down: Near,
+    stubs: Stubs,
+    rng: random.Random | None = None,
+    rounds: int = 0,
+) -> int:
+    """Barycentre sweeps, then sifting, on ``layers`` (reordered in place).
+
+    ``up`` and ``down`` give each node's neighbours with the ports as fractions of a
+    rank, ``stubs`` the feedback wires at their two ends. With ``rng``, ``rounds``
+    times more: a few nodes of the best order found move (or a stretch of a layer is
+    reversed) and the sifting runs again; the result is kept if it crosses no more
+    (an iterated local search). Returns the crossings between adjacent layers: each
+    net a tree if no layer has more than ``SIFT_LIMIT`` nodes, else straight wires.
+    """
+    small = all(len(layer) <= SIFT_LIMIT for layer in layers)
+    gaps: dict[tuple[int, tuple[Node, ...], tuple[Node, ...]], int] = {}
+
+    def count(trial: list[list[Node]]) -> int:
+        if not small:
+            return _all_crossings(trial, up)
+        total = 0
+        for k in range(1, len(trial)):
+            key = (k, tuple(trial[k - 1]), tuple(trial[k]))
+            if key not in gaps:
+                gaps[key] = _gap_tree_crossings(trial[k - 1], trial[k], up, stubs)
+            total += gaps[key]
+        return total
+
     best = [list(layer) for layer in layers]
-    best_count = _all_crossings(layers, up, height)
+    best_count = count(layers)
     for _ in range(SWEEPS):
         if best_count == 0:
             break
         for k in range(1, len(layers)):
-            _sort_by_barycentre(layers, k, k - 1, up, height)
+            _sort_by_barycentre(layers, k, k - 1, up)
         for k in range(len(layers) - 2, -1, -1):
-            _sort_by_barycentre(layers, k, k + 1, down, height)
-        _transpose(layers, up, height)
-        count = _all_crossings(layers, up, height)
-        if count < best_count:
-            best, best_count = [list(layer) for layer in layers], count
+            _sort_by_barycentre(layers, k, k + 1, down)
+        now = count(layers)
+        if now < best_count:
+            best, best_count = [list(layer) for layer in layers], now
     layers[:] = best
+    cache: Matrices = {}
+    if best_count:
+        _sift(layers, up, down, stubs, cache)
+        now = count(layers)
+        if now <= best_count:
+            best, best_count = [list(layer) for layer in layers], now
+    movable = [k for k, layer in enumerate(best) if 2 <= len(layer) <= SIFT_LIMIT]
+    for _ in range(rounds if rng is not None and movable else 0):
+        if best_count == 0:
+            break
+        trial = [list(layer) for layer in best]
+        moved = set()
+        for _move in range(rng.randint(1, 2)):
+            k = rng.choice(movable)
+            layer = trial[k]
+            if rng.random() < 0.5:  # a stretch of the layer reversed
+                i, j = sorted(rng.sample(range(len(layer) + 1), 2))
+                layer[i:j] = layer[i:j][::-1]
+            else:  # a node moved
+                layer.insert(rng.randrange(len(layer)), layer.pop(rng.randrange(len(layer))))
+            moved.update(m for m in (k - 1, k, k + 1) if 0 <= m < len(trial))
+        _sift(trial, up, down, stubs, cache, moved)
+        now = count(trial)
+        if now <= best_count:
+            best, best_count = trial, now
+    layers[:] = best
+    return best_count
 
 
-def _slot_positions(
-    layer: list[Node], height: Heights
-) -> tuple[dict[Node, float], dict[Node, float]]:
-    """Each node's rank down its layer, and its height (ports are fractions of a rank)."""
-    return {n: float(i) for i, n in enumerate(layer)}, {n: height(n) for n in layer}
+def _ranks(layer: list[Node]) -> dict[Node, int]:
+    return {n: i for i, n in enumerate(layer)}
 
 
-def _sort_by_barycentre(
-    layers: list[list[Node]], k: int, fixed: int, neighbours: Near, height: Heights
-) -> None:
-    """Reorder layer ``k`` by the mean rank of each node's neighbours in layer ``fixed``."""
-    rank, h = _slot_positions(layers[fixed], height)
+def _sort_by_barycentre(layers: list[list[Node]], k: int, fixed: int, neighbours: Near) -> None:
+    """Reorder layer ``k`` by the mean position of each node's neighbours' ports in ``fixed``."""
+    at = _ranks(layers[fixed])
     keyed = []
     for i, n in enumerate(layers[k]):
         near = neighbours.get(n, ())
-        if near:
-            key = sum(rank[m] + dy / (h[m] + 1.0) for m, dy, _own in near) / len(near)
-        else:
-            key = float(i)
+        key = sum(at[m] + f for m, f, _own in near) / len(near) if near else float(i)
         keyed.append((key, i, n))
     keyed.sort(key=lambda t: (t[0], t[1]))
     layers[k] = [n for _k, _i, n in keyed]
 
 
-def _all_crossings(layers: list[list[Node]], up: Near, height: Heights) -> int:
-    """Crossings between adjacent layers (by ranks and ports), summed over the layers."""
-    return sum(_pair_crossings(layers, k, up, height) for k in range(1, len(layers)))
+def _all_crossings(layers: list[list[Node]], up: Near) -> int:
+    """Crossings of straight wires between adjacent layers, summed over the layers."""
+    return sum(_pair_crossings(layers[k - 1], layers[k], up) for k in range(1, len(layers)))
 
 
-def _pair_crossings(layers: list[list[Node]], k: int, up: Near, height: Heights) -> int:
-    """Crossings of the wires between layers ``k - 1`` and ``k`` (none outside the layers)."""
-    if k <= 0 or k >= len(layers):
-        return 0
-    rank, h = _slot_positions(layers[k - 1], height)
-    own, own_h = _slot_positions(layers[k], height)
-    pairs = []
-    for n in layers[k]:
-        for m, dy, own_dy in up.get(n, ()):
-            pairs.append((own[n] + own_dy / (own_h[n] + 1.0), rank[m] + dy / (h[m] + 1.0)))
-    return _inversions([b for _a, b in sorted(pairs)])
+def _pair_crossings(left: list[Node], right: list[Node], up: Near) -> int:
+    """Crossings of the straight wires between two adjacent layers (by ranks and ports).
 
-
-def _transpose(layers: list[list[Node]], up: Near, height: Heights) -> None:
-    """Swap neighbours in a layer while that lowers the crossings on both its sides.
-
-    Only in layers of at most ``TRANSPOSE_LIMIT`` nodes, so big diagrams stay linear.
+    Two wires of one net leave the same point, so they never count against each other.
     """
-    for _ in range(len(layers) + 2):
-        improved = False
-        for k, layer in enumerate(layers):
-            if len(layer) > TRANSPOSE_LIMIT:
-                continue
-            for i in range(len(layer) - 1):
-                here = _pair_crossings(layers, k, up, height)
-                here += _pair_crossings(layers, k + 1, up, height)
-                layer[i], layer[i + 1] = layer[i + 1], layer[i]
-                there = _pair_crossings(layers, k, up, height)
-                there += _pair_crossings(layers, k + 1, up, height)
-                if there < here:
-                    improved = True
-                else:
-                    layer[i], layer[i + 1] = layer[i + 1], layer[i]
-        if not improved:
-            break
+    at, own = _ranks(left), _ranks(right)
+    pairs = [(own[n] + f_own, at[m] + f) for n in right for m, f, f_own in up.get(n, ())]
+    return _inversions([b for _a, b in sorted(pairs)])
 
 
 def _inversions(values: list[float]) -> int:
@@ -288,8 +511,162 @@ def _inversions(values: list[float]) -> int:
     for v in values:
         at = bisect_right(seen, v)
         count += len(seen) - at
-        seen.insert(at, v)
+        insort(seen, v)
     return count
+
+
+def _gap_tree_crossings(left: list[Node], right: list[Node], up: Near, stubs: Stubs) -> int:
+    """The fewest crossings of the nets between two adjacent layers, each net a tree.
+
+    Two trees in the strip between two layers, with ends on its boundary, cross at
+    least (the number of runs of one tree's ends around the boundary) minus one times,
+    and the router's buses meet that bound. It is below the count of straight wires
+    when a wire passes several ends of one net: once, not once per end. A feedback
+    wire's lane is an end below all the others, on the left side in its source's gap
+    (the lane heads back left) and on the right in its target's.
+    """
+    at, own = _ranks(left), _ranks(right)
+    bottom_left, bottom_right = len(left) + 1.0, len(right) + 1.0
+    nets: dict[object, tuple[list[float], list[float]]] = {}  # -> (left ends, right ends)
+    for n in right:
+        rank = own[n]
+        for m, f, f_own in up.get(n, ()):
+            s = at[m] + f
+            nets.setdefault(s, ([s], []))[1].append(rank + f_own)
+        for f, lane in stubs[1].get(n, ()):
+            nets[("in", lane)] = ([], [rank + f, bottom_right + lane])
+    for m in left:
+        for f, lane in stubs[0].get(m, ()):
+            s = at[m] + f
+            nets.setdefault(s, ([s], []))[0].append(bottom_left + lane)
+    # each net's ends once around the boundary: down the left side, up the right side
+    rounds = [
+        (sorted(ins), sorted(outs, reverse=True))
+        for ins, outs in sorted(nets.values(), key=lambda t: t[0][:1] or [math.inf])
+    ]
+    total = 0
+    for i, (ins_a, outs_a) in enumerate(rounds):
+        for ins_b, outs_b in rounds[i + 1 :]:
+            if len(ins_a) == len(ins_b) == 1 and outs_a and outs_b:
+                if outs_a[0] < outs_b[-1]:
+                    continue  # a's ends all above b's, as its source is: no crossing
+                if len(outs_a) == len(outs_b) == 1:
+                    total += 1  # two wires, in the wrong order on the right
+                    continue
+            ends = sorted([(y, True) for y in ins_a] + [(y, False) for y in ins_b])
+            ends += sorted([(y, True) for y in outs_a] + [(y, False) for y in outs_b], reverse=True)
+            labels = [is_a for _y, is_a in ends]
+            runs = sum(1 for j, is_a in enumerate(labels) if is_a and not labels[j - 1])
+            total += max(runs - 1, 0)
+    return total
+
+
+def _tree_crossings(layers: list[list[Node]], up: Near, stubs: Stubs) -> int:
+    """Crossings between adjacent layers, each net a tree (see :func:`_gap_tree_crossings`)."""
+    return sum(
+        _gap_tree_crossings(layers[k - 1], layers[k], up, stubs) for k in range(1, len(layers))
+    )
+
+
+Matrix = tuple[dict[Node, int], list[list[int]]]
+Matrices = dict[tuple[str, int, tuple[Node, ...], tuple[Node, ...]], Matrix]
+
+
+def _pair_matrix(layer: list[Node], fixed: list[Node], neighbours: Near) -> list[list[int]]:
+    """``c[i][j]``: crossings of the wires of ``layer[i]`` and of ``layer[j]`` to ``fixed``.
+
+    With ``layer[i]`` above ``layer[j]``.
+    """
+    at = _ranks(fixed)
+    ends = [sorted(at[m] + f for m, f, _own in neighbours.get(n, ())) for n in layer]
+    size = len(layer)
+    c = [[0] * size for _ in range(size)]
+    for i, eu in enumerate(ends):
+        if not eu:
+            continue
+        row, lu = c[i], len(eu)
+        for j, ev in enumerate(ends):
+            if j == i or not ev:
+                continue
+            if len(ev) == 1:
+                row[j] = lu - bisect_right(eu, ev[0])
+            else:  # i's wires end above j's: each pair where i's end is lower crosses
+                row[j] = sum(lu - bisect_right(eu, b) for b in ev)
+    return c
+
+
+def _sift(
+    layers: list[list[Node]],
+    up: Near,
+    down: Near,
+    stubs: Stubs,
+    cache: Matrices,
+    todo: set[int] | None = None,
+) -> None:
+    """Move each node to its best place in its layer (both sides counted) while that helps.
+
+    Layers ``todo`` (all if None) are sifted; a layer that changed puts its neighbours
+    on the list again. ``cache`` keeps each layer's pairwise crossing numbers for the
+    orders of its neighbour layers it was computed for (they depend on nothing else).
+    """
+    pending = set(range(len(layers))) if todo is None else set(todo)
+    budget = SIFT_ROUNDS * len(layers)
+    while pending and budget > 0:
+        k = min(pending)
+        pending.discard(k)
+        budget -= 1
+        layer = layers[k]
+        if len(layer) < 2 or len(layer) > SIFT_LIMIT:
+            continue
+        above = tuple(layers[k - 1]) if k > 0 else ()
+        below = tuple(layers[k + 1]) if k + 1 < len(layers) else ()
+        key = ("both", k, above, below)
+        if key not in cache:
+            index = _ranks(layer)
+            size = len(layer)
+            step = [[0] * size for _ in range(size)]
+            for tag, side, near, ends in (
+                ("up", above, up, stubs[1]),
+                ("down", below, down, stubs[0]),
+            ):
+                if not side:
+                    continue
+                one = (tag, k, side, ())
+                if one not in cache:  # the matrix of one side, kept for its nodes' order
+                    m = _pair_matrix(layer, list(side), near)
+                    # a feedback wire's stub runs down to below everything: it crosses the
+                    # wires on its side of every node below its own
+                    many = [len(near.get(n, ())) + len(ends.get(n, ())) for n in layer]
+                    for i, n in enumerate(layer):
+                        if n in ends:
+                            row = m[i]
+                            for j in range(size):
+                                if j != i:
+                                    row[j] += len(ends[n]) * many[j]
+                    # moving node i down past node j changes the crossings by m[j][i] - m[i][j]
+                    d = [[m[j][i] - m[i][j] for j in range(size)] for i in range(size)]
+                    cache[one] = (index, d)
+                at, d = cache[one]
+                order = [at[n] for n in layer]
+                for i, a in enumerate(order):
+                    step[i] = list(map(operator.add, step[i], map(d[a].__getitem__, order)))
+            cache[key] = (index, step)
+        index, step = cache[key]
+        ids = [index[n] for n in layer]
+        changed = False
+        for u in list(ids):
+            now = ids.index(u)
+            rest = ids[:now] + ids[now + 1 :]
+            costs = list(itertools.accumulate(map(step[u].__getitem__, rest), initial=0))
+            best = min(costs)
+            if best < costs[now]:
+                rest.insert(costs.index(best), u)
+                ids = rest
+                changed = True
+        if changed:
+            nodes = {i: n for n, i in index.items()}
+            layer[:] = [nodes[i] for i in ids]
+            pending.update(j for j in (k - 1, k + 1) if 0 <= j < len(layers))
 
 
 def _place(layers: list[list[Node]], up: Near, height: Heights, margin: float) -> dict[Node, float]:
@@ -302,9 +679,13 @@ def _place(layers: list[list[Node]], up: Near, height: Heights, margin: float) -
             is_dummy = not isinstance(n, str)
             if previous_dummy is not None:  # a gap to the node above, narrow between dummies
                 cursor += DUMMY_H / 2 if is_dummy and previous_dummy else BOX_GAP
-            wanted = [top[m] + dy - own for m, dy, own in up.get(n, ()) if m in top]
-            # whole numbers: a wire whose two ends are level is exactly level
-            y = max(cursor, float(round(sum(wanted) / len(wanted)))) if wanted else cursor
+            wanted = sorted(top[m] + dy - own for m, dy, own in up.get(n, ()) if m in top)
+            # in line with the feeding port nearest their mean: that wire runs straight
+            if wanted:
+                mean = sum(wanted) / len(wanted)
+                y = max(cursor, min(wanted, key=lambda w: (abs(w - mean), w)))
+            else:
+                y = cursor
             top[n] = y
             cursor = y + height(n)
             previous_dummy = is_dummy

@@ -6,22 +6,29 @@ The rules, chosen so a reader can follow every wire:
 * it runs vertically only in the gaps between layers (columns), never across a box:
   where it crosses a layer it runs level through the slot the layout kept free
   (a dummy node);
-* in a gap every vertical run has its own track (x), so no two wires share a
-  vertical segment; tracks are ordered so that a wire leaving at height y runs
-  left of a wire arriving at the same y (else their level runs would overlap);
-  when two wires ask for each other on both sides (they swap), one of them takes
-  a dog-leg over two tracks, the outermost ones; within those rules the order
-  puts a wire going down left of ones starting higher, and neighbouring tracks
-  are swapped while that removes crossings;
+* the wires of one output port (a *net*) are one tree: in each gap the net has one
+  vertical run, a bus on its own track (x), that the level runs in from the left
+  (from the port, or from the net's slot in the layer before) and out to the right
+  (to the targets in the next layer, or to the net's slot in it) join; so a net is
+  drawn once, and a wire crossing it is one crossing. Wires of different nets
+  never share a segment;
+* in a gap, a net that leaves at height y runs left of a net arriving at the same y
+  (else their level runs would overlap); when nets ask for each other round a
+  cycle, one of them takes a dog-leg over two tracks, the outermost ones, joined at
+  the height where its level run crosses fewest buses (each net of the cycle is
+  tried, and the gap's tracks that cross least, :func:`gap_crossings`, are kept).
+  Within those rules the tracks are ordered for the fewest crossings: a first order
+  from the wires' directions, then each track in turn moves to its best place
+  (*sifting*, the crossings of every pair of tracks counted once) while that removes
+  crossings. Without ties that meets the layout's count of trees between two
+  layers (:func:`layout._gap_tree_crossings`);
 * feedback wires (to a layer not after the source's) go down in the gap right of
-  the source, along their own lane below all boxes, and up in the gap left of the
-  target; shorter loops get the upper lanes, so nested loops do not cross.
+  the source (on their net's bus, if it has one there), along their own lane below
+  all boxes, and up in the gap left of the target; shorter loops get the upper
+  lanes, so nested loops do not cross.
 
-Wires from one output port share their first level run (from the port to their
-tracks): that is where the branch point is. Nothing else is shared.
-
-:func:`crossings` counts the places where two wires cross, from the routed
-polylines alone.
+:func:`crossings` counts the places where two nets cross, from the routed polylines
+alone: a point where a wire crosses a bus several wires share counts once.
 """
 
 from __future__ import annotations
@@ -35,166 +42,282 @@ from dataclasses import dataclass
 TRACK = 10.0  # the distance between two tracks in a gap
 MIN_GAP = 50.0  # the narrowest gap between two layers
 LANE = 16.0  # the distance between two feedback lanes below the boxes
-LOCAL_SEARCH_LIMIT = 200  # gaps with more bent wires keep the rules' order (time stays linear)
+SIFT_LIMIT = 60  # gaps with more bent nets keep the first order (time stays linear)
 
 Point = tuple[float, float]
 
 
 @dataclass(frozen=True)
 class Hop:
-    """A wire's passage through one gap: in at ``y_left`` (or from its lane, None),
-    out at ``y_right`` (or down to its lane, None)."""
+    """A net's (or a feedback wire's) passage through one gap.
 
-    wire: int
-    y_left: float | None
-    y_right: float | None
-
-
-def assign_tracks(
-    hops: Sequence[Hop], lanes: dict[int, float] | None = None
-) -> tuple[dict[int, list[int]], int]:
-    """Each hop's track numbers in one gap (one, or two for a dog-leg), and how many.
-
-    Hops that run level (``y_left == y_right``) need no track. The order comes from
-    the rules in the module's docstring, then adjacent tracks are swapped while that
-    removes crossings (``lanes``, the feedback wires' lane y, lets it count theirs).
+    ``left`` are the heights of its level runs that reach the gap from the left (from
+    a port or a slot, or a feedback lane heading back left), ``right`` those that
+    leave it to the right; the hop's vertical run joins them.
     """
-    bent = [h for h in hops if h.y_left is None or h.y_right is None or h.y_left != h.y_right]
+
+    key: int
+    left: tuple[float, ...]
+    right: tuple[float, ...]
+
+    @property
+    def level(self) -> bool:
+        """Whether the hop is one level run straight through (it needs no track)."""
+        return len(self.left) == len(self.right) == 1 and self.left == self.right
+
+    @property
+    def span(self) -> tuple[float, float]:
+        ys = self.left + self.right
+        return min(ys), max(ys)
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """The tracks of one gap: each bent hop's track (two for a dog-leg) and how many."""
+
+    of: dict[int, tuple[int, ...]]
+    count: int
+    mid: dict[int, float]  # a dog-leg's height between its two tracks
+
+
+def assign_tracks(hops: Sequence[Hop]) -> Tracks:
+    """Each bent hop's track numbers in one gap (one, or two for a dog-leg), and how many.
+
+    Where the rules leave a cycle, each hop on it in turn takes the dog-leg (in a gap
+    of at most ``SIFT_LIMIT`` bent hops) and the tracks that cross least are kept.
+    """
+    bent = [h for h in hops if not h.level]
     leaving: dict[float, list[int]] = {}
     for i, h in enumerate(bent):
-        if h.y_left is not None:
-            leaving.setdefault(h.y_left, []).append(i)
-    before: dict[int, set[int]] = {i: set() for i in range(len(bent))}  # i must be left of these
-    need = [0] * len(bent)
+        for y in h.left:
+            leaving.setdefault(y, []).append(i)
+    before: dict[int, set[int]] = {i: set() for i in range(len(bent))}  # i left of these
+    after: dict[int, set[int]] = {i: set() for i in range(len(bent))}
     for j, h in enumerate(bent):
-        for i in leaving.get(h.y_right, ()) if h.y_right is not None else ():
-            if i != j:
-                before[i].add(j)
-                need[j] += 1
+        for y in h.right:
+            for i in leaving.get(y, ()):
+                if i != j:
+                    before[i].add(j)
+                    after[j].add(i)
+    placed, doglegs, cycle = _first_order(bent, before, after, None)
+    best = _tracks(hops, bent, before, after, placed, doglegs)
+    if cycle and len(bent) <= SIFT_LIMIT:
+        best_cost = gap_crossings(hops, best)
+        for i in cycle[1:]:
+            placed, doglegs, _cycle = _first_order(bent, before, after, i)
+            tracks = _tracks(hops, bent, before, after, placed, doglegs)
+            cost = gap_crossings(hops, tracks)
+            if cost < best_cost:
+                best, best_cost = tracks, cost
+    return best
+
+
+def _first_order(
+    bent: Sequence[Hop], before: dict[int, set[int]], after: dict[int, set[int]], dogleg: int | None
+) -> tuple[list[int], list[int], list[int]]:
+    """The tracks in the rules' order, the dog-legs, and the hops left at the first cycle.
+
+    ``dogleg`` takes the first dog-leg if given; else (and for the later ones) the first
+    remaining hop by the direction rule does.
+    """
+    need = {i: len(after[i]) for i in range(len(bent))}
 
     def key(i: int) -> tuple[int, float, int]:
         h = bent[i]
-        if h.y_left is not None and (h.y_right is None or h.y_right > h.y_left):
-            return (0, -h.y_left, i)  # going down: the higher start runs further right
-        start = h.y_left if h.y_left is not None else float("inf")
-        return (1, start, i)  # going up: the lower start runs further right
+        if h.left and h.right and sum(h.right) / len(h.right) > sum(h.left) / len(h.left):
+            return (0, -min(h.left), i)  # going down: the higher start runs further right
+        return (1, min(h.left) if h.left else float("inf"), i)  # up: lower start further right
 
     ready = [key(i) for i in range(len(bent)) if need[i] == 0]
     heapq.heapify(ready)
     placed: list[int] = []
     done: set[int] = set()
     doglegs: list[int] = []
+    cycle: list[int] = []
     while len(done) < len(bent):
-        if not ready:  # a cycle: the first remaining wire takes a dog-leg
-            i = min(key(i) for i in range(len(bent)) if i not in done)[2]
+        if ready:
+            i = heapq.heappop(ready)[2]
+            if i in done:
+                continue
+            placed.append(i)
+        else:  # a cycle: a remaining hop takes a dog-leg
+            left = sorted(key(i) for i in range(len(bent)) if i not in done)
+            if not cycle:
+                cycle = [k[2] for k in left]
+            i = dogleg if dogleg is not None and not doglegs else left[0][2]
             doglegs.append(i)
-            done.add(i)
-            for j in before[i]:
-                need[j] -= 1
-                if need[j] == 0 and j not in done:
-                    heapq.heappush(ready, key(j))
-            continue
-        i = heapq.heappop(ready)[2]
-        if i in done:
-            continue
         done.add(i)
-        placed.append(i)
         for j in before[i]:
             need[j] -= 1
             if need[j] == 0 and j not in done:
                 heapq.heappush(ready, key(j))
-    if lanes is not None and len(placed) <= LOCAL_SEARCH_LIMIT:
-        _untangle(placed, bent, before, lanes)
-    tracks: dict[int, list[int]] = {}
+    return placed, doglegs, cycle
+
+
+def _tracks(
+    hops: Sequence[Hop],
+    bent: Sequence[Hop],
+    before: dict[int, set[int]],
+    after: dict[int, set[int]],
+    placed: list[int],
+    doglegs: list[int],
+) -> Tracks:
+    """The tracks of ``placed`` (sifted) between the dog-legs' two tracks each."""
+    if 1 < len(placed) <= SIFT_LIMIT:
+        _sift(placed, bent, before, after)
+    of: dict[int, tuple[int, ...]] = {}
     n = len(doglegs)
     for t, i in enumerate(doglegs):
-        tracks[bent[i].wire] = [t, n + len(placed) + (n - 1 - t)]
+        of[bent[i].key] = (t, n + len(placed) + (n - 1 - t))
     for t, i in enumerate(placed):
-        tracks[bent[i].wire] = [n + t]
-    return tracks, len(placed) + 2 * n
+        of[bent[i].key] = (n + t,)
+    mid = _dogleg_heights([bent[i] for i in doglegs], hops)
+    return Tracks(of, len(placed) + 2 * n, mid)
 
 
-def _runs(h: Hop, lanes: dict[int, float]) -> tuple[float, float, list[float], list[float]]:
-    """A hop's vertical extent and the y of its level runs to the left and to the right.
+def gap_crossings(hops: Sequence[Hop], tracks: Tracks) -> int:
+    """How many times the hops of one gap cross there, with these tracks (track t at x = t)."""
+    width = tracks.count + 1.0
+    level: list[tuple[int, float, float, float]] = []  # hop, y, x from, x to
+    upright: list[tuple[int, float, float, float]] = []  # hop, x, y from, y to
+    for h in hops:
+        xs = tracks.of.get(h.key, ())
+        if not xs:
+            level.append((h.key, h.left[0], 0.0, width))
+            continue
+        x_in, x_out = xs[0] + 1.0, xs[-1] + 1.0
+        level += [(h.key, y, 0.0, x_in) for y in h.left]
+        level += [(h.key, y, x_out, width) for y in h.right]
+        if len(xs) == 1:
+            upright.append((h.key, x_in, *h.span))
+        else:
+            y_mid = tracks.mid[h.key]
+            ins, outs = [*h.left, y_mid], [*h.right, y_mid]
+            upright.append((h.key, x_in, min(ins), max(ins)))
+            upright.append((h.key, x_out, min(outs), max(outs)))
+            level.append((h.key, y_mid, x_in, x_out))
+    return sum(
+        a != b and xa < x < xb and ya < y < yb for a, y, xa, xb in level for b, x, ya, yb in upright
+    )
 
-    A feedback wire's lane is a run to the left in its source's gap (it heads back
-    left) and a run to the right in its target's gap.
-    """
-    lane = lanes.get(h.wire)
-    left = [h.y_left] if h.y_left is not None else []
-    right = [h.y_right] if h.y_right is not None else []
-    if h.y_right is None and lane is not None:
-        left.append(lane)
-    if h.y_left is None and lane is not None:
-        right.append(lane)
-    ys = left + right
-    return min(ys), max(ys), left, right
 
-
-def _pair_cost(a: tuple, b: tuple) -> int:
+def _pair_cost(a: Hop, b: Hop) -> int:
     """Crossings between two hops of a gap when ``a``'s track is left of ``b``'s."""
-    a_lo, a_hi, _a_left, a_right = a
-    b_lo, b_hi, b_left, _b_right = b
-    return sum(a_lo < y < a_hi for y in b_left) + sum(b_lo < y < b_hi for y in a_right)
+    a_lo, a_hi = a.span
+    b_lo, b_hi = b.span
+    return sum(a_lo < y < a_hi for y in b.left) + sum(b_lo < y < b_hi for y in a.right)
 
 
-def _untangle(placed: list[int], bent: Sequence[Hop], before: dict[int, set[int]], lanes) -> None:
-    """Swap adjacent tracks (in place) while a swap removes crossings and keeps the rules."""
-    runs = {i: _runs(bent[i], lanes) for i in placed}
+def _sift(
+    placed: list[int],
+    bent: Sequence[Hop],
+    before: dict[int, set[int]],
+    after: dict[int, set[int]],
+) -> None:
+    """Move each track (in place) to its best place while that removes crossings.
+
+    A move keeps the rules: a net leaving at y stays left of a net arriving at y.
+    """
+    cost = {i: {j: _pair_cost(bent[i], bent[j]) for j in placed if j != i} for i in placed}
     for _ in range(len(placed)):
-        changed = False
-        for k in range(len(placed) - 1):
-            a, b = placed[k], placed[k + 1]
-            if b in before[a]:
-                continue  # a wire leaving at y stays left of a wire arriving at y
-            if _pair_cost(runs[b], runs[a]) < _pair_cost(runs[a], runs[b]):
-                placed[k], placed[k + 1] = b, a
-                changed = True
-        if not changed:
+        improved = False
+        for i in list(placed):
+            now = placed.index(i)
+            rest = placed[:now] + placed[now + 1 :]
+            lo = max((p + 1 for p, j in enumerate(rest) if j in after[i]), default=0)
+            hi = min((p for p, j in enumerate(rest) if j in before[i]), default=len(rest))
+            total = sum(cost[j][i] for j in rest[:lo]) + sum(cost[i][j] for j in rest[lo:])
+            best, best_at, here = total, lo, None
+            for p in range(lo, hi + 1):
+                if p > lo:
+                    j = rest[p - 1]
+                    total += cost[j][i] - cost[i][j]
+                if p == now:
+                    here = total
+                if total < best:
+                    best, best_at = total, p
+            if here is not None and best < here:
+                rest.insert(best_at, i)
+                placed[:] = rest
+                improved = True
+        if not improved:
             break
+
+
+def _dogleg_heights(doglegs: Sequence[Hop], hops: Sequence[Hop]) -> dict[int, float]:
+    """Where each dog-leg's level run between its two tracks goes: across fewest buses.
+
+    It is never at the height of another run in the gap (their runs would overlap).
+    """
+    used = sorted({y for h in hops for y in h.left + h.right})
+    spans = [h.span for h in hops if not h.level]
+    mid: dict[int, float] = {}
+    for h in doglegs:
+        lo, hi = h.span
+        candidates = [(a + b) / 2 for a, b in itertools.pairwise(used) if lo <= a and b <= hi]
+        if not candidates:
+            y = (lo + hi) / 2
+            while y in used:
+                y += 0.5
+            candidates = [y]
+        y = min(
+            candidates, key=lambda y: (sum(a < y < b for a, b in spans), abs(y - (lo + hi) / 2))
+        )
+        mid[h.key] = y
+        insort(used, y)
+    return mid
+
+
+@dataclass(frozen=True)
+class Step:
+    """A wire's way through one gap: on hop ``key``, from ``y_from`` to ``y_to``.
+
+    ``from_left`` and ``to_left`` say on which side of the gap the two level runs are
+    (a forward wire comes in from the left and goes out to the right; a feedback
+    wire goes down to its lane, which heads back left, in its source's gap, and
+    comes from its lane, from the right, in its target's gap).
+    """
+
+    gap: int
+    key: int
+    y_from: float
+    y_to: float
+    from_left: bool = True
+    to_left: bool = False
 
 
 def route(
     wires: Sequence[tuple[Point, Point]],
-    hops: dict[int, list[Hop]],
+    steps: Sequence[Sequence[Step]],
+    tracks: dict[int, Tracks],
     gap_start: dict[int, float],
-    lanes: dict[int, float],
 ) -> list[list[Point]]:
     """The polyline of each wire (from its output port to its input port).
 
-    ``wires`` gives each wire's two ports; ``hops`` each gap's hops; ``gap_start``
-    the x where each gap begins; ``lanes`` the lane y of each feedback wire.
+    ``wires`` gives each wire's two ports; ``steps`` its way, gap by gap, in the order
+    it runs; ``tracks`` each gap's tracks; ``gap_start`` the x where each gap begins.
     """
-    bends: dict[int, list[Point]] = {i: [] for i in range(len(wires))}
-    order: dict[int, list[tuple[int, list[Point]]]] = {i: [] for i in range(len(wires))}
-    for gap, gap_hops in hops.items():
-        tracks, _n = assign_tracks(gap_hops, lanes)
-        used = {y for h in gap_hops for y in (h.y_left, h.y_right) if y is not None}
-        for h in gap_hops:
-            if h.wire not in tracks:
+    out = []
+    for (a, b), way in zip(wires, steps, strict=True):
+        points = [a]
+        for s in way:
+            gap = tracks[s.gap]
+            xs = [gap_start[s.gap] + TRACK * (t + 1) for t in gap.of.get(s.key, ())]
+            if not xs:  # a level run straight through
                 continue
-            xs = [gap_start[gap] + TRACK * (t + 1) for t in tracks[h.wire]]
-            y_left = h.y_left if h.y_left is not None else lanes[h.wire]
-            y_right = h.y_right if h.y_right is not None else lanes[h.wire]
             if len(xs) == 1:
-                points = [(xs[0], y_left), (xs[0], y_right)]
+                points += [(xs[0], s.y_from), (xs[0], s.y_to)]
+                continue
+            x_from = xs[0] if s.from_left else xs[1]
+            x_to = xs[0] if s.to_left else xs[1]
+            if x_from == x_to:
+                points += [(x_from, s.y_from), (x_to, s.y_to)]
             else:
-                y_mid = (y_left + y_right) / 2
-                while y_mid in used:
-                    y_mid += 0.5
-                used.add(y_mid)
-                points = [(xs[0], y_left), (xs[0], y_mid), (xs[1], y_mid), (xs[1], y_right)]
-            order[h.wire].append((gap, points))
-    for i in bends:
-        # a wire's hops in the order it runs: forward by gap, a feedback wire's source gap first
-        steps = order[i]
-        if i in lanes:
-            steps.sort(key=lambda s: -s[0])
-        else:
-            steps.sort(key=lambda s: s[0])
-        for _gap, points in steps:
-            bends[i].extend(points)
-    return [_simplify([a, *bends[i], b]) for i, (a, b) in enumerate(wires)]
+                y_mid = gap.mid[s.key]
+                points += [(x_from, s.y_from), (x_from, y_mid), (x_to, y_mid), (x_to, s.y_to)]
+        points.append(b)
+        out.append(_simplify(points))
+    return out
 
 
 def _simplify(points: list[Point]) -> list[Point]:
@@ -212,31 +335,47 @@ def _simplify(points: list[Point]) -> list[Point]:
     return out
 
 
-def crossings(polylines: Sequence[Sequence[Point]], nets: Sequence[object] | None = None) -> int:
-    """How many times two wires cross (a level run through a vertical one, strictly inside both).
+def _merged(segments: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    """Collinear segments ``(line, from, to)`` of one net joined where they overlap or touch."""
+    out: list[tuple[float, float, float]] = []
+    for line, lo, hi in sorted(segments):
+        if out and out[-1][0] == line and lo <= out[-1][2]:
+            out[-1] = (line, out[-1][1], max(out[-1][2], hi))
+        else:
+            out.append((line, lo, hi))
+    return out
 
-    Wires with the same ``nets`` entry (the same output port) branch from each other
-    and are not counted against each other. Orthogonal polylines only; a sweep
-    over x, so ``n log n`` in the number of segments.
+
+def crossings(polylines: Sequence[Sequence[Point]], nets: Sequence[object] | None = None) -> int:
+    """How many points where two nets cross (a level run through a vertical one, inside both).
+
+    Wires with the same ``nets`` entry (the same output port) are one tree: its
+    segments are joined first, so a wire crossing a stretch several wires of one
+    net share is one crossing, and a net does not cross itself. Orthogonal
+    polylines only; a sweep over x, so ``n log n`` in the number of segments.
     """
     nets = list(nets) if nets is not None else list(range(len(polylines)))
-    level: list[tuple[float, float, float, int]] = []  # y, x from, x to, wire
-    upright: list[tuple[float, float, float, int]] = []  # x, y from, y to, wire
-    for w, line in enumerate(polylines):
+    by_net: dict[object, tuple[list, list]] = {}
+    for line, net in zip(polylines, nets, strict=True):
+        level, upright = by_net.setdefault(net, ([], []))
         for (x0, y0), (x1, y1) in itertools.pairwise(line):
             if y0 == y1 and x0 != x1:
-                level.append((y0, min(x0, x1), max(x0, x1), w))
+                level.append((y0, min(x0, x1), max(x0, x1)))
             elif x0 == x1 and y0 != y1:
-                upright.append((x0, min(y0, y1), max(y0, y1), w))
+                upright.append((x0, min(y0, y1), max(y0, y1)))
     events = []  # (x, kind, ...): at one x, level runs ending go first, then queries, then starts
-    for y, xa, xb, _w in level:
-        events.append((xb, 0, y))
-        events.append((xa, 2, y))
-    for x, ya, yb, _w in upright:
-        events.append((x, 1, ya, yb))
+    total = 0
+    for level, upright in by_net.values():
+        level[:], upright[:] = _merged(level), _merged(upright)
+        for y, xa, xb in level:
+            events.append((xb, 0, y))
+            events.append((xa, 2, y))
+        for x, ya, yb in upright:
+            events.append((x, 1, ya, yb))
+        # a net's own level runs across its own vertical ones are not crossings
+        total -= sum(xa < x < xb and ya < y < yb for y, xa, xb in level for x, ya, yb in upright)
     events.sort(key=lambda e: (e[0], e[1]))
     active: list[float] = []
-    total = 0
     for e in events:
         if e[1] == 0:
             del active[bisect_left(active, e[2])]
@@ -244,19 +383,4 @@ def crossings(polylines: Sequence[Sequence[Point]], nets: Sequence[object] | Non
             insort(active, e[2])
         else:
             total += bisect_left(active, e[3]) - bisect_right(active, e[2])
-    # the crossings of a wire with itself or with a wire of its own net are not crossings
-    by_net: dict[object, list[int]] = {}
-    for w, net in enumerate(nets):
-        by_net.setdefault(net, []).append(w)
-    level_of: dict[int, list[tuple[float, float, float, int]]] = {}
-    upright_of: dict[int, list[tuple[float, float, float, int]]] = {}
-    for seg in level:
-        level_of.setdefault(seg[3], []).append(seg)
-    for seg in upright:
-        upright_of.setdefault(seg[3], []).append(seg)
-    for members in by_net.values():
-        for x, ya, yb, _w in (s for w in members for s in upright_of.get(w, ())):
-            for y, xa, xb, _m in (s for m in members for s in level_of.get(m, ())):
-                if xa < x < xb and ya < y < yb:
-                    total -= 1
     return total

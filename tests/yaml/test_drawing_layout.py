@@ -1,24 +1,35 @@
 """The drawing a reader can follow (issue 14, item 5), checked on the SVG's geometry.
 
 The checks read the SVG back (boxes from ``rect.block``, ports from ``circle[data-port]``,
-wires from ``path.wire`` with their ``title``) and test it with geometry written here,
-independent of the router's bookkeeping:
+wires from ``path.wire`` with their ``title``, branch dots from ``circle.junction``) and
+test it with geometry written here, independent of the router's bookkeeping:
 
 * no wire segment meets the interior of a box;
-* no two wires share a collinear overlapping segment, except wires from the same
-  output port, which may share their first segment (from the port to where they branch);
+* no two wires from different output ports share a collinear overlapping segment; the
+  wires from one output port are a tree: they run together from the port to where they
+  part (a dot marks each such branch point) and never meet again;
 * every wire starts at its source port and ends at its target port, leaving
   rightwards and arriving from the left;
-* the SVG parses; Figure 1 has fewer crossings than the old drawing had.
+* the crossing count is the picture's: the points where wires of two different output
+  ports cross (a point where a wire crosses a stretch several wires of one port share
+  is one crossing);
+* the SVG parses, the drawing is the same every time, and Figure 1 has at most
+  ``FIGURE1_CROSSINGS`` crossings.
 
 The old drawing (Bezier wires; commit eb5f8d1) had 57 crossings on Figure 1 and on
 figure1_continuous, 2 on pid_lookup, 0 on pid_multirate, counted by :func:`proper_crossings`
-on its paths flattened to 32 pieces each.
+on its paths flattened to 32 pieces each. The first orthogonal one (commit 40027b6) had 24
+on Figure 1 (46 on figure1_delayed), counted then once per pair of wires.
+
+Figure 1 cannot be drawn with fewer than 13 under these rules (ports in their order on
+the boxes' sides, wires left to right, the three sums in one layer, xi and xi_dot in
+one, Fd in the arm's): see ``test_figure1_has_the_crossings_the_lower_bound_names``.
 """
 
 from __future__ import annotations
 
 import itertools
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -30,6 +41,8 @@ from blocks.diagram_file.drawing import _draw, draw, wire_crossings
 SVG = "{http://www.w3.org/2000/svg}"
 DIAGRAMS = sorted((Path(__file__).parents[2] / "diagrams").glob("*.yaml"))
 OLD_FIGURE1_CROSSINGS = 57
+FIGURE1_CROSSINGS = 15  # the drawing's count now (24 before nets were drawn as trees)
+FIGURE1_LOWER_BOUND = 13  # 14 with the trajectory in impedance's layer, as it is drawn now
 
 Point = tuple[float, float]
 
@@ -150,21 +163,87 @@ def overlap(s: tuple[Point, Point], r: tuple[Point, Point]) -> bool:
     return False
 
 
-def proper_crossings(wires: list[tuple[str, list[Point]]]) -> int:
-    """Points where two wires from different output ports cross, strictly inside both segments."""
+def port_of(title: str) -> str:
+    """The source port of a wire, from its title ``"a.y -> b.u"``."""
+    return title.split("->")[0].strip()
+
+
+def crossing_points(wires: list[tuple[str, list[Point]]]) -> set[tuple[str, str, Point]]:
+    """Each point where wires of two different output ports cross, strictly inside both
+    segments, with the two ports (in order): a point is there once, however many wires of
+    one port pass through it."""
 
     def side(p: Point, q: Point, r: Point) -> float:
         return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
 
-    count = 0
+    found = set()
     for (ta, a), (tb, b) in itertools.combinations(wires, 2):
-        if ta.split("->")[0] == tb.split("->")[0]:
+        pa, pb = port_of(ta), port_of(tb)
+        if pa == pb:
             continue
         for (p, q), (r, s) in itertools.product(segments(a), segments(b)):
             d1, d2, d3, d4 = side(r, s, p), side(r, s, q), side(p, q, r), side(p, q, s)
             if d1 * d2 < 0 and d3 * d4 < 0:
-                count += 1
-    return count
+                t = d3 / (d3 - d4)  # where r s meets p q
+                point = (round(r[0] + t * (s[0] - r[0]), 6), round(r[1] + t * (s[1] - r[1]), 6))
+                found.add((*sorted((pa, pb)), point))
+    return found
+
+
+def proper_crossings(wires: list[tuple[str, list[Point]]]) -> int:
+    """How many points where wires from different output ports cross."""
+    return len(crossing_points(wires))
+
+
+def parting(a: list[Point], b: list[Point]) -> tuple[Point, list[Point], list[Point]]:
+    """Where two wires from one port part, and what each runs on from there.
+
+    They are walked together from the port while they go the same way.
+    """
+    i = j = 0
+    p = a[0]
+    assert p == b[0]
+    while i + 1 < len(a) and j + 1 < len(b):
+        na, nb = a[i + 1], b[j + 1]
+        way_a = ((na[0] > p[0]) - (na[0] < p[0]), (na[1] > p[1]) - (na[1] < p[1]))
+        way_b = ((nb[0] > p[0]) - (nb[0] < p[0]), (nb[1] > p[1]) - (nb[1] < p[1]))
+        if way_a != way_b:
+            break
+        far_a, far_b = abs(na[0] - p[0]) + abs(na[1] - p[1]), abs(nb[0] - p[0]) + abs(nb[1] - p[1])
+        p = na if far_a <= far_b else nb
+        i += p == na
+        j += p == nb
+    return p, [p, *a[i + 1 :]], [p, *b[j + 1 :]]
+
+
+def check_wires_share_only_trunks(wires: list[tuple[str, list[Point]]]) -> set[Point]:
+    """Assert that only wires of one port overlap, and only from the port to where they part.
+
+    Returns the points where they part (the branch points).
+    """
+    branches = set()
+    for (ta, a), (tb, b) in itertools.combinations(wires, 2):
+        if port_of(ta) != port_of(tb):
+            for s, r in itertools.product(segments(a), segments(b)):
+                assert not overlap(s, r), f"{ta} and {tb} share {s} / {r}"
+            continue
+        point, rest_a, rest_b = parting(a, b)
+        assert point != a[0], f"{ta} and {tb} part at their port"
+        branches.add(point)
+        for s, r in itertools.product(segments(rest_a), segments(b)):
+            assert not overlap(s, r), f"{ta} meets {tb} again after they part: {s} / {r}"
+        for s, r in itertools.product(segments(rest_b), segments(a)):
+            assert not overlap(s, r), f"{tb} meets {ta} again after they part: {s} / {r}"
+    return branches
+
+
+def junctions(svg: str) -> set[Point]:
+    root = ET.fromstring(svg)
+    return {
+        (float(c.get("cx")), float(c.get("cy")))
+        for c in root.iter(f"{SVG}circle")
+        if c.get("class") == "junction"
+    }
 
 
 @pytest.mark.parametrize("diagram", every_diagram())
@@ -179,15 +258,11 @@ def test_no_wire_passes_through_a_box(diagram):
 
 
 @pytest.mark.parametrize("diagram", every_diagram())
-def test_no_two_wires_share_a_segment(diagram):
-    _boxes, _ports, wires = parse(draw(diagram).svg)
-    for (ta, a), (tb, b) in itertools.combinations(wires, 2):
-        same_port = ta.split("->")[0] == tb.split("->")[0]
-        for i, s in enumerate(segments(a)):
-            for j, r in enumerate(segments(b)):
-                if same_port and i == 0 and j == 0:
-                    continue  # the run out of the port, up to the branch point
-                assert not overlap(s, r), f"{ta} and {tb} share {s} / {r}"
+def test_no_two_wires_share_a_segment_but_the_trunk_of_one_port(diagram):
+    """The wires of one port are a tree, with a dot where they branch."""
+    svg = draw(diagram).svg
+    _boxes, _ports, wires = parse(svg)
+    assert check_wires_share_only_trunks(wires) == junctions(svg)
 
 
 @pytest.mark.parametrize("diagram", every_diagram())
@@ -212,10 +287,103 @@ def test_the_crossing_count_is_the_one_on_the_picture(diagram):
     assert drawing.crossings == proper_crossings(wires) == wire_crossings(diagram)
 
 
+def figure1():
+    return load_diagram(DIAGRAMS[0].with_name("figure1.yaml"), resolve_code=False).diagram
+
+
 def test_figure1_crosses_less_than_the_old_drawing():
-    diagram = load_diagram(DIAGRAMS[0].with_name("figure1.yaml"), resolve_code=False).diagram
-    count = wire_crossings(diagram)
+    count = wire_crossings(figure1())
     assert count < OLD_FIGURE1_CROSSINGS / 2, count
+
+
+def test_figure1_has_at_most_the_crossings_of_the_drawing_now():
+    count = wire_crossings(figure1())
+    assert FIGURE1_LOWER_BOUND <= count <= FIGURE1_CROSSINGS, count
+
+
+def test_figure1_has_the_crossings_the_lower_bound_names():
+    """Why Figure 1 has at least 13 crossings (14 as it is drawn now), checked on its drawing.
+
+    Every forward wire runs left to right, no wire passes through a box, and a box's
+    ports keep their order down its sides. A path of wires and boxes is then a curve
+    over x, and two such curves that swap their order between two x cross. Seven
+    groups of pairs of nets each need crossings, and no pair is in two groups:
+
+    1. arm.q leaves the arm above arm.x, arm.x_dot and arm.F and reaches the controller
+       below e0, e0_dot and x0_ddot. The paths arm.x -> xi -> e0, arm.x_dot -> xi_dot ->
+       e0_dot and arm.F -> force_error -> impedance -> x0_ddot -> controller.x0_ddot
+       share no net, so arm.q crosses three nets; so does arm.qd: 6.
+    2. Fd is in the arm's layer. Above the arm, Fd.y crosses arm.F (force_error's u2
+       is below u1); below it, the path Fd.y -> force_error -> impedance -> x0_ddot ->
+       controller.x0_ddot crosses the wire arm.F -> controller.F on its way up: 1.
+    3. The trajectory's three wires pass impedance above or below it, and reach u1 of
+       the three sums (in one layer), whose u2 impedance feeds: each order costs at
+       least 2 crossings of a trajectory net with an impedance net; 3 if the trajectory
+       is in impedance's layer, above or below it, as the drawing has it now (the
+       wires then start on one side of impedance).
+    4. xi.y feeds lambda_filter.e0 and controller.e0, and lambda_filter.v enters the
+       controller below e0: those wires close a loop. lambda_filter.e0_dot lies outside
+       it, controller.e0_dot inside, so xi_dot.y crosses xi.y or lambda_filter.v (or
+       xi.y and lambda_filter.v cross): 1.
+    5. x0_ddot.y reaches the controller above e0, which x0 -> xi -> e0 reaches: with
+       x0_ddot below x0, x0_ddot.y crosses x0.y or xi.y; above it, trajectory.xd_ddot
+       crosses trajectory.xd and impedance.xa_ddot crosses impedance.xa: 1.
+    6. The same with x0_dot, xi_dot and e0_dot: 1.
+    7. arm.x_dot's wire to xi_dot.u1 ends above impedance -> x0_dot -> xi_dot.u2. It
+       passes impedance below (and crosses that path) or above: then its wire to the
+       controller crosses impedance -> x0_ddot -> controller.x0_ddot, or the two wires
+       part before impedance and enclose it, and arm.F or force_error.y crosses one: 1.
+    """
+    diagram = figure1()
+    drawing = draw(diagram)
+    boxes, _ports, wires = parse(drawing.svg)
+    column = {name: x for name, (x, _y, _w, _h) in boxes.items()}
+    assert column["x0"] == column["x0_dot"] == column["x0_ddot"]  # what 3, 5 and 6 need
+    assert column["xi"] == column["xi_dot"] < column["lambda_filter"] < column["controller"]
+    assert column["Fd"] == column["arm"]
+    stacked = column["trajectory"] == column["impedance"]  # as drawn now: 14 at least
+    pairs = [(a, b) for a, b, _point in crossing_points(wires)]
+
+    def crossing(group: set[frozenset[str]]) -> int:
+        return sum(frozenset(pair) in group for pair in pairs)
+
+    def between(these: list[str], those: list[str]) -> set[frozenset[str]]:
+        return {frozenset((a, b)) for a in these for b in those if a != b}
+
+    def among(nets: list[str]) -> set[frozenset[str]]:
+        return between(nets, nets)
+
+    tj, imp = "trajectory", "impedance"
+    paths = ["arm.x", "xi.y", "arm.x_dot", "xi_dot.y", "arm.F", "force_error.y"]
+    paths += [f"{imp}.xa_ddot", "x0_ddot.y"]
+    sums_in = [f"{tj}.xd", f"{tj}.xd_dot", f"{tj}.xd_ddot"]
+    sums_in2 = [f"{imp}.xa", f"{imp}.xa_dot", f"{imp}.xa_ddot"]
+    groups = [
+        (between(["arm.q"], paths), 3),
+        (between(["arm.qd"], paths), 3),
+        (between(["arm.F"], ["Fd.y", "force_error.y", f"{imp}.xa_ddot", "x0_ddot.y"]), 1),
+        (between(sums_in, sums_in2), 3 if stacked else 2),
+        (among(["xi.y", "xi_dot.y", "lambda_filter.v"]), 1),
+        (between(["x0_ddot.y"], ["x0.y", "xi.y"]) | among(sums_in[::2]) | among(sums_in2[::2]), 1),
+        (
+            between(["x0_ddot.y"], ["x0_dot.y", "xi_dot.y"])
+            | among(sums_in[1:])
+            | among(sums_in2[1:]),
+            1,
+        ),
+        (
+            between(
+                ["arm.x_dot"], [*sums_in2[1:], "x0_dot.y", "x0_ddot.y", "force_error.y", "arm.F"]
+            ),
+            1,
+        ),
+    ]
+    for (a, _), (b, _) in itertools.combinations(groups, 2):
+        assert not a & b, a & b
+    bound = sum(need for _group, need in groups)
+    assert bound == FIGURE1_LOWER_BOUND + stacked <= drawing.crossings
+    for group, need in groups:
+        assert crossing(group) >= need, sorted(map(sorted, group))[:4]
 
 
 def test_the_generated_diagrams_draw_with_the_crossings_they_need():
@@ -277,7 +445,9 @@ def tangle(seed: int) -> str:
 def test_random_tangles_keep_every_rule(seed):
     diagram = load_text(tangle(seed), "tangle.yaml").diagram
     names = [n for n in diagram.blocks if n != "recorder"]
-    for drawing in (draw(diagram), _draw(diagram, names, None)):
+    drawings = [draw(diagram), _draw(diagram, names, None)]
+    drawings.append(_draw(diagram, names, None, seed=seed + 1, late_sources=True))
+    for drawing in drawings:
         boxes, ports, wires = parse(drawing.svg)
         for title, points in wires:
             assert points[0] == ports[title.split("->")[0].strip()]
@@ -285,9 +455,42 @@ def test_random_tangles_keep_every_rule(seed):
             for a, b in segments(points):
                 assert a[0] == b[0] or a[1] == b[1]
                 assert not any(meets_interior(a, b, box) for box in boxes.values()), title
-        for (ta, a), (tb, b) in itertools.combinations(wires, 2):
-            same_port = ta.split("->")[0] == tb.split("->")[0]
-            for i, s in enumerate(segments(a)):
-                for j, q in enumerate(segments(b)):
-                    assert (same_port and i == j == 0) or not overlap(s, q), (ta, tb)
+        assert check_wires_share_only_trunks(wires) == junctions(drawing.svg)
         assert drawing.crossings == proper_crossings(wires)
+    assert drawings[0].crossings <= drawings[1].crossings  # the second is one draw tries
+
+
+def test_the_drawing_is_the_same_every_time():
+    diagram = figure1()
+    assert draw(diagram).svg == draw(diagram).svg
+    tangled = load_text(tangle(7), "tangle.yaml").diagram
+    assert draw(tangled).svg == draw(tangled).svg
+
+
+def test_a_loop_through_two_states_goes_back_along_one_wire():
+    """figure1_delayed has the arm and the actuation delay in the loop: one lane, not two."""
+    path = DIAGRAMS[0].with_name("figure1_delayed.yaml")
+    drawing = draw(load_diagram(path, resolve_code=False).diagram)
+    assert len(drawing.feedback) == 1
+    assert drawing.crossings <= FIGURE1_CROSSINGS
+
+
+def cpu_seconds(fn, *args) -> float:
+    start = time.process_time()
+    fn(*args)
+    return time.process_time() - start
+
+
+def test_figure1_draws_quickly():
+    """About 0.1 s on the machine this was written on; the bound leaves room for slow CI."""
+    diagram = figure1()
+    draw(diagram)  # warm
+    assert min(cpu_seconds(draw, diagram) for _ in range(2)) < 1.0
+
+
+def test_a_chain_of_a_thousand_blocks_draws_in_seconds():
+    """A big diagram skips the restarts; about 0.2 s here (a ratio test is in test_loading_time)."""
+    diagram = load_text(chain(1000), "chain.yaml").diagram
+    seconds = cpu_seconds(draw, diagram)
+    assert seconds < 5.0, seconds
+    assert wire_crossings(diagram) == 0
