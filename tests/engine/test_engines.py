@@ -120,11 +120,13 @@ def _runs(make, duration, **options):
 
 
 def _assert_same(results):
+    """The same bits in every engine: compared as integers, so that a sign of zero counts."""
     ref = results["interpreted"]
     for engine, res in results.items():
         assert res.signals.keys() == ref.signals.keys()
         for name in ref.signals:
-            assert np.array_equal(res[name], ref[name]), f"{engine}: {name}"
+            same = np.array_equal(res[name].view(np.int64), ref[name].view(np.int64))
+            assert same, f"{engine}: {name}"
         assert np.array_equal(res.t, ref.t)
 
 
