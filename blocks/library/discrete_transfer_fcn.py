@@ -12,6 +12,7 @@ from blocks.library.integrator import check_period
 from blocks.library.lazy_import import control
 from blocks.library.lti import LTI, Matrices
 from blocks.library.registry import register
+from blocks.library.transfer_fcn import proper_coefficients
 
 
 @register("discrete_transfer_fcn")
@@ -62,20 +63,13 @@ class DiscreteTransferFcn(LTI):
         name = "discrete_transfer_fcn"
         self.num = num
         self.den = den
-        n = _coefficients(name, "num", num)
-        d = _coefficients(name, "den", den)
-        if d[0] == 0.0:
-            raise ParameterError(
-                f"{name}: the leading coefficient of den must be non-zero, got {den!r}"
-            )
-        if not np.any(n != 0.0):
-            raise ParameterError(f"{name}: num is all zeros, got {num!r}")
-        n = np.trim_zeros(n, "f")
-        if len(n) > len(d):
-            raise ParameterError(
-                f"{name}: num has degree {len(n) - 1} above den's {len(d) - 1}: the function "
-                "is not causal (y[k] would need u[k+1]) and has no state-space realization"
-            )
+        n, d = proper_coefficients(
+            name,
+            num,
+            den,
+            "the function is not causal (y[k] would need u[k+1]) and has no state-space "
+            "realization",
+        )
         period = check_period(name, dt)
         A, B, C, D = controllable_realization(n, d)
         if x0 is not None and np.asarray(x0, dtype=float).size != A.shape[0]:
@@ -93,19 +87,6 @@ class DiscreteTransferFcn(LTI):
             n, d = self._coefficients
             self._system = control.tf(n, d, self.dt)
         return self._system
-
-
-def _coefficients(block: str, name: str, value: Any) -> np.ndarray:
-    """``value`` as a 1-D array of finite floats; ParameterError naming ``name`` otherwise."""
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
-    except (TypeError, ValueError):
-        raise ParameterError(f"{block}: {name} must be a list of numbers, got {value!r}") from None
-    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-        raise ParameterError(
-            f"{block}: {name} must be a non-empty list of finite numbers, got {value!r}"
-        )
-    return arr
 
 
 def controllable_realization(

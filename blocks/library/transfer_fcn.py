@@ -49,34 +49,44 @@ class TransferFcn(LTI):
     ) -> None:
         self.num = num
         self.den = den
-        n = _coefficients("num", num)
-        d = _coefficients("den", den)
-        if d[0] == 0.0:
-            raise ParameterError(
-                f"transfer_fcn: the leading coefficient of den must be non-zero, got {den!r}"
-            )
-        if not np.any(n != 0.0):
-            raise ParameterError(f"transfer_fcn: num is all zeros, got {num!r}")
-        n = np.trim_zeros(n, "f")
-        if len(n) > len(d):
-            raise ParameterError(
-                f"transfer_fcn: num has degree {len(n) - 1} above den's {len(d) - 1}: the "
-                "function is improper (it differentiates) and has no state-space realization"
-            )
+        n, d = proper_coefficients(
+            "transfer_fcn",
+            num,
+            den,
+            "the function is improper (it differentiates) and has no state-space realization",
+        )
         super().__init__(control.tf(n, d), method="continuous", x0=x0)
 
 
-def _coefficients(name: str, value: Any) -> np.ndarray:
+def proper_coefficients(block: str, num: Any, den: Any, improper: str) -> tuple:
+    """``num`` and ``den`` as arrays of a proper rational function (leading zeros of ``num``
+    dropped); ParameterError naming ``block`` otherwise, saying ``improper`` when the
+    numerator's degree is above the denominator's."""
+    n = _coefficients(block, "num", num)
+    d = _coefficients(block, "den", den)
+    if d[0] == 0.0:
+        raise ParameterError(
+            f"{block}: the leading coefficient of den must be non-zero, got {den!r}"
+        )
+    if not np.any(n != 0.0):
+        raise ParameterError(f"{block}: num is all zeros, got {num!r}")
+    n = np.trim_zeros(n, "f")
+    if len(n) > len(d):
+        raise ParameterError(
+            f"{block}: num has degree {len(n) - 1} above den's {len(d) - 1}: {improper}"
+        )
+    return n, d
+
+
+def _coefficients(block: str, name: str, value: Any) -> np.ndarray:
     """``value`` as a 1-D array of finite floats; ParameterError naming ``name`` otherwise."""
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):
-        raise ParameterError(
-            f"transfer_fcn: {name} must be a list of numbers, got {value!r}"
-        ) from None
+        raise ParameterError(f"{block}: {name} must be a list of numbers, got {value!r}") from None
     if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
         raise ParameterError(
-            f"transfer_fcn: {name} must be a non-empty list of finite numbers, got {value!r}"
+            f"{block}: {name} must be a non-empty list of finite numbers, got {value!r}"
         )
     return arr
 

@@ -42,30 +42,11 @@ from blocks.library import (
     block_class,
 )
 from blocks.library.math_function import EXP_LIMIT, FUNCTIONS, HYPERBOLIC_LIMIT, POW10_LIMIT
+from tests.library.driving import H, drive, out
 
 RNG = np.random.default_rng(20250611)
-H = 0.01  # the base step of the runs, s
 ROOT = Path(__file__).resolve().parents[2]
 ENGINES = ("interpreted", "python", "compiled")
-
-
-def out(block, *inputs, t=0.0):
-    (y,) = block.output(t, block.initial_state(), list(inputs))
-    return np.array(y)
-
-
-def drive(block, *signals, times=None):
-    """Run one block by hand: ``signals[p][k]`` is input port p at hit k; returns y[k]."""
-    ticks = len(signals[0]) if signals else len(times)
-    times = np.arange(ticks) * H if times is None else times
-    state = block.initial_state()
-    rows = []
-    for k in range(ticks):
-        ports = [np.atleast_1d(s[k]).tolist() for s in signals]
-        (y,) = block.output(float(times[k]), state, ports)
-        rows.append(y)
-        state = block.update(float(times[k]), state, ports)
-    return np.array(rows)
 
 
 def ulps(a: np.ndarray, b: np.ndarray) -> float:

@@ -42,28 +42,9 @@ from blocks.library import (
     TransportDelay,
     block_class,
 )
+from tests.library.driving import H, drive, out
 
 RNG = np.random.default_rng(20240614)
-H = 0.01  # the base step of the runs, s
-
-
-def out(block, *inputs, t=0.0, state=None):
-    (y,) = block.output(t, block.initial_state() if state is None else state, list(inputs))
-    return np.array(y)
-
-
-def drive(block, *signals, times=None):
-    """Run one block by hand: ``signals[p][k]`` is input port p at hit k; returns y[k]."""
-    ticks = len(signals[0]) if signals else len(times)
-    times = np.arange(ticks) * H if times is None else times
-    state = block.initial_state()
-    rows = []
-    for k in range(ticks):
-        ports = [np.atleast_1d(s[k]).tolist() for s in signals]
-        (y,) = block.output(float(times[k]), state, ports)
-        rows.append(y)
-        state = block.update(float(times[k]), state, ports)
-    return np.array(rows)
 
 
 def source(block, ticks=400):
