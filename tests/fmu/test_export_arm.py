@@ -150,6 +150,7 @@ def test_a_singular_configuration_fails_do_step_with_the_fmus_message(arm_fmu):
         d.add("Fa", Constant([100.0, 100.0]))
         d.add("arm", arm)
         d.connect("Fa.y", "arm.Fa")
+        d.record("arm.x")
         with pytest.raises(SimulationError, match="singular") as error:
             Simulator(d).run(2.0)
         times.append(error.value.time)

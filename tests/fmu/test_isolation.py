@@ -102,6 +102,7 @@ def test_fmu_errors_and_stop_requests_cross_the_process_boundary(counter_fmu, pr
     for name, value in (("u", 1.0), ("n", 2.5), ("mode", 1.0), ("on", 0.0)):
         d.add(name, Constant(value))
         d.connect(f"{name}.y", f"counter.{name}")
+    d.record(*(f"counter.{port.name}" for port in d.blocks["counter"].output_ports))
     with pytest.raises(SimulationError, match=r"FMUValueError: FMU counter.fmu: input port 'n'"):
         Simulator(d).run(0.1)
     del stopped, d
