@@ -302,10 +302,12 @@ def _is_continuous(system: Any, dt: Any, method: str) -> bool:
         raise ParameterError(
             f"lti: method continuous has no sample period, but dt is {dt!r} (leave it out, or 0)"
         )
-    if system.sampled if isinstance(system, Matrices) else control.isdtime(system, strict=True):
+    plain = isinstance(system, Matrices)
+    if system.sampled if plain else control.isdtime(system, strict=True):
+        period = "" if plain else f" (dt = {system.dt})"
         raise ParameterError(
             f"lti: a continuous block integrates a continuous system, but the system is "
-            f"discrete (dt = {system.dt}); give dt, the block's period, to run it sampled"
+            f"discrete{period}; give dt, the block's period, to run it sampled"
         )
     return True
 

@@ -41,6 +41,7 @@ from blocks.library import (
     Step,
     block_class,
 )
+from blocks.library.lti import LTI, Matrices
 from blocks.library.math_function import EXP_LIMIT, FUNCTIONS, HYPERBOLIC_LIMIT, POW10_LIMIT
 from tests.library.driving import H, drive, out
 
@@ -398,6 +399,19 @@ def test_step_impulse_and_any_input_are_scipys_and_python_controls(num, den):
     assert block.discrete_system.dt == dt and block.continuous_system is None
     for z in np.exp(1j * dt * np.array([0.3, 2.0, 20.0])):
         assert np.isclose(control.evalfr(block.discrete_system, z), control.evalfr(tf, z))
+    ss = block.discrete_system  # the very matrices that run, not python-control's realization
+    for ours, theirs in zip(block.matrices, (ss.A, ss.B, ss.C, ss.D), strict=True):
+        assert np.array_equal(ours, theirs)
+
+
+def test_sampled_matrices_run_as_given_and_are_not_integrated():
+    A, B, C, D = np.array([[0.5]]), np.array([[1.0]]), np.array([[2.0]]), np.array([[0.0]])
+    block = LTI(Matrices(A, B, C, D, sampled=True), dt=0.1)
+    assert [m.tolist() for m in block.matrices] == [[[0.5]], [[1.0]], [[2.0]], [[0.0]]]
+    assert drive(block, np.ones(4))[:, 0].tolist() == [0.0, 2.0, 3.0, 3.5]
+    assert block.continuous_system is None and block.system.dt == 0.1
+    with pytest.raises(ParameterError, match="the system is discrete; give dt"):
+        LTI(Matrices(A, B, C, D, sampled=True), method="continuous")
 
 
 def test_the_initial_state_is_dlsims():
