@@ -107,7 +107,9 @@ def shipped() -> list[object]:
         try:
             out.append(pytest.param(load_diagram(path, resolve_code=False).diagram, id=path.stem))
         except DiagramFileError as error:  # figure1_fmu needs an exported FMU
-            out.append(pytest.param(None, id=path.stem, marks=pytest.mark.skip(str(error)[:200])))
+            why = "its FMUs are not built here (test_the_diagrams_of_fmus_keep_every_rule builds"
+            why += f" them and draws it): {str(error).splitlines()[0][:150]}"
+            out.append(pytest.param(None, id=path.stem, marks=pytest.mark.skip(why)))
     return out
 
 
@@ -494,3 +496,43 @@ def test_a_chain_of_a_thousand_blocks_draws_in_seconds():
     seconds = cpu_seconds(draw, diagram)
     assert seconds < 5.0, seconds
     assert wire_crossings(diagram) == 0
+
+
+@pytest.fixture(scope="module")
+def fmu_diagrams(tmp_path_factory):
+    """The shipped diagrams that run exported FMUs, laid out as the README has them
+    (``diagrams/NAME`` naming ``../build/*.fmu``), with the FMUs exported from Figure 1."""
+    from blocks.cli.main import main
+    from tests.fmu.native_tools import require_c_compiler
+
+    require_c_compiler()  # where none is, the test skips saying so
+    folder = tmp_path_factory.mktemp("fmu-diagrams")
+    (folder / "diagrams").mkdir()
+    source = str(DIAGRAMS[0].with_name("figure1.yaml"))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.chdir(folder)
+        assert main(["fmu", "export", source, "arm", "-o", "build/arm.fmu"]) == 0
+        name = ["--name", "controller_side", "-o", "build/controller_side.fmu"]
+        assert main(["fmu", "export", source, "--without", "arm", *name]) == 0
+    diagrams = {}
+    for stem in ("figure1_fmu", "figure1_two_fmus"):
+        copy = folder / "diagrams" / f"{stem}.yaml"
+        copy.write_bytes(DIAGRAMS[0].with_name(f"{stem}.yaml").read_bytes())
+        diagrams[stem] = load_diagram(copy, resolve_code=False).diagram
+    return diagrams
+
+
+def test_the_diagrams_of_fmus_keep_every_rule(fmu_diagrams):
+    """The two shipped diagrams that the parametrized tests above skip in a fresh checkout
+    (their FMUs are not built there), drawn with their FMUs exported."""
+    rules = (
+        test_no_wire_passes_through_a_box,
+        test_no_two_wires_share_a_segment_but_the_trunk_of_one_port,
+        test_every_wire_joins_its_two_ports,
+        test_the_crossing_count_is_the_one_on_the_picture,
+    )
+    for diagram in fmu_diagrams.values():
+        for rule in rules:
+            rule(diagram)
+    assert wire_crossings(fmu_diagrams["figure1_fmu"]) <= FIGURE1_CROSSINGS
+    assert wire_crossings(fmu_diagrams["figure1_two_fmus"]) <= 9
