@@ -113,7 +113,6 @@ class LookupTable(Block):
         return y
 
 
-
 @register("lookup_1d")
 class Lookup1D(LookupTable):
     __doc__ = (
