@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from xml.sax.saxutils import escape, quoteattr
 
 from blocks.diagram_file.layout import Edge, greedy_order, layered_layout, layering
@@ -49,20 +49,27 @@ Box = tuple[float, float, float, float]
 
 
 @dataclass
-class Drawing:
-    """A diagram laid out and routed: its boxes, each wire's polyline, and its SVG.
+class RoutedLayout:
+    """A diagram laid out and its wires routed, before the SVG is written.
 
     ``wires[i]`` is drawn as ``polylines[i]``, from the source port to the target port.
     """
 
+    names: list[str]
     boxes: dict[str, Box]
     wires: list[Connection]
     polylines: list[list[tuple[float, float]]]
     feedback: set[int]
     width: float
     height: float
-    svg: str
     crossings: int  # the points where two nets cross (see :func:`routing.crossings`)
+
+
+@dataclass
+class Drawing(RoutedLayout):
+    """A routed layout with its SVG document."""
+
+    svg: str
 
 
 def diagram_svg(diagram: Diagram) -> str:
@@ -99,9 +106,7 @@ def draw(diagram: Diagram) -> Drawing:
     """
     names = [n for n, b in diagram.blocks.items() if not isinstance(b, Recorder)]
     present = set(names)
-    wires = [
-        c for c in diagram.connections if c.source.block in present and c.target.block in present
-    ]
+    wires = _wires_between(diagram, present)
     flows: list[list[str] | None] = []
     try:
         order = [n for n in feedthrough_order(diagram) if n in present]
@@ -115,7 +120,7 @@ def draw(diagram: Diagram) -> Drawing:
     small = len(names) <= RESTART_LIMIT
     seen: set[tuple] = set()
     tried: list[tuple[int, int, list[str] | None, bool, bool]] = []
-    best: _Routed | None = None
+    best: RoutedLayout | None = None
     for flow in flows:
         for late in (False, True):
             _order, back, layer_of = layering(names, edges, flow, late_sources=late)
@@ -158,20 +163,6 @@ def _draw(
     return _drawing(diagram, _route(diagram, names, order, seed=seed, late_sources=late_sources))
 
 
-@dataclass
-class _Routed:
-    """A layout with its wires routed, before the SVG is written."""
-
-    names: list[str]
-    boxes: dict[str, Box]
-    wires: list[Connection]
-    polylines: list[list[tuple[float, float]]]
-    feedback: set[int]
-    width: float
-    height: float
-    crossings: int
-
-
 def _route(
     diagram: Diagram,
     names: list[str],
@@ -181,12 +172,9 @@ def _route(
     late_sources: bool,
     search: int = 0,
     buses: bool = True,
-) -> _Routed:
+) -> RoutedLayout:
     """Lay out and route: the wires of each output port as one tree (see :mod:`routing`)."""
-    present = set(names)
-    wires = [
-        c for c in diagram.connections if c.source.block in present and c.target.block in present
-    ]
+    wires = _wires_between(diagram, set(names))
     heights = {n: _box_height(diagram, n) for n in names}
     edges = [
         Edge(
@@ -283,10 +271,10 @@ def _route(
     polylines = route(ports, steps, tracks, gap_start)
     height = (max(lanes.values()) if lanes else layout.bottom) + MARGIN
     count = crossings(polylines, [str(c.source) for c in wires])
-    return _Routed(names, boxes, wires, polylines, set(layout.feedback), width, height, count)
+    return RoutedLayout(names, boxes, wires, polylines, set(layout.feedback), width, height, count)
 
 
-def _drawing(diagram: Diagram, routed: _Routed) -> Drawing:
+def _drawing(diagram: Diagram, routed: RoutedLayout) -> Drawing:
     """The SVG document of a routed layout."""
     width, height, boxes = routed.width, routed.height, routed.boxes
     parts = [
@@ -316,12 +304,10 @@ def _drawing(diagram: Diagram, routed: _Routed) -> Drawing:
         )
     parts.append("</svg>")
     svg = "\n".join(parts) + "\n"
-    return Drawing(
-        boxes, routed.wires, routed.polylines, feedback, width, height, svg, routed.crossings
-    )
+    return Drawing(**{f.name: getattr(routed, f.name) for f in fields(routed)}, svg=svg)
 
 
-def _junctions(routed: _Routed) -> list[tuple[tuple[float, float], str]]:
+def _junctions(routed: RoutedLayout) -> list[tuple[tuple[float, float], str]]:
     """The points where the wires of one output port branch (a dot is drawn on each)."""
     by_source: dict[str, list[list[tuple[float, float]]]] = {}
     for c, line in zip(routed.wires, routed.polylines, strict=True):
@@ -359,6 +345,13 @@ def _branch_point(a: list[tuple[float, float]], b: list[tuple[float, float]]):
 
 def _sign(v: float) -> int:
     return (v > 0) - (v < 0)
+
+
+def _wires_between(diagram: Diagram, present: set[str]) -> list[Connection]:
+    """The connections drawn: those between two of the ``present`` blocks (not the recorder)."""
+    return [
+        c for c in diagram.connections if c.source.block in present and c.target.block in present
+    ]
 
 
 def _num(value: float) -> str:
