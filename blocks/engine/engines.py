@@ -39,8 +39,14 @@ ENGINES = ("auto", "compiled", "python", "interpreted")
 
 #: Estimated cost of one traced node per tick and member in generated Python (s).
 PYTHON_NODE_COST = 3e-8
-#: Estimated first compile of a traced program: a fixed part and a part per node (s).
-COMPILE_COST = (1.0, 2.5e-3)
+#: Estimated first compile of a traced program (s): a fixed part (the driver, numba's start
+#: of a compile) and a part per line numba compiles (a traced node written out, or a read or
+#: write of the frame; a block program compiled as a function of its own counts once, however
+#: many blocks run it: :func:`~blocks.engine.trace.numba_source.compiled_size`). Measured
+#: with time.process_time at a load average of about 5 on the 2-core machine
+#: (benchmarks/bench_compile_cost.py): Figure 1 (about 1,100 lines) 2.4 s, a chain of 1,000
+#: gains (about 10 lines) 1.1 s.
+COMPILE_COST = (0.8, 1.5e-3)
 #: The solver's part of a first compile of a diagram with continuous blocks (s).
 CONTINUOUS_COMPILE_COST = 20.0
 #: Estimated cost of one traced node of the continuous right-hand side per evaluation in
@@ -121,12 +127,12 @@ def _why_not_compiled(trace: DiagramTrace, solver_in_engine: bool = True) -> str
 def _compiling_pays(sim: Simulator, trace: DiagramTrace, n_ticks: int | None) -> bool:
     if n_ticks is None:
         return False
-    from blocks.engine.trace.numba_source import is_cached
+    from blocks.engine.trace.numba_source import compiled_size, is_cached
 
     nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
     members = sim.backend.members or 1
     python_cost = PYTHON_NODE_COST * nodes * n_ticks * members * (20 if members > 1 else 1)
-    compile_cost = COMPILE_COST[0] + COMPILE_COST[1] * nodes * len(trace.programs)
+    compile_cost = COMPILE_COST[0] + COMPILE_COST[1] * compiled_size(trace)
     if trace.continuous is not None:
         rhs_nodes = len(trace.continuous.rhs.program.nodes)
         evaluations = RHS_EVALUATIONS_PER_TICK * n_ticks * members

@@ -6,7 +6,7 @@ along those lines, a tick is a sequence of *block programs*, one per block and
 stage, in the order they were traced. The compiled engine writes a block
 program either as a function of its structure alone,
 
-    def block(t, F, I, o):          # -> (sum of its checked values, its first guard or 0)
+    def block(t, F, I, o):          # -> (the sum of its checked values, whether a guard held)
 
 where ``F`` is the member's *frame* (:class:`Frame`, one float64 array holding
 every value of the run: states, new states, held outputs, constants, scratch)

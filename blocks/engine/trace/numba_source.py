@@ -12,15 +12,16 @@ for a thousand blocks), so no generated function here grows with the diagram:
 * the others are written out, one after the other, in *chunks* of straight-line
   code of at most :data:`CHUNK_LINES` lines (their frame positions written in);
 * ``tick_loop`` runs each tick as a table of calls of those functions (which one,
-  its index row, its first guard's number), choosing among at most
-  :data:`FAN_OUT` at a time (``pick_<lo>_<hi>`` functions choose among more).
+  its index row), choosing among at most :data:`FAN_OUT` at a time
+  (``pick_<lo>_<hi>`` functions choose among more).
 
 Members are an outer loop, one independent run per member with its own frame
 (states, held values, constants; :class:`~.block_programs.Frame`), and each
-tick copies its snapshots, runs its calls — the recorders log between the
-outputs and the updates — checks that no guard held and every value is finite,
-integrates the continuous part when there is one, and commits the new states.
-Slices of members run on threads of their own (the functions release the GIL).
+tick copies its snapshots, runs its calls (outputs, then updates), logs the
+recorders (the updates wrote no output), checks that no guard held and every
+value is finite, integrates the continuous part when there is one, and commits
+the new states. Slices of members run on threads of their own (the functions
+release the GIL).
 
 Constants are values in the frame, so runs that differ only in parameter values
 share every compiled function. No fastmath: each node is the IEEE operation the
@@ -34,6 +35,7 @@ every function it calls, so a cached run loads it alone.
 from __future__ import annotations
 
 import importlib.util
+import weakref
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -215,10 +217,46 @@ def numba_available() -> str | None:
 def is_cached(trace: DiagramTrace) -> bool:
     """Whether the compiled program of ``trace`` loads without compiling (it is cached)."""
     try:
-        source = _sources(trace).driver
+        source = _sources_of(trace).driver
     except Exception:  # numba missing or broken: nothing is cached for it
         return False
     return is_loadable(_KIND, source, ("tick_loop",))
+
+
+def compiled_size(trace: DiagramTrace) -> int:
+    """About how many lines numba compiles for ``trace``: its chunks' traced nodes, reads and
+    writes, and those of each distinct shared block program once (what a first compile
+    costs, beyond the driver's fixed part). A trace that cannot compile (an opaque block)
+    counts its nodes."""
+    if trace.opaque:
+        return sum(len(p.program.nodes) for p in trace.programs)
+    sources = _sources_of(trace)
+    shared = set(sources.shared)
+    seen: set[str] = set()
+    size = 0
+    for tick in sources.cut.ticks:
+        for group in tick.groups:
+            if group.key not in shared:
+                size += group.size
+            elif group.key not in seen:
+                seen.add(group.key)
+                size += group.size
+    return size
+
+
+#: The sources of the traces met lately, by trace (``auto`` and the build both ask).
+_SOURCES: dict[int, tuple[Any, _Sources]] = {}
+
+
+def _sources_of(trace: DiagramTrace) -> _Sources:
+    """:func:`_sources` of ``trace``, written once while the trace lives."""
+    held = _SOURCES.get(id(trace))
+    if held is not None and held[0]() is trace:
+        return held[1]
+    sources = _sources(trace)
+    key = id(trace)
+    _SOURCES[key] = (weakref.ref(trace, lambda _ref: _SOURCES.pop(key, None)), sources)
+    return sources
 
 
 @dataclass
@@ -232,6 +270,7 @@ class _Sources:
     callees: list[str]
     index: np.ndarray
     chunks: int
+    shared: list[str]  # the texts of the shared block programs' functions
     continuous: Any = None  # the continuous part's ContinuousSource, or None
 
     @property
@@ -271,13 +310,13 @@ def _sources(trace: DiagramTrace) -> _Sources:
     driver = "\n".join(lines) + "\n"
     blocks = [_block_module(key) for key in shared]
     callees = [f"chunk_{j}" for j in range(len(plan.chunks))] + picker_names
-    return _Sources(cut, blocks, driver, callees, index, len(plan.chunks), continuous)
+    return _Sources(cut, blocks, driver, callees, index, len(plan.chunks), shared, continuous)
 
 
 def _dialect() -> Dialect:
     return Dialect(
         call=_numba_call,
-        record=lambda r, comps: [],  # the driver logs the recorders from the frame
+        record=lambda r, comps: [],  # unused: the driver logs the recorders from the frame
         divide_guards=True,
         track_block=False,
     )
@@ -379,7 +418,7 @@ def _block_module(function: str) -> str:
 
 def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
     """Write (or find in the cache) and load the numba functions of ``trace``."""
-    sources = _sources(trace)
+    sources = _sources_of(trace)
     cut = sources.cut
     members = trace.plan.backend.members or 1
     continuous_constants = None
