@@ -46,11 +46,52 @@ class DiagramError(BlocksError, ValueError):
 
 
 class ParameterError(DiagramError):
-    """A block parameter is missing, ill-typed or out of range."""
+    """A block parameter is missing, ill-typed or out of range.
+
+    ``parameter`` names the constructor parameter it concerns, where the message alone
+    does not (a front end reports the error at that parameter's value).
+    """
+
+    def __init__(self, message: str, *, parameter: str | None = None, **where: Any) -> None:
+        super().__init__(message, **where)  # block, port, location: as DiagramError
+        self.parameter = parameter
+
+
+class UnknownParameterError(ParameterError, TypeError):
+    """A block constructor was given a keyword it does not take.
+
+    A TypeError too, as Python's own error for an unexpected keyword is, so that code
+    catching that keeps working. ``parameter`` is the keyword given; ``suggestion`` the
+    closest parameter of the block (None when none is close); ``parameters`` all of them.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        parameter: str,
+        suggestion: str | None,
+        parameters: tuple[str, ...],
+    ) -> None:
+        super().__init__(message, parameter=parameter)
+        self.suggestion = suggestion
+        self.parameters = parameters
 
 
 class WiringError(DiagramError):
     """A connection names an unknown port, mismatches widths, or drives a port twice."""
+
+
+class UnconnectedInputsError(WiringError):
+    """Inputs that no connection drives; ``inputs`` lists every one as ``(block, port)``.
+
+    ``block`` and ``port`` are the first of them; the message names them all.
+    """
+
+    def __init__(self, message: str, *, inputs: list[tuple[str, str]]) -> None:
+        block, port = inputs[0]
+        super().__init__(message, block=block, port=port)
+        self.inputs = inputs
 
 
 class AlgebraicLoopError(DiagramError):

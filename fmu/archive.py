@@ -5,7 +5,11 @@ every member is checked: no absolute path, no ``..`` component, no drive letter
 or backslash trickery, no symbolic link or other special file, at most
 :data:`MAX_FILES` members and :data:`MAX_BYTES` uncompressed bytes in all (the
 sizes the zip declares, and the sizes actually written, so that a lying header
-cannot fill the disk).
+cannot fill the disk). The member count is checked on the zip's central
+directory before :mod:`zipfile` reads it (it builds an object per member: a
+million members took 10 s and 614 MB before the refusal): the end record's
+count and the directory's size first, then the directory's record headers are
+counted, the same bytes zipfile would parse, stopping past :data:`MAX_FILES`.
 
 Nothing here loads or runs code from the FMU: :func:`check_archive` and
 :func:`binary_member` read the zip's directory, :func:`extract_safely` writes
@@ -18,6 +22,7 @@ import stat
 import zipfile
 from pathlib import Path, PurePosixPath
 
+from blocks.engine.zip_directory import ZipDirectoryError, count_entries
 from fmu.errors import FMUFileError
 from fmu.scratch import new_folder, remove_folder
 
@@ -27,6 +32,9 @@ __all__ = ["binary_member", "check_archive", "extract_safely", "remove_folder"]
 MAX_FILES = 10_000
 #: Most uncompressed bytes an FMU archive may hold (1 GiB).
 MAX_BYTES = 1 << 30
+#: Most bytes the zip's central directory may take (16 MiB: MAX_FILES members with 1.6 kB
+#: of name and fields each; a real FMU's entries take about 100 bytes).
+MAX_DIRECTORY_BYTES = 16 << 20
 _CHUNK = 1 << 20
 
 
@@ -46,6 +54,8 @@ def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: in
     """
     label = str(path)
     try:
+        with open(path, "rb") as file:
+            _count_directory(label, file, max_files)
         archive = zipfile.ZipFile(path)
     except FileNotFoundError as exc:
         raise FMUFileError(label, _no_such_file(Path(path))) from exc
@@ -66,6 +76,25 @@ def check_archive(path: str | Path, *, max_files: int = MAX_FILES, max_bytes: in
                     label, f"unpacks to more than {max_bytes} bytes; refusing to extract it"
                 )
         return members
+
+
+def _count_directory(label: str, file, max_files: int) -> int:
+    """The number of members in the zip's central directory; FMUFileError past ``max_files``
+    members or :data:`MAX_DIRECTORY_BYTES` of directory (counted by
+    :func:`blocks.engine.zip_directory.count_entries`, within those caps)."""
+    try:
+        return count_entries(file, max_entries=max_files, max_bytes=MAX_DIRECTORY_BYTES)
+    except ZipDirectoryError as refused:
+        if refused.what == "bytes":
+            why = (
+                f"its zip directory has {refused.found} bytes, more than {refused.cap}; "
+                "refusing to read it"
+            )
+        elif refused.lying:
+            why = f"holds more than {refused.cap} files"
+        else:
+            why = f"holds {refused.found} files, more than {refused.cap}"
+        raise FMUFileError(label, why) from refused
 
 
 def _check_member(label: str, info: zipfile.ZipInfo) -> None:

@@ -62,7 +62,7 @@ class FMURun:
 
     def start(self, t: float, inputs: Sequence) -> None:
         """Instantiate and initialize afresh at time ``t`` (s), the inputs at their values there."""
-        _single_member(self.label, inputs)
+        check_single_member(self.label, inputs)
         self.output, self.update = self._resync_output, self._resync_update
         if self.inst is not None and self.inst.component is not None:
             self.inst.free()  # a second run: a fresh instance, as in the first
@@ -72,13 +72,16 @@ class FMURun:
         inst = self.inst
         inst.instantiate()
         spec = self.spec
-        send = make_send(inst, spec.inputs)
+        if inst.cs:
+            send = make_send(inst, spec.inputs)
+        else:  # discrete inputs are set in event mode: the stepper knows the FMU's mode
+            stepper = ModelExchangeStepper(inst, spec.substeps, spec.solver, spec.rtol, spec.atol)
+            send = stepper.input_sender(spec.inputs)
         flat = [x for u in inputs for x in u]
         inst.initialize(t, lambda: _set_starts(inst, spec), lambda: send(flat))
         if inst.cs:
             step = do_step_function(inst, spec.dt)
         else:
-            stepper = ModelExchangeStepper(inst, spec.substeps, spec.solver, spec.rtol, spec.atol)
             self.stepper = stepper
             stepper.start(t)
 
@@ -232,8 +235,11 @@ def _set_starts(inst: FMUInstance, spec: FMUSpec) -> None:
         Channel(inst, [var], [len(values)]).set(values)
 
 
-def _single_member(label: str, inputs: Sequence) -> None:
-    """Refuse a members run: the FMU is one instance, its inputs must be plain numbers."""
+def check_single_member(label: str, inputs: Sequence) -> None:
+    """Refuse a members run: the FMU is one instance, its inputs must be plain numbers.
+
+    Also the isolated block's check, before it sends the inputs to its child process.
+    """
     for u in inputs:
         for x in u:
             if not isinstance(x, (int, float)):

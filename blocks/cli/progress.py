@@ -119,9 +119,17 @@ class StopSignals:
         os.write(2, note.encode())  # a signal handler must not use sys.stderr's buffer
 
     def watch(self, progress: Callable[[int, int], None]) -> Callable[[int, int], None]:
-        """``progress`` wrapped to defer signals from the run's last tick on."""
+        """``progress`` wrapped to defer signals from the run's last tick on.
+
+        It also raises the KeyboardInterrupt of a signal that was received but lost: a
+        handler that runs inside a garbage collector's callback or a ``__del__`` raises
+        into code that can only print it ("Exception ignored in ..."), so the run would go
+        on; the next report (every chunk of ticks) stops it instead.
+        """
 
         def call(k: int, n: int) -> None:
+            if self.received is not None and not self._deferring:
+                raise KeyboardInterrupt
             if k >= n:
                 self._deferring = True
             progress(k, n)
@@ -136,3 +144,23 @@ class StopSignals:
     def name(self) -> str:
         """The signal received, as ``SIGTERM``, or ``""``."""
         return signal.Signals(self.received).name if self.received is not None else ""
+
+
+def run_stoppably(command: str, work: Callable[[StopSignals], int]) -> int:
+    """``work(stop)`` with SIGINT and SIGTERM as requests to stop; its exit code.
+
+    What ``work`` does not handle itself ends the command: Ctrl-C as
+    KeyboardInterrupt (exit 130), SIGTERM with a line saying that nothing was
+    written, exit 143.
+    """
+    from blocks.cli.main import EXIT_TERMINATED
+
+    with StopSignals() as stop:
+        try:
+            return work(stop)
+        except KeyboardInterrupt:
+            if stop.received == signal.SIGTERM:
+                note = f"blocks {command}: terminated by SIGTERM; nothing was written"
+                print(note, file=sys.stderr)
+                return EXIT_TERMINATED
+            raise

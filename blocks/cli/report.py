@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import output_file, write_output
+from blocks.cli.common import output_file, results_folder, write_output
 from blocks.cli.main import EXIT_OK, UsageError
 
 _HINT = "give a folder written by `blocks run`"
@@ -43,14 +43,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
-    from blocks.engine.results import ResultsFileError
+    from blocks.engine.results import UntrustedFileError
     from blocks.report import MAX_POINTS, REPORT_FILE, PlotlyMissingError, report_html
 
-    folder = Path(args.results)
-    if not folder.is_dir():
-        raise UsageError(f"{folder}: no such folder; {_HINT}")
-    if not (folder / "results.npz").is_file():
-        raise UsageError(f"{folder} holds no results.npz: {_HINT}")
+    folder = results_folder(args.results, _HINT)
     for extra in args.figures or []:
         if not Path(extra).exists():
             raise UsageError(f"--figures {extra}: no such file or folder")
@@ -61,7 +57,7 @@ def handle(args: argparse.Namespace) -> int:
         page = report_html(
             folder, extra_figures=args.figures or [], max_points=args.max_points or MAX_POINTS
         )
-    except (PlotlyMissingError, ResultsFileError) as exc:
+    except (PlotlyMissingError, UntrustedFileError) as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"{folder}: cannot read it: {exc}") from None

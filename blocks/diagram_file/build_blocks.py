@@ -11,17 +11,23 @@ import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from blocks.diagram_file.annotations import Annotations, constructor_annotations
+from blocks.diagram_file.annotations import Annotations, constructor_annotations, in_folder
 from blocks.diagram_file.hints import similar
 from blocks.diagram_file.limits import MAX_WIDTH
 from blocks.diagram_file.problems import Problems
+from blocks.diagram_file.subsystems import Scope, build_subsystem
 from blocks.diagram_file.values import Reader, ValueProblem
-from blocks.engine.block import Block
+from blocks.diagram_file.wiring import Place
+from blocks.engine.block import Block, unknown_parameter
 from blocks.engine.diagram import Diagram
+from blocks.engine.scoped_names import join
 from blocks.errors import BlocksError, DiagramError, SampleTimeError
 
 if TYPE_CHECKING:
     from blocks.library.registry import BlockTypeInfo, ParameterInfo
+
+#: The block type of a subsystem (a body of blocks of its own: ``blocks.diagram_file.subsystems``).
+SUBSYSTEM = "subsystem"
 
 #: What other tools call a block type (Simulink, bdsim, python-control), by the block type
 #: here that does it: ``type: state_space`` is answered with ``lti``. Aliases whose block
@@ -72,15 +78,28 @@ ALIASES = {
 
 
 def build_blocks(
-    blocks: dict[str, Any], reader: Reader, diagram: Diagram, problems: Problems
+    blocks: dict[str, Any],
+    reader: Reader,
+    diagram: Diagram,
+    problems: Problems,
+    scope: Scope | None = None,
 ) -> None:
-    """Add every block that can be built to ``diagram``; record the others' mistakes."""
+    """Add every block that can be built to ``diagram``; record the others' mistakes.
+
+    ``scope`` is the body being read (the loader's): where subsystem blocks
+    (``type: subsystem``) are read from, and where each block's place is kept.
+    """
     from blocks.library.registry import block_types  # loads the library (and python-control)
 
     known_types = list(block_types())
     types: dict[str, _BlockType] = {}  # each type described once, not once per block
     for name, spec in blocks.items():
-        block = _build_one(name, spec, reader, problems, known_types, types)
+        if scope is not None:
+            scope.loading.places[join(scope.path, name)] = Place(problems, name, spec)
+        if spec.get("type") == SUBSYSTEM and scope is not None:
+            block = build_subsystem(name, spec, scope)
+        else:
+            block = _build_one(name, spec, reader, problems, known_types, types)
         if block is not None and not _widths_within_cap(name, block, spec, problems):
             block = None
         if block is not None:
@@ -105,7 +124,10 @@ def _block_type(type_name: str, types: dict[str, _BlockType]) -> _BlockType:
 
         info = describe(type_name)
         params = {p.name: p for p in info.parameters}
-        types[type_name] = _BlockType(info, params, constructor_annotations(info.cls))
+        annotations = constructor_annotations(info.cls)
+        for name in info.cls.folder_files & set(annotations):
+            annotations[name] = in_folder(annotations[name])
+        types[type_name] = _BlockType(info, params, annotations)
     return types[type_name]
 
 
@@ -123,7 +145,7 @@ def _build_one(
         if alias in known_types:
             hint = f"; the block type that does it is {alias!r}"
         else:
-            close = similar(type_name, known_types, n=3)
+            close = similar(type_name, [*known_types, SUBSYSTEM], n=3)
             hint = f"; did you mean {', '.join(close)}?" if close else ""
         problems.add(
             f"block {name!r}: unknown block type {type_name!r}{hint} (see `blocks list`)",
@@ -139,12 +161,8 @@ def _build_one(
         if key == "type":
             continue
         if key not in params:
-            close = similar(key, list(params), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            listing = ", ".join(params) or "(none)"
             problems.add(
-                f"block {name!r}: {type_name} has no parameter {key!r}{hint} "
-                f"(its parameters: {listing})",
+                f"block {name!r}: {unknown_parameter(info.cls, key).message}",
                 ("blocks", name, key),
                 key=True,
                 block=name,
@@ -176,7 +194,8 @@ def _build_one(
         return info.cls(**kwargs)
     except BlocksError as exc:
         message = getattr(exc, "message", str(exc))
-        where = _parameter_named(message, kwargs)
+        where = getattr(exc, "parameter", None)
+        where = where if where in kwargs else _parameter_named(message, kwargs)
         if where is None and isinstance(exc, SampleTimeError) and "dt" in kwargs:
             where = "dt"
         path = ("blocks", name, where) if where else ("blocks", name)

@@ -14,13 +14,14 @@ contact, ``{signal: "arm.x[0]", reaches: x1e, label: contact}``).
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
+from blocks.engine.scoped_names import split_signal
 
-_SIGNAL = re.compile(r"^\s*([A-Za-z]\w*\.\w+)(?:\[(\d+)\])?\s*$")
 _AXES_KEYS = ("title", "signals", "x", "labels", "xlabel", "ylabel", "hlines", "markers")
 
 
@@ -47,11 +48,11 @@ def _axes_of(plot: dict[str, Any], path: tuple) -> list[tuple[dict[str, Any], tu
 
 
 def _split(text: str) -> tuple[str, int | None]:
-    match = _SIGNAL.match(text)
-    if match is None:  # the schema has refused it already
+    found = split_signal(text)
+    if found is None:  # the schema has refused it already
         return text.strip(), None
-    index = match.group(2)
-    return match.group(1), int(index) if index is not None else None
+    block, port, index = found
+    return f"{block}.{port}", index
 
 
 def resolve_plots(
@@ -101,9 +102,9 @@ def _resolve_axes(
         value, label = (
             (line.get("value"), line.get("label", "")) if isinstance(line, dict) else (line, "")
         )
+        where = (*base, "hlines", k, "value") if isinstance(line, dict) else (*base, "hlines", k)
         try:
-            number = reader.read(value, path=(*base, "hlines", k))
-            hlines.append({"value": float(number), "label": label})
+            hlines.append({"value": _finite(reader, value, where), "label": label})
         except ValueProblem as exc:
             problems.add(exc.message and f"reference line: {exc.message}", exc.path)
         except (TypeError, ValueError):
@@ -112,7 +113,7 @@ def _resolve_axes(
     for k, marker in enumerate(spec.get("markers", [])):
         path = (*base, "markers", k)
         try:
-            value = float(reader.read(marker.get("reaches"), path=(*path, "reaches")))
+            value = _finite(reader, marker.get("reaches"), (*path, "reaches"))
         except ValueProblem as exc:
             problems.add(exc.message and f"marker: {exc.message}", exc.path)
             continue
@@ -130,6 +131,17 @@ def _resolve_axes(
         "hlines": hlines,
         "markers": markers,
     }
+
+
+def _finite(reader: Reader, raw: Any, path: tuple) -> float:
+    """A value read as one finite number (saved in metadata.json, which has no NaN or inf).
+
+    ValueProblem when it is not finite; TypeError or ValueError when it is no number.
+    """
+    value = float(reader.read(raw, path=path))
+    if not math.isfinite(value):
+        raise ValueProblem(f"must be a finite number, got {value!r}", path)
+    return value
 
 
 def _signal(text: str, path: tuple, widths: dict[str, int], problems: Problems) -> dict[str, Any]:

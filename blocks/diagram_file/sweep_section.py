@@ -13,14 +13,16 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from typing import Any
 
 from blocks.diagram_file.hints import similar
 from blocks.diagram_file.problems import Problems
 from blocks.diagram_file.values import Reader, ValueProblem
-from blocks.engine.diagram import Diagram
+from blocks.engine.diagram import Diagram, Endpoint
 from blocks.engine.members import Members
+from blocks.engine.scoped_names import owner_and_member
+from blocks.engine.subsystem import Subsystem, find_block
 from blocks.errors import DiagramError
 from blocks.expressions import ExpressionError
 from blocks.sweep.metrics import TIME, parameter_names, parse_metric, signal_references
@@ -28,6 +30,7 @@ from blocks.sweep.spec import (
     DEFAULT_CHUNK,
     DEFAULT_SEED,
     DISTRIBUTION_KEYS,
+    RESERVED,
     Distribution,
     Grid,
     Samples,
@@ -37,6 +40,8 @@ from blocks.sweep.spec import (
 )
 
 SECTION = "sweep"
+#: A metric's name (as the schema's ``identifier``): it names a Zarr array and a variable.
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 def read_sweep(
@@ -91,12 +96,8 @@ def read_sweep(
                 (SECTION, "samples"),
             )
         )
-    for name in set(metrics) & set(spec.names):
-        problems.add(
-            f"metric {name!r} has the name of a swept parameter: give it another",
-            (SECTION, "metrics", name),
-            key=True,
-        )
+    for name in sorted(set(metrics) & set(spec.names)):
+        problems.add(metric_name_problem(name, spec.names), (SECTION, "metrics", name), key=True)
     for message, dimension in spec.problems():
         path = (SECTION, "parameters", dimension.name) if dimension else (SECTION,)
         problems.add(message, path, key=True)
@@ -138,16 +139,29 @@ def swept_name_problem(name: str, data: Mapping[str, Any], diagram: Diagram) -> 
         close = similar(name, [str(p) for p in parameters], n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         return f"sweep: no parameter called {name!r}{hint}; a block's parameter is block.param"
-    block, _, param = name.partition(".")
+    owner, param = owner_and_member(name)
+    head = owner.partition(".")[0]
     blocks = data.get("blocks") or {}
-    if block not in blocks:
-        close = similar(block, [str(b) for b in blocks], n=3)
+    if head not in blocks:
+        close = similar(head, [str(b) for b in blocks], n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        return f"sweep {name}: no block called {block!r}{hint}"
+        return f"sweep {name}: no block called {head!r}{hint}"
     if param == "type" or not param.isidentifier():
-        return f"sweep {name}: {param!r} is not a parameter of block {block!r}"
-    type_name = blocks[block].get("type") if isinstance(blocks[block], Mapping) else None
-    known = _parameters_of(type_name)
+        return f"sweep {name}: {param!r} is not a parameter of block {owner!r}"
+    spec = blocks[head] if isinstance(blocks[head], Mapping) else {}
+    block = find_block(diagram, owner)
+    known: list[str] | None
+    if owner == head and spec.get("type") != "subsystem":
+        type_name = spec.get("type")  # the block may have failed to build: its type still says
+        known = _parameters_of(type_name)
+    elif block is None:
+        built = find_block(diagram, head) is not None  # else its mistake is reported already
+        return f"sweep {name}: no block called {owner!r}" if built else None
+    elif isinstance(block, Subsystem):
+        type_name, known = f"subsystem {owner!r}", list(block.parameters_given)
+    else:
+        type_name = block.type_name
+        known = _parameters_of(type_name)
     if known is not None and param not in known:
         close = similar(param, known, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
@@ -175,30 +189,75 @@ def _metrics(
     good: dict[str, str] = {}
     for name, text in metrics.items():
         path = (SECTION, "metrics", name)
-        try:
-            expression = parse_metric(text)
-        except ExpressionError as exc:
-            where = problems.source.within(path, (exc.column or 1) - 1)
-            problems.add(f"metric {name!r}: {exc.message}", where)
+        message = metric_name_problem(name)
+        if message:
+            problems.add(message, path, key=True)
             continue
-        reader.used |= parameter_names(expression)
-        ok = True
-        for ref, (signal, component) in signal_references(expression).items():
-            message = signal_problem(signal, component, diagram, declared)
-            if message is not None:
-                if message:
-                    problems.add(f"metric {name!r}: {message}", _within(problems, path, text, ref))
-                ok = False
-        for parameter in sorted(parameter_names(expression)):
-            message = _parameter_problem(parameter, reader)
-            if message is not None:
-                if message:
-                    where = _within(problems, path, text, parameter)
-                    problems.add(f"metric {name!r}: {message}", where)
-                ok = False
-        if ok:
-            good[name] = expression.text
+        expression, found = check_metric(name, text, reader, diagram, declared)
+        for message, part in found:
+            if not message:
+                continue  # reported where the block or parameter is
+            if isinstance(part, int):
+                where = problems.source.within(path, part)
+            elif isinstance(part, str):
+                where = _within(problems, path, text, part)
+            else:
+                where = problems.source.at(path)
+            problems.add(message, where)
+        if expression is not None and not found:
+            good[name] = expression
     return good
+
+
+def metric_name_problem(name: str, swept: Collection[str] = ()) -> str | None:
+    """Why ``name`` cannot name a metric (None: it can): not an identifier, a name the
+    results give their own variables (:data:`~blocks.sweep.spec.RESERVED`), or a swept
+    parameter's."""
+    if not IDENTIFIER.fullmatch(name):
+        return (
+            f"metric {name!r}: a metric's name starts with a letter and contains letters, "
+            "digits and underscores"
+        )
+    if name in RESERVED:
+        return (
+            f"metric {name!r}: the results name their own {RESERVED[name]} {name!r}: give "
+            "the metric another name"
+        )
+    if name in swept:
+        return f"metric {name!r} has the name of a swept parameter: give it another"
+    return None
+
+
+def check_metric(
+    name: str,
+    text: Any,
+    reader: Reader,
+    diagram: Diagram,
+    declared: Collection[str] = frozenset(),
+) -> tuple[str | None, list[tuple[str, int | str | None]]]:
+    """Metric ``name`` written ``text`` checked against the diagram and the parameters.
+
+    Returns the expression's text (None when it does not parse) and its
+    mistakes, each ``(message, where in the text)``: a 0-based column, the name
+    concerned, or None (the whole text). A message "" is a mistake reported
+    elsewhere (a block or parameter that failed). The parameters a metric uses
+    are marked used in ``reader``.
+    """
+    try:
+        expression = parse_metric(text)
+    except ExpressionError as exc:
+        return None, [(f"metric {name!r}: {exc.message}", (exc.column or 1) - 1)]
+    reader.used |= parameter_names(expression)
+    found: list[tuple[str, int | str | None]] = []
+    for ref, (signal, component) in signal_references(expression).items():
+        message = signal_problem(signal, component, diagram, set(declared))
+        if message is not None:
+            found.append((message and f"metric {name!r}: {message}", ref))
+    for parameter in sorted(parameter_names(expression)):
+        message = _parameter_problem(parameter, reader)
+        if message is not None:
+            found.append((message and f"metric {name!r}: {message}", parameter))
+    return expression.text, found
 
 
 def _parameter_problem(name: str, reader: Reader) -> str | None:
@@ -228,13 +287,14 @@ def signal_problem(
 
     A block in ``declared`` that the diagram lacks failed to build: "" (reported there).
     """
-    block, _, port = signal.partition(".")
-    if block not in diagram.blocks:
-        return "" if block in declared else f"no block called {block!r} (in {signal})"
+    block, port = owner_and_member(signal)
+    if find_block(diagram, block) is None:
+        head = block.partition(".")[0]
+        return "" if head in declared else f"no block called {block!r} (in {signal})"
     try:
-        width = diagram.blocks[block].output_port(port).width
+        width = diagram.port_of(Endpoint(block, port), output=True, inside=True).width
     except DiagramError as exc:
-        return f"block {block!r}: {exc.message}"
+        return exc.message
     if component is None and width != 1:
         return f"{signal} has width {width}: a metric reads one component, {signal}[i]"
     if component is not None and component >= width:
@@ -259,15 +319,16 @@ def _keep(keep: list[str], problems: Problems, diagram: Diagram) -> list[str]:
     good: list[str] = []
     for i, text in enumerate(keep):
         signal = text.strip()
-        block, _, port = signal.partition(".")
+        block, port = owner_and_member(signal)
         message = None
-        if block not in diagram.blocks:
-            message = "" if block in declared else f"keep: no block called {block!r}"
+        if find_block(diagram, block) is None:
+            head = block.partition(".")[0]
+            message = "" if head in declared else f"keep: no block called {block!r}"
         else:
             try:
-                diagram.blocks[block].output_port(port)
+                diagram.port_of(Endpoint(block, port), output=True, inside=True)
             except DiagramError as exc:
-                message = f"keep: block {block!r}: {exc.message}"
+                message = f"keep: {exc.message}"
         if message is not None:
             problems.add(message, (SECTION, "keep", i))
         elif signal not in good:

@@ -5,7 +5,8 @@ worker thread at a time, and writes each chunk's result into the store on the
 client as soon as it completes: workers need no shared file system, and each
 chunk is written exactly once. By default the cluster is a local one on all
 cores (one single-threaded worker process per core, on 127.0.0.1, no
-dashboard); given a scheduler address, the sweep runs on that cluster.
+dashboard, every connection TLS with credentials made for this sweep alone);
+given a scheduler address, the sweep runs on that cluster.
 
 What goes wrong, and what happens:
 
@@ -34,6 +35,7 @@ import contextlib
 import logging
 import os
 import signal
+import tempfile
 import threading
 import time
 import uuid
@@ -105,19 +107,19 @@ def run_sweep(
         from blocks.sweep.chunk import run_chunk as run
     if workers is not None and workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
-    tasks = {index: plan.tasks[index] for index in store.pending(plan)}
-    sizes = {index: member_count(task) for index, task in tasks.items()}
-    summary = SweepSummary(members=plan.members, done=plan.members - sum(sizes.values()))
+    pending = list(store.pending(plan))  # indices: each task is made when it is submitted
+    left = sum(chunk_members(plan, index) for index in pending)
+    summary = SweepSummary(members=plan.members, done=plan.members - left)
     if progress is not None:
         progress(summary.done, summary.members)
-    if not tasks:
+    if not pending:
         return summary
     started = time.perf_counter()
     try:
         with contextlib.ExitStack() as stack:
             client = _connect(stack, scheduler, workers)
             summary.workers = len(client.nthreads())
-            _compute(client, run, tasks, sizes, store, summary, progress)
+            _compute(client, run, plan, pending, store, summary, progress)
     except KeyboardInterrupt:
         summary.interrupted = True
     summary.seconds = time.perf_counter() - started
@@ -125,8 +127,13 @@ def run_sweep(
 
 
 def _connect(stack: contextlib.ExitStack, scheduler: str | None, workers: int | None) -> Any:
-    """A client of the given scheduler, or of a new local cluster; both closed by ``stack``."""
-    from distributed import Client, LocalCluster
+    """A client of the given scheduler, or of a new local cluster; both closed by ``stack``.
+
+    The given scheduler is reached with dask's own security settings (its
+    configuration's ``distributed.comm.tls.*``: docs/sweeps.md). The local
+    cluster is this sweep's alone: see :func:`local_cluster`.
+    """
+    from distributed import Client
 
     if scheduler:
         try:  # waits up to dask's distributed.comm.timeouts.connect (30 s unless set)
@@ -135,45 +142,80 @@ def _connect(stack: contextlib.ExitStack, scheduler: str | None, workers: int | 
             raise SchedulerUnreachable(f"cannot reach the scheduler at {scheduler}: {exc}") from exc
         stack.callback(client.close)
         return client
-    cluster = LocalCluster(
-        n_workers=workers or cores(),
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",  # the health routes only, on a free port
-        scheduler_kwargs={"dashboard": False},
-        silence_logs=logging.ERROR,
-        preload=[__name__],  # dask_setup below: Ctrl-C is the client's
-    )
-    stack.callback(cluster.close)
-    client = Client(cluster, set_as_default=False)
+    cluster, security = local_cluster(stack, workers or cores())
+    client = Client(cluster, security=security, set_as_default=False)
     stack.callback(client.close)
     return client
 
 
-def _compute(client, run, tasks, sizes, store, summary: SweepSummary, progress) -> None:
-    """Submit the tasks a window at a time; write each result as it completes."""
+def local_cluster(stack: contextlib.ExitStack, workers: int) -> tuple[Any, Any]:
+    """A ``LocalCluster`` that only this process can use, and the ``Security`` to reach it;
+    ``stack`` closes it and removes its folder.
+
+    Every comm (scheduler, nannies, workers) is TLS with mutual authentication
+    by a key and certificate made for this sweep alone (``Security.temporary``:
+    in memory, handed to the worker processes through their start pipe; dask
+    writes them for OpenSSL into a folder of mode 0700 of its own and deletes
+    it at once), so a process without them can neither connect nor run code;
+    everything listens on 127.0.0.1 only; the HTTP servers serve the health
+    route alone (no dashboard, no worker logs or call stacks); the workers'
+    folder (what they spill) is a temporary one of mode 0700, removed at the end.
+    """
+    import dask
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    folder = stack.enter_context(tempfile.TemporaryDirectory(prefix="blocks-sweep-"))
+    security = Security.temporary()
+    only_health = ["distributed.http.health"]
+    with dask.config.set(
+        {
+            "distributed.scheduler.http.routes": only_health,
+            "distributed.worker.http.routes": only_health,
+        }
+    ):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            protocol="tls://",
+            host="127.0.0.1",
+            security=security,
+            dashboard_address="127.0.0.1:0",  # the health route only, on a free port
+            scheduler_kwargs={"dashboard": False, "local_directory": folder},
+            silence_logs=logging.ERROR,
+            preload=[__name__],  # dask_setup below: Ctrl-C is the client's
+            local_directory=folder,
+        )
+    stack.callback(cluster.close)
+    return cluster, security
+
+
+def _compute(client, run, plan, pending, store, summary: SweepSummary, progress) -> None:
+    """Submit the pending chunks a window at a time; write each result as it completes.
+
+    Only the tasks in flight are held (a task is made from the plan when submitted).
+    """
     from distributed import as_completed
 
     prefix = f"blocks-sweep-{uuid.uuid4().hex[:12]}"
-    queue = deque(sorted(tasks))
-    in_flight: dict[Any, int] = {}
+    queue = deque(sorted(pending))
+    in_flight: dict[Any, tuple[int, Any]] = {}
     completed = as_completed(loop=client.loop)
 
     def submit() -> None:
         limit = max(2, IN_FLIGHT_PER_THREAD * sum(client.nthreads().values()))
         while queue and len(in_flight) < limit:
             index = queue.popleft()
-            future = client.submit(
-                run, tasks[index], key=f"{prefix}-{index}", pure=False, retries=RETRIES
-            )
-            in_flight[future] = index
+            task = plan.tasks[index]
+            future = client.submit(run, task, key=f"{prefix}-{index}", pure=False, retries=RETRIES)
+            in_flight[future] = (index, task)
             completed.add(future)
 
     submit()
     try:
         for future in completed:
-            index = in_flight.pop(future)
+            index, task = in_flight.pop(future)
             if future.status == "cancelled":  # the cluster dropped it: left to --resume
                 continue
             try:
@@ -181,12 +223,13 @@ def _compute(client, run, tasks, sizes, store, summary: SweepSummary, progress) 
             except Exception as exc:  # the task raised: its members failed
                 error = describe(exc, future)
                 summary.failed_chunks[index] = error
-                result = failed_result(tasks[index], error)
+                result = failed_result(task, error)
             future.release()
+            size = member_count(task)
             with _signals_deferred():  # the chunk on disk and counted, or neither
                 store.write(index, result)
-                summary.done += sizes[index]
-                summary.computed += sizes[index]
+                summary.done += size
+                summary.computed += size
                 summary.failed += failed_members(result)
             if progress is not None:
                 progress(summary.done, summary.members)
@@ -201,6 +244,16 @@ def dask_setup(worker: Any) -> None:
     process group, and it is the client that stops the sweep (and then the workers)."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def chunk_members(plan: Any, index: int) -> int:
+    """How many members chunk ``index`` of ``plan`` runs (from its chunking, when it has one:
+    no task is made)."""
+    chunking = getattr(plan, "chunking", None)
+    if chunking is None:
+        return member_count(plan.tasks[index])
+    start, stop = chunking.bounds(index)
+    return stop - start
 
 
 def member_count(task: Any) -> int:

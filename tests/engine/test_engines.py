@@ -378,13 +378,17 @@ def test_a_chain_of_gains_compiles_one_gain_and_a_longer_chain_loads_it(tmp_path
 
 def test_no_generated_function_grows_with_the_chain():
     from blocks.engine.trace.diagram_trace import trace_plan
-    from blocks.engine.trace.numba_source import _sources
+    from blocks.engine.trace.numba_source import _sources, compile_work
 
     def lines(n):
         sources = _sources(trace_plan(Simulator(chain_of_gains(n), base_step=0.01).plan))
         return [len(text.splitlines()) for text in (*sources.blocks, sources.driver)]
 
     assert lines(12) == lines(300)
+    # and auto's estimate of the compile (what numba compiles) does not grow either
+    work = [compile_work(trace_plan(Simulator(chain_of_gains(n), base_step=0.01).plan))
+            for n in (12, 300)]  # fmt: skip
+    assert work[0] == work[1] and work[0][1] == 1  # one gain program
 
 
 @pytest.mark.parametrize("packaging", ["every program shared", "every program inline"])

@@ -56,7 +56,8 @@ def bounce_times(n: int) -> list[float]:
 
 
 def ball_block(path, **options) -> FMUBlock:
-    return FMUBlock(str(path), dt=DT, **options)
+    """The ball in this process unless told otherwise: the tests read its stepper's events."""
+    return FMUBlock(str(path), dt=DT, **{"isolate": False} | options)
 
 
 def run_ball(path, duration=1.5, **options):
@@ -211,6 +212,7 @@ blocks:
     solver: dop853
     rtol: tol
     atol: 1e-12
+    isolate: false          # the test reads the stepper, which lives in this process
 record: [ball.h]
 """
     loaded = load_text(text)

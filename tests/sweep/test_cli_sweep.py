@@ -18,7 +18,6 @@ import shlex
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,36 +25,23 @@ import pytest
 
 from blocks.cli.main import main
 from blocks.cli.sweep import MembersBar
+from blocks.sweep import distributed
+from tests.sweep.helpers import lag
 from tests.sweep.test_distributed import dask_cluster, wait_until
 
 pytestmark = pytest.mark.slow
 
-LAG = """\
-name: lag
-description: A first-order lag y' = k (r - y) with its effort saturated, swept over k.
-base_step: 0.001
-duration: 0.5
-parameters:
-  k: 5.0
-  u_max: 2.0
-blocks:
-  reference: {type: step, step_time: 0.1, final: 1.0}
-  error: {type: sum, signs: "+-"}
-  gain: {type: gain, K: k}
-  limit: {type: saturation, lower: -u_max, upper: u_max}
-  state: {type: integrator, dt: 0.001}
-connections:
-  - reference.y -> error.u1
-  - state.y -> error.u2
-  - error.y -> gain.u
-  - gain.y -> limit.u
-  - limit.y -> state.u
+LAG = lag(
+    0.001,
+    0.5,
+    """\
 sweep:
   metrics:
     final: final(state.y[0])
     rise: first_time(state.y[0] >= 0.5)
     effort: rms(limit.y[0])
-"""
+""",
+)
 MEMBERS = 64
 SWEPT = f"k={{linspace: [1, 50, {MEMBERS}]}}"
 BLOCKS = str(Path(sys.executable).parent / "blocks")
@@ -287,7 +273,7 @@ def test_a_sweep_stopped_by_ctrl_c_resumes_to_the_same_results(capsys, tmp_path,
 
 
 def test_a_sweep_whose_client_is_killed_resumes_to_the_same_results(
-    cluster, capsys, tmp_path, args, reference
+    cluster, capsys, tmp_path, args, reference, monkeypatch
 ):
     out = tmp_path / "o"
     process = start_sweep(*args, "--scheduler", cluster.address, "--out", str(out), cwd=tmp_path)
@@ -304,7 +290,8 @@ def test_a_sweep_whose_client_is_killed_resumes_to_the_same_results(
     assert code == 0
     assert f"members done, 0 failed, {MEMBERS - 4 * written} computed in" in stdout
     assert_equals_reference(out, reference)
-    started = time.monotonic()
-    code, stdout, _ = run_cli(capsys, *argv)  # a finished sweep: nothing to compute
+    connections = []  # a finished sweep computes nothing: it connects to no cluster
+    monkeypatch.setattr(distributed, "_connect", lambda *a: connections.append(a))
+    code, stdout, _ = run_cli(capsys, *argv)
     assert code == 0 and f"{MEMBERS} of {MEMBERS} members done, 0 failed, 0 computed;" in stdout
-    assert time.monotonic() - started < 5
+    assert connections == []

@@ -6,15 +6,20 @@ along those lines, a tick is a sequence of *block programs*, one per block and
 stage, in the order they were traced. The compiled engine writes a block
 program either as a function of its structure alone,
 
-    def block(t, F, I, o):          # -> (the sum of its checked values, whether a guard held)
+    def block(t, F, C, I, o):       # -> (the sum of its checked values, whether a guard held)
 
 where ``F`` is the member's *frame* (:class:`Frame`, one float64 array holding
-every value of the run: states, new states, held outputs, constants, scratch)
-and ``I[o], I[o + 1], ...`` the frame positions of what this instance reads and
-writes — so that a thousand gains of other values and other wiring are one
-function called with a thousand index rows — or inline, with its positions
-written out, among the other block programs of a chunk of straight-line code
-(:meth:`TickCut.inline`).
+every value of the run: states, new states, held outputs, constants, scratch),
+``C`` the constant arrays all members share (tables, matrices) and ``I[o],
+I[o + 1], ...`` the positions of what this instance reads and writes — so that a
+thousand gains of other values and other wiring are one function called with a
+thousand index rows — or inline, with its positions written out, among the other
+block programs of a chunk of straight-line code (:meth:`TickCut.inline`).
+
+An array value (a delay line, a table: :mod:`blocks.engine.arrays`) is a run of
+consecutive positions of the frame or of ``C``, and its nodes are loops over it
+(:mod:`.array_lines`); a function of its own reaches it through a pointer to its
+first element (``shift(F, I[o + k])``).
 
 Either way the order and the bits are the tick program's: every node is
 computed by the same line (:func:`~.lines.node_lines`) from the same values, in
@@ -30,13 +35,14 @@ copied to the scratch part when the tick starts.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
+import numpy as np
+
+from blocks.engine.trace.array_lines import ArrayRef, numba_finite_lines
 from blocks.engine.trace.diagram_trace import DiagramTrace, Layout, TickProgram
-from blocks.engine.trace.ir import Guard, is_member_constant
-from blocks.engine.trace.lines import Dialect, live_nodes, node_lines
+from blocks.engine.trace.ir import Guard
+from blocks.engine.trace.lines import ConstantTable, Dialect, array_writer, live_nodes, node_lines
 
 #: The leaves of a program: values a block program reads rather than computes.
 _LEAVES = ("const", "time", "state", "held", "arg")
@@ -44,9 +50,13 @@ _LEAVES = ("const", "time", "state", "held", "arg")
 #: The values summed per line of a finite check.
 _CHUNK = 50
 
-#: The parameters of a block program's function: the time, the frame, the index table
-#: and the offset of this call's index row.
-ARGUMENTS = "t, F, I, o"
+#: The parameters of a block program's function: the time, the frame, the shared constant
+#: arrays, the index table and the offset of this call's index row.
+ARGUMENTS = "t, F, C, I, o"
+
+#: Where a value a block program reads or writes lives: the frame (``"F"``) or the shared
+#: constant arrays (``"C"``), and its position there.
+Place = tuple[str, int]
 
 
 @dataclass(frozen=True)
@@ -55,8 +65,10 @@ class Frame:
 
     In order: the flat states (``state_count`` of them, from 0), the new states
     of the tick (``new_states_at``), the held outputs (``values_at``), the shared
-    constants (``shared_at``), the member's own constants (``member_at``) and the
-    scratch values of the tick (``scratch_at``, ``scratch_count``).
+    scalar constants (``shared_at``), the member's own constants, scalars then
+    arrays (``member_at``), and the scratch values of the tick (``scratch_at``,
+    ``scratch_count``). The shared constant arrays are not in the frame: every
+    member reads them from one table (``C``).
     """
 
     state_count: int
@@ -124,13 +136,14 @@ class Group:
 class InlineCode:
     """Block programs written out one after the other: their lines, and what they check.
 
-    ``checked`` names the values of the finite check, ``guards`` the conditions of
-    the guards.
+    ``checked`` names the scalar values of the finite check, ``arrays`` its array
+    values, ``guards`` the conditions of the guards.
     """
 
     lines: list[str]
     checked: list[str]
     guards: list[str]
+    arrays: list[ArrayRef] = field(default_factory=list)
 
 
 @dataclass
@@ -138,17 +151,28 @@ class CutTrace:
     """A trace cut into block programs, with the frame and tables the driver needs.
 
     ``ticks[p]`` is tick program p cut; ``records[p]`` its recorders as (position
-    among ``recorders``, frame positions of their components); ``shared`` and
-    ``member`` the constants (``member[i]`` one array of values per member);
+    among ``recorders``, frame positions of their components); ``constants`` the
+    trace's constants (the frame's shared and member parts, and ``C``);
     ``recorders`` the block indices of the recorders.
     """
 
     ticks: list[TickCut]
     records: list[list[tuple[int, list[int]]]]
     frame: Frame
-    shared: list[float]
-    member: list[Any]
+    constants: ConstantTable
     recorders: list[int]
+
+    def shared(self) -> np.ndarray:
+        """The frame's shared constants (scalars)."""
+        return np.asarray(self.constants.shared, dtype=np.float64)
+
+    def member(self, members: int) -> np.ndarray:
+        """The frame's per-member constants (members × scalars then array elements)."""
+        return self.constants.packed_member(members)
+
+    def arrays(self) -> np.ndarray:
+        """``C``: the shared constant arrays' elements, one after the other."""
+        return self.constants.packed_shared()[len(self.constants.shared) :]
 
 
 def cut_trace(trace: DiagramTrace, dialect: Dialect) -> CutTrace:
@@ -156,19 +180,18 @@ def cut_trace(trace: DiagramTrace, dialect: Dialect) -> CutTrace:
 
     ``dialect`` writes the nodes (the numba generator's, with division guards).
     """
-    shared, member, constant_at = _constants(trace)
+    constants = ConstantTable.of(trace)
     n_x, n_v = trace.state_count, trace.value_count
-    placing = Frame(n_x, n_v, len(shared), len(member), 0)
+    n_c, n_p = len(constants.shared), constants.packed_member(1).shape[1]
+    placing = Frame(n_x, n_v, n_c, n_p, 0)
     blocks = list(trace.plan.diagram.blocks.values())
     widths = [sum(p.width for p in b.output_ports) for b in blocks]
     value_block = [b for b, w in enumerate(widths) for _ in range(w)]
     cuts = [
-        TickCut(trace, p, tick, placing, constant_at, value_block, dialect)
+        TickCut(trace, p, tick, placing, constants, value_block, dialect)
         for p, tick in enumerate(trace.programs)
     ]
-    frame = Frame(
-        n_x, n_v, len(shared), len(member), max((c.scratch_count for c in cuts), default=0)
-    )
+    frame = Frame(n_x, n_v, n_c, n_p, max((c.scratch_count for c in cuts), default=0))
     for cut in cuts:
         cut.frame = frame
         for group in cut.groups:
@@ -183,30 +206,19 @@ def cut_trace(trace: DiagramTrace, dialect: Dialect) -> CutTrace:
             comps = [j for port in layout.input_components(names[r]) for j in port]
             logged.append((recorders.index(r), [frame.values_at + j for j in comps]))
         records.append(logged)
-    return CutTrace(cuts, records, frame, shared, member, recorders)
+    return CutTrace(cuts, records, frame, constants, recorders)
 
 
-def _constants(trace: DiagramTrace) -> tuple[list[float], list[Any], dict[tuple[int, int], int]]:
-    """The trace's constants (shared, per-member), and each const node's offset from the first.
-
-    Numbered as :class:`~.lines.ConstantTable` numbers them, the per-member ones
-    after all the shared ones (as they follow them in the frame).
-    """
-    shared: list[float] = []
-    member: list[Any] = []
-    shared_of: dict[tuple[int, int], int] = {}
-    member_of: dict[tuple[int, int], int] = {}
-    for p, tick in enumerate(trace.programs):
-        for i, node in enumerate(tick.program.nodes):
-            if node.op != "const":
-                continue
-            if is_member_constant(node.attr):
-                member_of[(p, i)] = len(member)
-                member.append(node.attr)
-            else:
-                shared_of[(p, i)] = len(shared)
-                shared.append(float(node.attr))
-    return shared, member, shared_of | {k: len(shared) + n for k, n in member_of.items()}
+def _constant_place(table: ConstantTable, frame: Frame, p: int, i: int, shaped: bool) -> Place:
+    """Where const node i of program p lives: the frame's shared or member part, or ``C``."""
+    if shaped:
+        name, j = table.array_names[(p, i)]
+        if name.startswith("pa"):
+            return "F", frame.member_at + table.array_offset(name, j)
+        return "C", table.array_offset(name, j) - len(table.shared)
+    name = table.names[(p, i)]
+    k = int(name[1:])
+    return "F", (frame.member_at if name.startswith("p") else frame.shared_at) + k
 
 
 class TickCut:
@@ -215,7 +227,7 @@ class TickCut:
     ``groups`` are the block programs in the order they run (every ``output``
     one before any ``update`` one); ``snapshots`` the (from, to) frame positions
     copied when the tick starts; ``commits`` the flat indices of the states the
-    tick updates.
+    tick updates (every element of a state kept as one array).
     """
 
     def __init__(
@@ -224,14 +236,14 @@ class TickCut:
         p: int,
         tick: TickProgram,
         frame: Frame,
-        constant_at: dict[tuple[int, int], int],
+        constants: ConstantTable,
         value_block: list[int],
         dialect: Dialect,
     ) -> None:
         self.p, self.tick, self.frame, self.dialect = p, tick, frame, dialect
-        self.constant_at = constant_at
+        self.constants = constants
         self.nodes = tick.program.nodes
-        self.commits = [i for i, _ in tick.state_writes]
+        self.commits = [i + e for i, n in tick.state_writes for e in range(self.nodes[n].size)]
         program = tick.program
         live = live_nodes(tick, divide_guards=True)
         position = {trace.plan.slots[name].index: k for k, name in enumerate(tick.active)}
@@ -253,7 +265,7 @@ class TickCut:
         state_offset = trace.state_offset
         for b, new in tick.new_states:
             g = group(b, "update")
-            for k, n in enumerate(new):
+            for k, n in enumerate(new):  # an array state is one node, at its first index
                 g.stores.append((frame.new_states_at + state_offset[b] + k, n))
                 g.checked.append(n)
         for index, guard in enumerate(program.guards):
@@ -273,7 +285,7 @@ class TickCut:
         self.scratch_count = 0
         self.snapshot_of: dict[int, int] = {}
         self.snapshot_list: list[tuple[int, int]] = []
-        self.home: dict[tuple[int, int], int] = {}  # (group rank, node) -> frame position
+        self.home: dict[tuple[int, int], Place] = {}  # (group rank, node) -> where it is read
         for g in self.groups:
             for n in self._reads(g):
                 self.home[(self.rank[id(g)], n)] = self._place(g, n)
@@ -293,89 +305,119 @@ class TickCut:
                 seen.setdefault(n, None)
         return list(seen)
 
-    def _place(self, g: Group, n: int) -> int:
-        """The frame position group ``g`` reads node ``n`` from (scratch ones negative)."""
+    def _place(self, g: Group, n: int) -> Place:
+        """Where group ``g`` reads node ``n`` from (a scratch position of the frame negative)."""
         node, frame = self.nodes[n], self.frame
         if node.op == "const":
-            return frame.shared_at + self.constant_at[(self.p, n)]
-        if node.op == "state":
-            return node.attr
+            return _constant_place(self.constants, frame, self.p, n, bool(node.shape))
+        if node.op == "state":  # a scalar, or the first element of an array state
+            return "F", node.attr
         if node.op == "held":
             j = node.attr
             if self.written_at.get(j, len(self.groups)) < self.rank[id(g)]:
                 if j not in self.snapshot_of:  # overwritten by this tick before g reads it
                     self.snapshot_of[j] = self._new_scratch()
                     self.snapshot_list.append((frame.values_at + j, self.snapshot_of[j]))
-                return self.snapshot_of[j]
-            return frame.values_at + j
+                return "F", self.snapshot_of[j]
+            return "F", frame.values_at + j
         if node.op == "arg":
             raise ValueError("a tick program has no arguments")
         if n in self.output_at:
-            return self.output_at[n]
+            return "F", self.output_at[n]
         owner = self.owner[n]
         if self.rank[id(owner)] >= self.rank[id(g)]:
             raise ValueError(f"node {n} is read before the block that computes it ran")
         if n not in owner.exports:
-            owner.exports[n] = self._new_scratch()
-        return owner.exports[n]
+            owner.exports[n] = self._new_scratch(node.size)
+        return "F", owner.exports[n]
 
-    def _new_scratch(self) -> int:
-        self.scratch_count += 1
-        return -self.scratch_count
+    def _new_scratch(self, size: int = 1) -> int:
+        """The first of ``size`` new consecutive scratch positions (negative: see Frame)."""
+        self.scratch_count += size
+        return -(self.scratch_count - size + 1)
 
     def function(self, g: Group) -> tuple[str, list[int]]:
         """The text of ``g``'s function (its structure alone) and the index row of this call."""
         row: list[int] = []
-
-        def slot(at: int) -> str:
-            row.append(self.frame.position(at))
-            return f"F[I[o + {len(row) - 1}]]" if len(row) > 1 else "F[I[o]]"
-
-        return function_source("block", self._code([g], slot)), row
+        return function_source("block", self._code([g], _Slots(self.frame, row))), row
 
     def inline(self, groups: list[Group]) -> InlineCode:
-        """``groups`` (consecutive, in order) written out with their frame positions."""
-        return self._code(groups, lambda at: f"F[{self.frame.position(at)}]")
+        """``groups`` (consecutive, in order) written out with their positions."""
+        return self._code(groups, _Slots(self.frame, None))
 
-    def _code(self, groups: list[Group], slot: Callable[[int], str]) -> InlineCode:
-        """The lines of ``groups``: every read (through ``slot``), node and store.
+    def _code(self, groups: list[Group], slots: _Slots) -> InlineCode:
+        """The lines of ``groups``: every read (through ``slots``), node and store.
 
-        A node that one expression alone reads is written into it (up to
+        A scalar node that one expression alone reads is written into it (up to
         :data:`_FUSED` operations a line): fewer lines for numba to compile, the
-        same operations in the same order.
+        same operations in the same order. Array nodes are loops
+        (:mod:`.array_lines`).
         """
         reads: list[str] = []
         body: list[str] = []
-        checked: list[str] = []
-        guards: list[str] = []
+        code = InlineCode([], [], [])
         names: dict[int, str] = {}
+        refs: dict[int, ArrayRef] = {}
         uses = _uses(self.nodes, groups)
         weight: dict[int, int] = {}
+        arrays = array_writer(self.dialect)
         counter = [0]
 
         def fresh(kind: str) -> str:
             counter[0] += 1
             return f"{kind}{counter[0] - 1}"
 
-        def name(n: int, rank: int) -> str:
+        def value(n: int, rank: int) -> str | ArrayRef:
+            """The text of scalar node ``n``, or the reference of an array one."""
+            if n in refs:
+                return refs[n]
             if n in names:
                 return names[n]
             node = self.nodes[n]
             if node.op == "time":
                 return "t"
             local = fresh("e")
-            load = slot(self.home[(rank, n)])
-            reads.append(f"{local} = {load}" + ("" if node.dtype == "f" else " != 0.0"))
+            place = self.home[(rank, n)]
+            if node.shape:
+                lines, ref = slots.array(place, node.size, local)
+                reads.extend(lines)
+                if node.dtype == "b":  # kept as 0.0 and 1.0: read back as bools
+                    reads.append(f"{local}b = np.empty({node.size}, np.bool_)")
+                    reads.extend(_loop(node.size, f"{local}b[_e] = {ref.element('_e')} != 0.0"))
+                    ref = ArrayRef(f"{local}b", 0, 1, node.size, "b", node.size)
+                refs[n] = ref
+                return ref
+            load = slots.scalar(place)
+            reads.append(f"{local} = " + _READ[node.dtype].format(load))
             names[n] = local
             return local
+
+        def store(place: Place, v: str | ArrayRef, dtype: str) -> list[str]:
+            if isinstance(v, ArrayRef):
+                lines, target = slots.array(place, v.size, fresh("e"))
+                element = v.element("_e")
+                if v.dtype == "b":
+                    element = f"1.0 if {element} else 0.0"
+                return lines + _loop(v.size, f"{target.element('_e')} = {element}")
+            return [f"{slots.scalar(place)} = {f'1.0 if {v} else 0.0' if dtype == 'b' else v}"]
 
         for g in groups:
             rank = self.rank[id(g)]
             lines: list[str] = []
             for i in g.nodes:
                 node = self.nodes[i]
-                args = [name(a, rank) for a in node.args]
+                args = [value(a, rank) for a in node.args]
                 local = fresh("n")
+                weight[i] = 0
+                if node.shape or any(isinstance(a, ArrayRef) for a in args):
+                    shapes = [self.nodes[a].shape for a in node.args]
+                    written, result = arrays.node(node, local, args, shapes)
+                    lines += written
+                    if isinstance(result, ArrayRef):
+                        refs[i] = result
+                    else:
+                        names[i] = result
+                    continue
                 written = node_lines(local, node, args, self.dialect)
                 weight[i] = 1 + sum(weight.get(a, 0) for a in node.args)
                 head = f"{local} = "
@@ -392,16 +434,50 @@ class TickCut:
                 names[i] = local
                 weight[i] = 0
             for at, n in [*g.stores, *((at, n) for n, at in g.exports.items())]:
-                value = name(n, rank)
-                if self.nodes[n].dtype == "b":
-                    value = f"1.0 if {value} else 0.0"
-                lines.append(f"{slot(at)} = {value}")
-            checked += [name(n, rank) for n in g.checked]
-            guards += [name(guard.node, rank) for _, guard in g.guards]
+                lines += store(("F", at), value(n, rank), self.nodes[n].dtype)
+            for n in g.checked:
+                v = value(n, rank)
+                (code.arrays if isinstance(v, ArrayRef) else code.checked).append(v)
+            code.guards.extend(value(guard.node, rank) for _, guard in g.guards)
             body += reads + lines
             reads.clear()
-        return InlineCode(body, checked, guards)
+        code.lines = body
+        return code
 
+
+class _Slots:
+    """How code reaches what it reads and writes: positions written in (``row`` None), or
+    read from this call's index row (each position appended to ``row``)."""
+
+    def __init__(self, frame: Frame, row: list[int] | None) -> None:
+        self.frame, self.row = frame, row
+
+    def _index(self, place: Place) -> str:
+        base, at = place
+        position = self.frame.position(at) if base == "F" else at
+        if self.row is None:
+            return str(position)
+        self.row.append(position)
+        k = len(self.row) - 1
+        return f"I[o + {k}]" if k else "I[o]"
+
+    def scalar(self, place: Place) -> str:
+        """The text of a scalar's element of the frame."""
+        return f"{place[0]}[{self._index(place)}]"
+
+    def array(self, place: Place, size: int, local: str) -> tuple[list[str], ArrayRef]:
+        """The reference of ``size`` elements from ``place`` on, and the lines it needs: a
+        function of its own points ``local`` at the first (``shift``)."""
+        base = place[0]
+        if self.row is None:
+            return [], ArrayRef(base, int(self._index(place)), 1, size, "f", -1)
+        return [f"{local} = shift({base}, {self._index(place)})"], ArrayRef(
+            local, 0, 1, size, "f", -1
+        )
+
+
+#: How a scalar of each dtype is read from the frame (where bools are 0.0 or 1.0).
+_READ = {"f": "{0}", "b": "{0} != 0.0", "i": "int({0})"}
 
 #: Nodes never written into the expression that reads them: conditional expressions.
 _NOT_FUSED = ("select", "b2f")
@@ -410,10 +486,20 @@ _NOT_FUSED = ("select", "b2f")
 _FUSED = 8
 
 
+def _loop(size: int, line: str) -> list[str]:
+    return [f"for _e in range({size}):", f"    {line}"]
+
+
 def _uses(nodes: list, groups: list[Group]) -> dict[int, int]:
-    """How many times the lines of ``groups`` read each node."""
+    """How many times the lines of ``groups`` read each node (an array node's reads of a
+    scalar count twice: it is read in a loop, so never written into it)."""
     uses: dict[int, int] = {}
-    read = [a for g in groups for i in g.nodes for a in nodes[i].args]
+    read: list[int] = []
+    for g in groups:
+        for i in g.nodes:
+            node = nodes[i]
+            looped = bool(node.shape) or any(nodes[a].shape for a in node.args)
+            read += [a for a in node.args for _ in range(1 + looped)]
     for g in groups:
         read += [n for _, n in g.stores] + list(g.exports) + g.checked
         read += [guard.node for _, guard in g.guards]
@@ -423,12 +509,19 @@ def _uses(nodes: list, groups: list[Group]) -> dict[int, int]:
 
 
 def function_source(name: str, code: InlineCode) -> str:
-    """``def name(t, F, I, o)`` running ``code``: it returns (the sum of the values it
-    checks, whether a guard held)."""
+    """``def name(t, F, C, I, o)`` running ``code``: it returns (the sum of the values it
+    checks, whether a guard held); an array it checks makes the sum NaN when one of its
+    elements is not finite."""
     body = list(code.lines)
     body += _joined("acc", " + ", code.checked)
+    if code.arrays:
+        if not code.checked:
+            body.append("acc = 0.0")
+        for ref in code.arrays:
+            body += numba_finite_lines(ref)
     body += _joined("fault", " | ", code.guards)
-    body.append(f"return {'acc' if code.checked else '0.0'}, {'fault' if code.guards else 'False'}")
+    total = "acc" if code.checked or code.arrays else "0.0"
+    body.append(f"return {total}, {'fault' if code.guards else 'False'}")
     return "\n".join([f"def {name}({ARGUMENTS}):", *("    " + line for line in body)]) + "\n"
 
 

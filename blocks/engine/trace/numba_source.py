@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from blocks.engine.trace.array_lines import NumbaLines
 from blocks.engine.trace.block_programs import (
     ARGUMENTS,
     CutTrace,
@@ -105,8 +106,9 @@ class CompiledLoop:
     source: str
     key: str
     function: Any
-    shared: np.ndarray
-    member: np.ndarray
+    shared: np.ndarray  # the frame's shared scalar constants
+    member: np.ndarray  # the frame's per-member constants (members × scalars, array elements)
+    arrays: np.ndarray  # C: the shared constant arrays, one after the other
     index: np.ndarray  # index rows, call tables and the rest (I)
     frame: Frame
     recorders: list[int]
@@ -137,8 +139,10 @@ class CompiledLoop:
         ``records`` is :meth:`record_buffers`'s. With ``threads`` > 1 the members are
         cut into that many slices, each run by the same compiled function on a
         thread of its own (it releases the GIL). ``solver`` is, for a diagram with
-        continuous blocks, (H, STATS, EV, EVC, SO, SI): each member's step size,
-        solver counts, events and event count, and the solver's float and int options.
+        continuous blocks, (H, STATS, EV, EVC, EM, SO, SI): each member's step size,
+        solver counts, events, event count and event memory
+        (:mod:`blocks.engine.continuous.interval`), and the solver's float and int
+        options.
         """
         members = X.shape[0]
         frame = self.frame
@@ -151,7 +155,7 @@ class CompiledLoop:
         frames[:, frame.member_at : frame.scratch_at] = self.member
         status = np.zeros((members, 2 + len(self.recorders)), dtype=np.int64)
         status[:, 2:] = counts
-        fixed = (self.index, frames, records.flat, records.layout, status)
+        fixed = (self.index, frames, self.arrays, records.flat, records.layout, status)
         extra = self._solver_args(solver)
         bounds = np.linspace(0, members, max(1, min(threads, members)) + 1).astype(int)
         if len(bounds) == 2:
@@ -223,13 +227,14 @@ def is_cached(trace: DiagramTrace) -> bool:
     return is_loadable(_KIND, source, ("tick_loop",))
 
 
-def compiled_size(trace: DiagramTrace) -> int:
-    """About how many lines numba compiles for ``trace``: its chunks' traced nodes, reads and
-    writes, and those of each distinct shared block program once (what a first compile
-    costs, beyond the driver's fixed part). A trace that cannot compile (an opaque block)
-    counts its nodes."""
+def compile_work(trace: DiagramTrace) -> tuple[int, int]:
+    """What a first compile of ``trace`` costs beyond the driver's fixed part: about how many
+    lines numba compiles (the chunks' traced nodes, reads and writes, and those of each
+    distinct shared block program once), and how many distinct block programs it compiles
+    as functions of their own. A trace that cannot compile (an opaque block) counts its
+    nodes."""
     if trace.opaque:
-        return sum(len(p.program.nodes) for p in trace.programs)
+        return sum(len(p.program.nodes) for p in trace.programs), 0
     sources = _sources_of(trace)
     shared = set(sources.shared)
     seen: set[str] = set()
@@ -241,7 +246,7 @@ def compiled_size(trace: DiagramTrace) -> int:
             elif group.key not in seen:
                 seen.add(group.key)
                 size += group.size
-    return size
+    return size, len(seen)
 
 
 #: The sources of the traces met lately, by trace (``auto`` and the build both ask).
@@ -319,6 +324,7 @@ def _dialect() -> Dialect:
         record=lambda r, comps: [],  # unused: the driver logs the recorders from the frame
         divide_guards=True,
         track_block=False,
+        arrays=NumbaLines,
     )
 
 
@@ -424,17 +430,15 @@ def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
     continuous_constants = None
     if sources.continuous is not None:
         table = sources.continuous.constants
-        continuous_constants = (
-            np.asarray(table.shared, dtype=np.float64),
-            _member_table(table.member, members),
-        )
+        continuous_constants = (table.packed_shared(), table.packed_member(members))
     loop = CompiledLoop(
         continuous_constants=continuous_constants,
         source=sources.text,
         key="",
         function=None,
-        shared=np.asarray(cut.shared, dtype=np.float64),
-        member=_member_table(cut.member, members),
+        shared=cut.shared(),
+        member=cut.member(members),
+        arrays=cut.arrays(),
         index=sources.index,
         frame=cut.frame,
         recorders=cut.recorders,
@@ -474,18 +478,12 @@ def _record_positions(cut: CutTrace) -> list[list[int]]:
     return [positions[r] for r in range(len(cut.recorders))]
 
 
-def _member_table(values: list, members: int) -> np.ndarray:
-    """Per-member constants as a (members × constants) array."""
-    if not values:
-        return np.zeros((members, 0))
-    return np.ascontiguousarray(np.stack(values, axis=1), dtype=np.float64)
-
-
 def _arguments(picker: bool = False) -> tuple:
     """The numba types of a block program's, chunk's or (``picker``) pick function's arguments."""
     from numba import types
 
-    own = (types.float64, types.CPointer(types.float64), types.CPointer(types.int64), types.int64)
+    floats = types.CPointer(types.float64)
+    own = (types.float64, floats, floats, types.CPointer(types.int64), types.int64)
     return (types.int64, *own) if picker else own
 
 
@@ -505,11 +503,12 @@ def _bind_callees(module: ModuleType, sources: _Sources, loop: CompiledLoop) -> 
         if arguments not in function.overloads:
             function.compile(arguments)
         setattr(module, f"call_{name}", _static_call(function, arguments))
-    module.address = _address()
+    module.address, module.shift = _address(), _shift()
 
 
 def _compile_block(module: ModuleType) -> None:
     """Compile (or load) a block program for its one signature, and allow no other."""
+    module.shift = _shift()
     function = module.block
     if _arguments() not in function.overloads:
         function.compile(_arguments())
@@ -536,14 +535,14 @@ def _static_call(function: Any, arguments: tuple) -> Any:
         return call(context, builder, signature, args)
 
     # numba reads the typer's parameters as the intrinsic's: one each, no *args.
-    if len(arguments) == 4:
+    if len(arguments) == 5:
 
-        def typer(context: Any, a: Any, b: Any, c: Any, d: Any) -> Any:
+        def typer(context: Any, a: Any, b: Any, c: Any, d: Any, e: Any) -> Any:
             return compiled.signature, codegen
 
     else:
 
-        def typer(context: Any, a: Any, b: Any, c: Any, d: Any, e: Any) -> Any:
+        def typer(context: Any, a: Any, b: Any, c: Any, d: Any, e: Any, f: Any) -> Any:
             return compiled.signature, codegen
 
     typer.__name__ = f"call_{function.__name__}"
@@ -551,6 +550,24 @@ def _static_call(function: Any, arguments: tuple) -> Any:
 
 
 _ADDRESS: list[Any] = []
+_SHIFT: list[Any] = []
+
+
+def _shift() -> Any:
+    """A numba intrinsic: ``shift(p, k)``, the pointer ``k`` elements past pointer ``p`` (made
+    once): where a block program's array starts in the frame or the constant arrays."""
+    if not _SHIFT:
+        from numba import types
+        from numba.extending import intrinsic
+
+        def shift(context: Any, pointer: Any, k: Any) -> Any:
+            def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+                return builder.gep(args[0], [args[1]])
+
+            return pointer(pointer, types.intp), codegen
+
+        _SHIFT.append(intrinsic(shift))
+    return _SHIFT[0]
 
 
 def _address() -> Any:
@@ -586,18 +603,21 @@ def _compile_now(loop: CompiledLoop, trace: DiagramTrace, members: int) -> None:
 def solver_buffers(
     trace: DiagramTrace, members: int, events: int = 1, options: Any = None
 ) -> tuple:
-    """Fresh per-member solver arrays (H, STATS, EV, EVC) and the options (SO, SI), or ()."""
+    """Fresh per-member solver arrays (H, STATS, EV, EVC, EM) and the options (SO, SI), or ()."""
     if trace.continuous is None:
         return ()
+    from blocks.engine.continuous.interval import fresh_memory
     from blocks.engine.continuous.options import SolverOptions
     from blocks.engine.solver import METHODS
 
     o = options or SolverOptions()
+    memory = fresh_memory(trace.continuous.part.surfaces)
     return (
         np.zeros(members),
         np.zeros((members, 6), dtype=np.int64),  # steps, rejected, f, g, stiffness counters
         np.zeros((members, events, 3)),
         np.zeros((members, 1), dtype=np.int64),
+        np.repeat(memory[np.newaxis], members, axis=0),
         np.array([o.rtol, o.atol, o.max_step]),
         np.array([METHODS[o.method], o.max_steps], dtype=np.int64),
     )
@@ -615,7 +635,7 @@ def _spans(lo: int, hi: int) -> list[tuple[int, int]]:
 
 
 def _choose(
-    names: list[str], lo: int, hi: int, assign: str, arguments: str = "t, F, Ip, o"
+    names: list[str], lo: int, hi: int, assign: str, arguments: str = "t, F, Cp, Ip, o"
 ) -> list[str]:
     """Lines that call function ``f`` (one of ``names[lo:hi]``) and ``assign`` its result."""
     spans = _spans(lo, hi)
@@ -654,10 +674,11 @@ def _pickers(names: list[str], lo: int, hi: int) -> tuple[list[str], list[str]]:
 def _tick_loop(
     trace: DiagramTrace, cut: CutTrace, names: list[str], parts: dict, continuous: bool
 ) -> list[str]:
-    """``tick_loop(k0, k1, dt, m0, m1, I, W, RB, RL, S, ...)``: members m0 to m1 from tick
-    k0 towards k1.
+    """``tick_loop(k0, k1, dt, m0, m1, I, W, CA, RB, RL, S, ...)``: members m0 to m1 from
+    tick k0 towards k1.
 
-    ``W`` holds every member's frame (members × frame size), ``RB`` the recorders' rows
+    ``W`` holds every member's frame (members × frame size), ``CA`` the shared constant
+    arrays (``C`` of the block programs), ``RB`` the recorders' rows
     as :class:`RecordBuffers` lays them out (``RL``), ``S`` per member the tick it
     stopped at, its fault and each recorder's row count; everything is read and
     written through pointers (see the module doc).
@@ -665,11 +686,12 @@ def _tick_loop(
     frame = cut.frame
     n_x, n_v = frame.state_count, frame.value_count
     n_status = 2 + len(cut.recorders)
-    solver_args = ", CC, CP, H, STATS, EV, EVC, SO, SI" if continuous else ""
+    solver_args = ", CC, CP, H, STATS, EV, EVC, EM, SO, SI" if continuous else ""
     lines = [
         DECORATOR,
-        f"def tick_loop(k0, k1, dt, m0, m1, I, W, RB, RL, S{solver_args}):",
+        f"def tick_loop(k0, k1, dt, m0, m1, I, W, CA, RB, RL, S{solver_args}):",
         "    Ip = address(I, 0)",
+        "    Cp = address(CA, 0)",
     ]
     if cut.recorders:
         lines.append("    Lp = address(RL, 0)")
@@ -682,6 +704,8 @@ def _tick_loop(
             f"YC = np.empty({part.size})",
             f"G = np.zeros({part.surfaces})",
             f"CR = np.zeros({part.surfaces})",
+            "EMm = EM[m]",  # this member's event memory, and a copy of it as an interval began
+            "EB = np.empty(EMm.shape)",
             "hh = H[m]",
             "FF = np.zeros(1)",
         ]
@@ -770,9 +794,11 @@ def _integration_lines(frame: Frame, parts: dict, commits: str) -> list[str]:
         f"    VS[j] = F[{frame.values_at} + j]",
         f"for j in range({y_hi - y_lo}):",
         f"    YC[j] = XS[Ip[{y_lo} + j]]",
+        "EB[:, :] = EMm",
         "st, tr, hn = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m], FF),",
-        "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m])",
-        "if st != 0 or FF[0] != 0.0:",  # H keeps the step this interval began with (the replay's)
+        "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m], EMm)",
+        "if st != 0 or FF[0] != 0.0:",  # H and EM keep what this interval began with (the replay's)
+        "    EMm[:, :] = EB",
         "    fault = -2",
         "    break",
         "hh = hn",
