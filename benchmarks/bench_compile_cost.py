@@ -17,7 +17,13 @@ programs, the driver (``tick_loop`` and the functions it chooses with).
 3. One gain of an n × n matrix (2 n² - n nodes, all of one block program, written
    out in chunks): the cost per traced node.
 4. Figure 1 (``diagrams/figure1.yaml``): a real diagram whose every block program
-   is distinct.
+   is distinct; and the continuous Figure 1 (``diagrams/figure1_continuous.yaml``),
+   whose compile holds the solver's.
+
+Then the cost model of ``auto`` (``blocks.engine.engines.COSTS``): the least-squares fit
+of the discrete cases' CPU seconds to a fixed part, a part per line numba compiles and a
+part per distinct block program compiled as a function of its own
+(``numba_source.compile_work``), and, beside each case, what ``COSTS`` estimates.
 
 The machine's load average is printed with the table: CPU seconds grow with it
 (two cores shared by many processes run slower per instruction).
@@ -39,6 +45,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 FIGURE1 = ROOT / "diagrams" / "figure1.yaml"
+CONTINUOUS = ROOT / "diagrams" / "figure1_continuous.yaml"
 
 #: The sizes of each case: normal and ``--tiny`` (a smoke test of the script).
 SIZES = {
@@ -46,6 +53,7 @@ SIZES = {
     "filters": ((10, 100, 1000), ()),
     "matrix": ((4, 8, 16, 24), (2,)),
     "figure1": ((1,), ()),
+    "continuous": ((1,), ()),
 }
 
 
@@ -54,10 +62,10 @@ def build(case: str, size: int):
     from blocks import Diagram
     from blocks.library import LTI, Gain, Sine
 
-    if case == "figure1":
+    if case in ("figure1", "continuous"):
         from blocks.diagram_file import load_diagram
 
-        loaded = load_diagram(FIGURE1)
+        loaded = load_diagram(FIGURE1 if case == "figure1" else CONTINUOUS)
         return loaded.diagram, loaded.base_step
     d = Diagram(f"{case} {size}")
     if case == "matrix":
@@ -91,6 +99,7 @@ def worker(case: str, size: int) -> dict:
 
     from blocks import Simulator
     from blocks.engine.trace.diagram_trace import trace_plan
+    from blocks.engine.trace.numba_source import compile_work
 
     @numba.njit
     def warm(x):  # numba's own first compile in a process, not the diagram's
@@ -119,6 +128,7 @@ def worker(case: str, size: int) -> dict:
         choice = sim.prepare(1000)
     cpu = time.process_time() - start
     loop = sim._runner.loop
+    lines, programs = compile_work(sim._runner.trace)
     cut = loop.cut
     nodes = sum(len(g.nodes) for tick in cut.ticks for g in tick.groups)
     instances = sum(len(tick.groups) for tick in cut.ticks)
@@ -133,6 +143,8 @@ def worker(case: str, size: int) -> dict:
         "chunks": loop.chunks,
         "chunk_lines": sum(text.count("\n") for text in _chunks(loop.source)),
         "spent": spent,
+        "lines": lines,
+        "programs": programs,
         "rss_mb": max(0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1024,
     }
 
@@ -194,6 +206,42 @@ def row(result: dict) -> str:
     )
 
 
+def fit(results: list[dict]) -> list[float] | None:
+    """Least-squares (fixed s, s per line, s per distinct block program) of the results' CPU
+    seconds, or None when they cannot tell the three apart."""
+    import numpy as np
+
+    a = np.array([[1.0, r["lines"], r["programs"]] for r in results])
+    b = np.array([r["cpu_s"] for r in results])
+    if len(results) < 3 or np.linalg.matrix_rank(a) < 3:
+        return None
+    return [float(v) for v in np.linalg.lstsq(a, b, rcond=None)[0]]
+
+
+def print_model(results: dict[str, list[dict]]) -> None:
+    """The fit of the discrete cases, and COSTS' estimate of every case beside its cost."""
+    from blocks.engine.engines import COSTS
+
+    discrete = [r for case, got in results.items() if case != "continuous" for r in got]
+    fitted = fit(discrete)
+    if fitted is not None:
+        fixed, line, program = fitted
+        print(f"  fitted: {fixed:.2f} s + {line * 1e3:.2f} ms a line + "
+              f"{program * 1e3:.0f} ms a distinct block program")  # fmt: skip
+    print(f"  COSTS: {COSTS.compile_fixed:.2f} s + {COSTS.compile_node * 1e3:.2f} ms a line + "
+          f"{COSTS.compile_program * 1e3:.0f} ms a block program (+ "
+          f"{COSTS.continuous_compile:.0f} s with a solver)")  # fmt: skip
+    for case, got in results.items():
+        for r in got:
+            estimate = (COSTS.compile_fixed + COSTS.compile_node * r["lines"]
+                        + COSTS.compile_program * r["programs"])  # fmt: skip
+            if case == "continuous":
+                estimate += COSTS.continuous_compile
+            print(f"    {case:<10s}{r['size']:>6d}: {r['lines']:>6d} lines, "
+                  f"{r['programs']} programs; measured {r['cpu_s']:6.2f} s, "
+                  f"estimated {estimate:6.2f} s")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -244,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{1e3 * min(shared):.0f}-{1e3 * max(shared):.0f} ms")  # fmt: skip
     drivers = [r["spent"].get("tick", 0.0) for got in results.values() for r in got]
     print(f"  the driver (tick_loop): {min(drivers):.2f}-{max(drivers):.2f} s")
+    print_model(results)
     print(f"\n{time.perf_counter() - started:.0f} s in all; load average now "
           f"{os.getloadavg()[0]:.1f}")  # fmt: skip
     return 0

@@ -354,6 +354,7 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
         sizes.budget,
     )
     best |= best_of({"interpreted": lambda: interpreted.run(duration)}, repeat, sizes.budget)
+    fingerprints = fingerprints_per_run(compiled, duration)
     t_hand = best["hand"]
     t_loop = best["loop"] - best["buffers"]
 
@@ -380,8 +381,9 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
               f"{r:.2f}x hand ({verdict(r, 2)}; aim 1.2)")  # fmt: skip
     table.add("  its compiled loop alone", ms(t_loop), f"{t_loop / t_hand:.2f}x hand")
     table.add("  run() around the loop", ms(best["compiled"] - t_loop),
-              f"of which package_versions() {ms(best['versions'])}, "
-              f"diagram.fingerprint() {ms(best['fingerprint'])}")  # fmt: skip
+              f"of which package_versions() {ms(best['versions'])}")  # fmt: skip
+    table.add("  diagram.fingerprint() per run", f"{fingerprints:g} calls",
+              f"{ms(best['fingerprint'])} a call; once per Simulator, at its first")  # fmt: skip
     table.add("engine='python'", ms(best["python"]), f"{best['python'] / t_hand:.1f}x hand")
     table.add("engine='interpreted'", ms(best["interpreted"]),
               f"{best['interpreted'] / t_hand:.0f}x hand")  # fmt: skip
@@ -499,6 +501,25 @@ def members_section(table: Table, repeat: int, c: tuple, hand, sizes: Sizes = FU
         table.add(f"N = {n} members / {n} single runs, {th} thread(s)", f"{r:.2f}",
                   f"{ms(times[(n, th)])} vs {ms(times[(0, th)])} "
                   f"(goal <= 1: {'met' if r <= 1 else 'MISSED'})")  # fmt: skip
+
+
+def fingerprints_per_run(sim, duration: float, runs: int = 3) -> float:
+    """How many times ``runs`` more runs of ``sim`` call ``Diagram.fingerprint``, per run."""
+    from blocks.engine.diagram import Diagram
+
+    original, calls = Diagram.fingerprint, []
+
+    def counted(self):
+        calls.append(self)
+        return original(self)
+
+    Diagram.fingerprint = counted
+    try:
+        for _ in range(runs):
+            sim.run(duration)
+    finally:
+        Diagram.fingerprint = original
+    return len(calls) / runs
 
 
 def chain_section(table: Table, repeat: int, sizes: Sizes = FULL) -> None:

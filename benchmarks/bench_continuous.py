@@ -142,7 +142,7 @@ def apply_events(t, y, args, crossed):
 
 
 @njit(cache=False, nogil=True, error_model="numpy")
-def hand_loop(n, dt, y, P, mode, method, rtol, atol, log, stats):
+def hand_loop(n, dt, y, P, mode, method, rtol, atol, log, stats, memory):
     g = np.zeros(1)
     crossed = np.zeros(1)
     events = np.zeros((64, 3))
@@ -153,7 +153,7 @@ def hand_loop(n, dt, y, P, mode, method, rtol, atol, log, stats):
         log[k, 12] = mode[0]
         status, t, h = integrate_interval(method, k * dt, (k + 1) * dt, y, h, (P, mode),
                                           rtol, atol, np.inf, g, crossed, stats, 100000,
-                                          events, counts)
+                                          events, counts, memory)
         if status != 0:
             return k
     return n
@@ -202,6 +202,7 @@ def main(argv: list[str] | None = None) -> None:
     from blocks import Simulator
     from blocks.diagram_file.loader import load_diagram
     from blocks.engine.continuous import SolverOptions
+    from blocks.engine.continuous.interval import fresh_memory
     from blocks.engine.solver import METHODS
     from tests.figure1 import reference
 
@@ -234,7 +235,7 @@ def main(argv: list[str] | None = None) -> None:
         def hand(log=log, stats=stats, method=method, opts=opts):
             stats[:] = 0
             ns["hand_loop"](n, dt, y0.copy(), P, np.zeros(1), METHODS[method],
-                            opts.rtol, opts.atol, log, stats)  # fmt: skip
+                            opts.rtol, opts.atol, log, stats, fresh_memory(1))  # fmt: skip
 
         hand()  # compiles
         hand_time = best(hand, options.repeat)

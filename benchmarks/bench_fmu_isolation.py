@@ -5,9 +5,10 @@ Run from the repository root, after exporting the arm::
     blocks fmu export diagrams/figure1.yaml arm -o build/arm.fmu
     python benchmarks/bench_fmu_isolation.py
 
-It runs ``diagrams/figure1_fmu.yaml`` (10 s of 1 ms steps: 10,000 communication
-steps) with ``arm.isolate`` true and false, alternately, and prints per
-communication step:
+(``--tiny``: the arm exported here, into a temporary folder, and one short run of each
+kind, for a smoke test.) It runs ``diagrams/figure1_fmu.yaml`` (10 s of 1 ms steps:
+10,000 communication steps) with ``arm.isolate`` true and false, alternately, and prints
+per communication step:
 
 * ``wall``: the run's wall-clock time (best and median of the repeats);
 * ``cpu``: the CPU time of this process plus, isolated, the child's (best and median);
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
@@ -67,14 +69,34 @@ def one_run(fmu: Path, isolate: bool, duration: float) -> tuple[float, float, fl
     return wall, cpu, start, start_cpu, steps
 
 
-def main() -> None:
+def export_arm(folder: Path) -> Path:
+    """Figure 1's arm exported as a native FMU into ``folder`` (what ``blocks fmu export`` does)."""
+    from fmu.export import interface, write_fmu
+
+    loaded = load_diagram(ROOT / "diagrams" / "figure1.yaml")
+    found = interface(loaded.diagram, ["arm"], loaded.base_step, None)
+    return write_fmu(found, folder / "arm.fmu", "2.0")
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--fmu", type=Path, default=ROOT / "build" / "arm.fmu")
     parser.add_argument("--repeats", type=int, default=5, help="runs of each kind")
     parser.add_argument("--duration", type=float, default=10.0, help="simulated s per run")
-    args = parser.parse_args()
+    parser.add_argument("--tiny", action="store_true", help="the arm exported here, 20 ms, once")
+    args = parser.parse_args(argv)
+    if args.tiny:
+        with tempfile.TemporaryDirectory() as folder:
+            args.fmu, args.repeats, args.duration = export_arm(Path(folder)), 1, 0.02
+            report(args)
+        return
     if not args.fmu.is_file():
         parser.error(f"no {args.fmu}: blocks fmu export diagrams/figure1.yaml arm -o {args.fmu}")
+    report(args)
+
+
+def report(args: argparse.Namespace) -> None:
+    """Run each kind ``args.repeats`` times and print the figures per communication step."""
     measured: dict[bool, list[tuple[float, float, float, float, int]]] = {True: [], False: []}
     for _ in range(args.repeats):
         for isolate in (False, True):

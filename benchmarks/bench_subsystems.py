@@ -121,19 +121,19 @@ def measure(instances: int, repeats: int) -> dict[str, float]:
     return times
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--tiny", action="store_true", help="10 instances, 2 repeats")
     parser.add_argument("--instances", type=int, default=100)
     parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     instances, repeats = (10, 2) if args.tiny else (args.instances, args.repeats)
     found = measure(instances, repeats)
-    print(
-        f"{10 * instances + 2} blocks: {instances} subsystem instances "
-        f"{found['nested_s'] * 1e3:.1f} ms, written flat {found['flat_s'] * 1e3:.1f} ms, "
-        f"ratio {found['ratio']:.2f} (goal <= 2)"
-    )
+    print(f"loading {10 * instances + 2} blocks, CPU ms, best of {repeats}:")
+    rows = ((f"{instances} subsystem instances", "nested_s"), ("written flat", "flat_s"))
+    for label, key in rows:
+        print(f"  {label:<26}{found[key] * 1e3:8.1f} ms")
+    print(f"  ratio {found['ratio']:.2f} (goal <= 2)")
 
 
 if __name__ == "__main__":
