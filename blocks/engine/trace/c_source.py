@@ -28,9 +28,10 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
+from blocks.engine import ops
 from blocks.engine.trace.array_lines import ArrayRef, CLines
 from blocks.engine.trace.diagram_trace import DiagramTrace
 from blocks.engine.trace.lines import PYTHON_INFIX, ConstantTable, Dialect, Syntax, tick_lines
@@ -96,6 +97,7 @@ class CProgram:
     state_count: int
     value_count: int
     scratch: int = 0
+    fault_blocks: list[str] = field(default_factory=list)
 
 
 def c_literal(value: float) -> str:
@@ -109,10 +111,10 @@ def c_literal(value: float) -> str:
 
 
 def c_string(text: str) -> str:
-    """``text`` as a C string literal (ASCII, escaped)."""
+    """``text`` as a C string literal (ASCII, escaped; ``?`` too, so no trigraph forms)."""
     out = []
     for ch in text:
-        if ch in '\\"':
+        if ch in '\\"?':
             out.append("\\" + ch)
         elif 32 <= ord(ch) < 127:
             out.append(ch)
@@ -121,8 +123,14 @@ def c_string(text: str) -> str:
     return '"' + "".join(out) + '"'
 
 
-def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CProgram:
-    """The C of every tick program of ``trace`` (see the module doc)."""
+def c_program(
+    trace: DiagramTrace, block_names: list[str] | None = None, entry: str = "blocks_program_tick"
+) -> CProgram:
+    """The C of every tick program of ``trace`` (see the module doc).
+
+    ``entry`` names the dispatching function (``blocks_program_tick``): two programs
+    linked into one binary need two names.
+    """
     names = block_names or list(trace.plan.diagram.blocks)
     if trace.opaque:
         name, why = next(iter(trace.opaque.items()))
@@ -149,6 +157,7 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         arrays=CLines,
     )
     faults: list[str] = []
+    blocks_of_faults: list[str] = []  # the block each fault names, in the order of faults
     functions: list[str] = []
     value_names = _value_names(trace)
     scratch = 0
@@ -159,13 +168,16 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         body += ["    " + line for line in source.body]
         for guard, name in zip(tick.program.guards, source.guards, strict=True):
             faults.append(_guard_text(trace, names, guard))
+            blocks_of_faults.append(names[guard.block])
             body.append(f"    if ({name}) return {len(faults)};")
         checked, checked_arrays = _checked_texts(names, tick, value_names)
-        for name, what in zip(source.checked, checked, strict=True):
+        for name, (what, block) in zip(source.checked, checked, strict=True):
             faults.append(what)
+            blocks_of_faults.append(block)
             body.append(f"    if (!isfinite({name})) return {len(faults)};")
-        for ref, what in zip(source.checked_arrays, checked_arrays, strict=True):
+        for ref, (what, block) in zip(source.checked_arrays, checked_arrays, strict=True):
             faults.append(what)
+            blocks_of_faults.append(block)
             body.append(f"    for (long e = 0; e < {ref.size}; ++e) {{")
             body.append(f"        if (!isfinite({ref.element('e')})) return {len(faults)};")
             body.append("    }")
@@ -190,7 +202,7 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
             "}",
         ]
         functions.append("\n".join(body))
-    dispatch = ["int blocks_program_tick(int p, double t, double *X, double *V, const double *C,"]
+    dispatch = [f"int {entry}(int p, double t, double *X, double *V, const double *C,"]
     dispatch += ["                        double *S, int commit) {", "    switch (p) {"]
     for p in range(len(trace.programs)):
         dispatch.append(f"    case {p}: return program_{p}(t, X, V, C, S, commit);")
@@ -204,10 +216,10 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         + ". */",
         "#include <math.h>",
         "",
-        "int blocks_program_tick(int p, double t, double *X, double *V, const double *C, "
+        f"int {entry}(int p, double t, double *X, double *V, const double *C, "
         "double *S, int commit);",
         "",
-        PYTHON_FLOAT_HELPERS,
+        *helpers_used(functions),
     ]
     text = "\n".join(header) + "\n" + "\n\n".join(functions) + "\n\n" + "\n".join(dispatch)
     return CProgram(
@@ -219,6 +231,7 @@ def c_program(trace: DiagramTrace, block_names: list[str] | None = None) -> CPro
         state_count=trace.state_count,
         value_count=trace.value_count,
         scratch=scratch,
+        fault_blocks=blocks_of_faults,
     )
 
 
@@ -243,6 +256,14 @@ def _array_commits(commits: list[tuple[int, ArrayRef]], free: int) -> tuple[list
             f"for (long e = 0; e < {ref.size}; ++e) X[{target} + e] = {source.element('e')};"
         )
     return lines, before
+
+
+def helpers_used(functions: list[str]) -> list[str]:
+    """The functions of :data:`PYTHON_FLOAT_HELPERS` that ``functions`` call (a compiler
+    warns of an unused static one)."""
+    helpers = PYTHON_FLOAT_HELPERS.strip().split("\n\n")
+    body = "\n".join(functions)
+    return [h + "\n" for h in helpers if h.split("(")[0].split()[-1] + "(" in body]
 
 
 def _no_opaque(*args: Any) -> list[str]:
@@ -274,16 +295,46 @@ def _value_names(trace: DiagramTrace) -> dict[int, str]:
 
 def _checked_texts(
     names: list[str], tick: Any, value_names: dict[int, str]
-) -> tuple[list[str], list[str]]:
-    """What each checked value of ``tick`` is, in its order: outputs, then new states; the
-    scalars' and the arrays' (a state kept as one array) apart."""
-    texts = [f"output {value_names[j]} is not finite" for j, _ in tick.writes]
+) -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
+    """What each checked value of ``tick`` is and the block it names, in its order:
+    outputs, then new states; the scalars' and the arrays' (a state kept as one array)
+    apart."""
+    texts = [
+        (f"output {value_names[j]} is not finite", _block_of(value_names[j]))
+        for j, _ in tick.writes
+    ]
     arrays = []
     nodes_of = tick.program.nodes
     for b, nodes in tick.new_states:
         for i, n in enumerate(nodes):
             if nodes_of[n].shape:
-                arrays.append(f"block {names[b]!r}: a new state component is not finite")
+                what = f"block {names[b]!r}: a new state component is not finite"
+                arrays.append((what, names[b]))
             else:
-                texts.append(f"block {names[b]!r}: new state component {i + 1} is not finite")
+                what = f"block {names[b]!r}: new state component {i + 1} is not finite"
+                texts.append((what, names[b]))
     return texts, arrays
+
+
+def _block_of(value_name: str) -> str:
+    """The block of ``block.port[i]`` (a subsystem's block name has dots of its own)."""
+    return value_name.rsplit("[", 1)[0].rsplit(".", 1)[0]
+
+
+#: The libm functions the generated C calls, and their single-precision names.
+_LIBM = sorted({*ops.UNARY, *ops.BINARY, "pow", "fmod", "copysign"}, key=len, reverse=True)
+_LIBM_CALL = re.compile(r"\b(" + "|".join(_LIBM) + r")\(")
+_DOUBLE_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d+)(?![\w.])")
+
+
+def single_precision(source: str) -> str:
+    """The C of :func:`c_program` in single precision: ``float`` values, the ``f`` libm
+    functions (``sinf``) and float literals, for targets whose FPU has no double.
+
+    The source is generated text (no text of a diagram but its escaped name in the
+    first comment); a double left over would be promoted, which a compile with
+    ``-Wdouble-promotion -Werror`` refuses.
+    """
+    text = re.sub(r"\bdouble\b", "float", source)
+    text = _LIBM_CALL.sub(lambda m: f"{m[1]}f(", text)
+    return _DOUBLE_LITERAL.sub(lambda m: f"{m[1]}f", text)
