@@ -14,8 +14,9 @@ programs, the driver (``tick_loop`` and the functions it chooses with).
 1. A chain of N gains (the same block program N times): the cost against N, its
    fitted exponent (``log t = a + b log N``) and the cost per gain.
 2. A chain of N first-order filters (an LTI block: an output and an update).
-3. One gain of an n × n matrix (2 n² - n nodes, all of one block program, written
-   out in chunks): the cost per traced node.
+3. One gain of an n × n matrix (one block program, written out in a chunk): up to 8 × 8
+   its 2 n² - n scalar nodes, beyond that (``arrays.SMALL``) a product of array nodes,
+   emitted as loops: the cost per line and per traced node.
 4. Figure 1 (``diagrams/figure1.yaml``): a real diagram whose every block program
    is distinct; and the continuous Figure 1 (``diagrams/figure1_continuous.yaml``),
    whose compile holds the solver's.
@@ -228,12 +229,12 @@ def print_model(results: dict[str, list[dict]]) -> None:
         fixed, line, program = fitted
         print(f"  fitted: {fixed:.2f} s + {line * 1e3:.2f} ms a line + "
               f"{program * 1e3:.0f} ms a distinct block program")  # fmt: skip
-    print(f"  COSTS: {COSTS.compile_fixed:.2f} s + {COSTS.compile_node * 1e3:.2f} ms a line + "
+    print(f"  COSTS: {COSTS.compile_fixed:.2f} s + {COSTS.compile_line * 1e3:.2f} ms a line + "
           f"{COSTS.compile_program * 1e3:.0f} ms a block program (+ "
           f"{COSTS.continuous_compile:.0f} s with a solver)")  # fmt: skip
     for case, got in results.items():
         for r in got:
-            estimate = (COSTS.compile_fixed + COSTS.compile_node * r["lines"]
+            estimate = (COSTS.compile_fixed + COSTS.compile_line * r["lines"]
                         + COSTS.compile_program * r["programs"])  # fmt: skip
             if case == "continuous":
                 estimate += COSTS.continuous_compile
@@ -276,11 +277,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  chain of {case}: fitted exponent {exponent(points):.2f}; "
                   f"{(t1 - t0) / (n1 - n0) * 1e3:.3f} ms per block beyond the first "
                   f"{n0}")  # fmt: skip
-    matrix = results.get("matrix", [])
-    if matrix:
-        per_node = [1e3 * r["spent"].get("chunk", 0.0) / r["nodes"] for r in matrix if r["nodes"]]
-        print(f"  traced nodes written out (matrix gains): {min(per_node):.2f}-"
-              f"{max(per_node):.2f} ms of numba per node")  # fmt: skip
+    written = [r for case in ("matrix", "figure1") for r in results.get(case, [])]
+    if written:
+        per_line = [1e3 * r["spent"].get("chunk", 0.0) / r["chunk_lines"] for r in written]
+        per_node = [1e3 * r["spent"].get("chunk", 0.0) / r["nodes"] for r in written]
+        print(f"  block programs written out in chunks (matrix gains, Figure 1): "
+              f"{min(per_line):.2f}-{max(per_line):.2f} ms of numba per line, "
+              f"{min(per_node):.2f}-{max(per_node):.2f} ms per traced node")  # fmt: skip
     shared = [
         r["spent"]["block"] / r["shared"]
         for got in results.values()

@@ -21,11 +21,15 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 SCRIPTS = sorted(BENCHMARKS.glob("bench_*.py"))
 
 #: What a script needs beyond the package, checked before it runs.
-NEEDS = {"bench_fmu": require_c_compiler, "bench_fmu_isolation": require_c_compiler}
+NEEDS = {
+    "bench_codegen": require_c_compiler,
+    "bench_fmu": require_c_compiler,
+    "bench_fmu_isolation": require_c_compiler,
+}
 
 
 def test_there_are_benchmarks_to_run():
-    assert len(SCRIPTS) >= 10, SCRIPTS
+    assert len(SCRIPTS) >= 11, SCRIPTS
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.stem for s in SCRIPTS])

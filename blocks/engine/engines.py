@@ -51,13 +51,13 @@ class CostModel:
     compiled_node_tick: float
     #: A members run that is not compiled runs interpreted: this many times the python cost.
     members_interpreted: float
-    #: A first compile of the tick programs: a fixed part (the driver, numba's start of a
-    #: compile), a part per line numba compiles (a traced node written out, a read or write of
-    #: the frame: :func:`~blocks.engine.trace.numba_source.compile_work`) and a part per
-    #: distinct block program compiled as a function of its own (once, however many blocks
-    #: run it).
+    #: A first compile of the tick programs: a fixed part (the driver, tracing, numba's start
+    #: of a compile, the cache's files), a part per line of the generated functions numba
+    #: compiles (:func:`~blocks.engine.trace.numba_source.compile_work`: the chunks, and each
+    #: distinct shared block program once) and a part per distinct block program compiled as
+    #: a function of its own (once, however many blocks run it).
     compile_fixed: float
-    compile_node: float
+    compile_line: float
     compile_program: float
     #: The solver's part of a first compile of a diagram with continuous blocks.
     continuous_compile: float
@@ -79,16 +79,19 @@ class CostModel:
 #: 0.7-1.1 s (importing numba 0.2-0.5 s, then its registries), a second cached program 0.03 s.
 #: So a warm `blocks run figure1.yaml` from process start costs the same CPU on both engines
 #: at about 40 s simulated (the model: 38 s); shorter runs are cheaper on the python engine.
-#: The compile costs are first compiles, cold cache, in a fresh process
-#: (benchmarks/bench_compile_cost.py). Update them from the same measurements when
-#: the engines change.
+#: The compile costs are first compiles, cold cache, in fresh processes with numba imported
+#: (benchmarks/bench_compile_cost.py, two runs at load averages of 5 and 8; its least-squares
+#: fits 0.64 s + 2.9 ms a line + 31 ms a program, and 1.15 s + 3.4 ms + 103 ms): chains of 10
+#: to 10,000 gains (15 lines, 1 program) 0.5-1.6 s, of 10 to 1,000 filters (24 lines, 2
+#: programs) 0.7-1.7 s, Figure 1 (447 lines) 2.0-2.7 s; the continuous Figure 1 22-33 s, of
+#: which the solver 20-30 s. Update them from the same measurements when the engines change.
 COSTS = CostModel(
     python_node_tick=3e-8,
     compiled_node_tick=1e-9,
     members_interpreted=20.0,
     compile_fixed=0.8,
-    compile_node=1.5e-3,
-    compile_program=0.04,
+    compile_line=3e-3,
+    compile_program=0.05,
     continuous_compile=20.0,
     rhs_node_evaluation=6e-7,
     rhs_evaluations_per_tick=7.0,
@@ -220,7 +223,7 @@ def _estimate(
     saving = (per_node_tick - costs.compiled_node_tick) * node_ticks
     lines, programs = compile_work(trace) if can_compile else (nodes * len(trace.programs), 0)
     compile_cost = (
-        costs.compile_fixed + costs.compile_node * lines + costs.compile_program * programs
+        costs.compile_fixed + costs.compile_line * lines + costs.compile_program * programs
     )
     if trace.continuous is not None:
         evaluations = costs.rhs_evaluations_per_tick * n_ticks * members

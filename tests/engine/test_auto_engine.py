@@ -48,7 +48,7 @@ def first_compile_s(d: Diagram) -> float:
 
     lines, programs = compile_work(trace_plan(Simulator(d, base_step=0.01).plan))
     assert lines > 0
-    return COSTS.compile_fixed + COSTS.compile_node * lines + COSTS.compile_program * programs
+    return COSTS.compile_fixed + COSTS.compile_line * lines + COSTS.compile_program * programs
 
 
 @pytest.fixture

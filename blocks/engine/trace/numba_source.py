@@ -228,25 +228,15 @@ def is_cached(trace: DiagramTrace) -> bool:
 
 
 def compile_work(trace: DiagramTrace) -> tuple[int, int]:
-    """What a first compile of ``trace`` costs beyond the driver's fixed part: about how many
-    lines numba compiles (the chunks' traced nodes, reads and writes, and those of each
-    distinct shared block program once), and how many distinct block programs it compiles
-    as functions of their own. A trace that cannot compile (an opaque block) counts its
-    nodes."""
+    """What a first compile of ``trace`` costs beyond the driver's fixed part: the lines of
+    the functions numba compiles for it (its chunks, and each distinct shared block program
+    once, however many blocks run it), and how many distinct block programs it compiles as
+    functions of their own. A trace that cannot compile (an opaque block) counts its nodes."""
     if trace.opaque:
         return sum(len(p.program.nodes) for p in trace.programs), 0
     sources = _sources_of(trace)
-    shared = set(sources.shared)
-    seen: set[str] = set()
-    size = 0
-    for tick in sources.cut.ticks:
-        for group in tick.groups:
-            if group.key not in shared:
-                size += group.size
-            elif group.key not in seen:
-                seen.add(group.key)
-                size += group.size
-    return size, len(seen)
+    lines = sources.chunk_lines + sum(text.count("\n") for text in sources.shared)
+    return lines, len(sources.shared)
 
 
 #: The sources of the traces met lately, by trace (``auto`` and the build both ask).
@@ -277,6 +267,7 @@ class _Sources:
     chunks: int
     shared: list[str]  # the texts of the shared block programs' functions
     continuous: Any = None  # the continuous part's ContinuousSource, or None
+    chunk_lines: int = 0  # the lines of the chunks' functions
 
     @property
     def text(self) -> str:
@@ -315,7 +306,9 @@ def _sources(trace: DiagramTrace) -> _Sources:
     driver = "\n".join(lines) + "\n"
     blocks = [_block_module(key) for key in shared]
     callees = [f"chunk_{j}" for j in range(len(plan.chunks))] + picker_names
-    return _Sources(cut, blocks, driver, callees, index, len(plan.chunks), shared, continuous)
+    chunk_lines = sum(text.count("\n") for text in plan.chunks)
+    return _Sources(cut, blocks, driver, callees, index, len(plan.chunks), shared, continuous,
+                    chunk_lines)  # fmt: skip
 
 
 def _dialect() -> Dialect:
