@@ -5,7 +5,9 @@ Run: ``python benchmarks/bench_compiled.py [--repeat N] [--keep-cache] [--tiny]`
 Everything is measured in this one run, baselines included, each timing the
 best of ``--repeat`` (at least 5) rounds, the rounds of one comparison
 interleaved so that a shared machine's noise falls on all alike (timings under
-60 ms get more rounds, up to 100). Compiled
+60 ms get more rounds, up to 100). Figure 1's timings are CPU seconds of this
+process (``time.process_time``); the members', whose runs use threads, and the
+fresh processes' are wall time. Compiled
 programs go to a fresh temporary ``BLOCKS_CACHE_DIR`` (removed at the end
 unless ``--keep-cache``): the first compile is measured in it while it is
 empty, everything after with its cache warm.
@@ -17,7 +19,7 @@ empty, everything after with its cache warm.
    engine does). Measured: ``engine="compiled"`` run time (goal <= 2x the hand
    loop); load + build + run of the cached diagram in a fresh process (goal <=
    3x), with the absolute time before the first tick (``engine_prepare_s``, goal
-   <= 0.3 s); the first compile (goal <= 3 s); the python and interpreted
+   <= 0.3 s); the first compile (goal <= 1 s of CPU); the python and interpreted
    engines for reference.
 2. Members: a ``ke`` sweep of Figure 1 (1 s simulated), N = 10, 100, 1000,
    compiled: cost per member against one hand numba run (goal <= 2x on one core),
@@ -152,9 +154,9 @@ def worker_diagram(duration: float | None = None) -> dict:
     f = load_diagram(FIGURE1)
     t3 = time.perf_counter()
     sim = Simulator(f.diagram, base_step=f.base_step, engine="compiled")
-    t4 = time.perf_counter()
+    t4, c4 = time.perf_counter(), time.process_time()
     results = sim.run(f.duration if duration is None else duration)
-    t5 = time.perf_counter()
+    t5, c5 = time.perf_counter(), time.process_time()
     meta = results.metadata
     return {
         "import_s": t1 - t0,
@@ -162,6 +164,7 @@ def worker_diagram(duration: float | None = None) -> dict:
         "load_s": t3 - t1,  # the library's import included: it is part of loading
         "build_s": t4 - t3,
         "run_s": t5 - t4,
+        "run_cpu_s": c5 - c4,  # CPU seconds: a first run's includes importing numba, compiling
         "prepare_s": meta["engine_prepare_s"],
         "engine": meta["engine"],
         "hit": meta["compile_cache_hit"],
@@ -206,8 +209,9 @@ def run_worker(kind: str, *extra: str, sizes: Sizes = FULL) -> dict:
 # -- timing --------------------------------------------------------------------------------------
 
 
-def best_of(fns: dict, repeat: int, budget: float = 0.3) -> dict:
-    """The best time of each function over ``repeat`` interleaved rounds, or more.
+def best_of(fns: dict, repeat: int, budget: float = 0.3, clock=time.perf_counter) -> dict:
+    """The best time of each function over ``repeat`` interleaved rounds, or more, by ``clock``
+    (wall time, or ``time.process_time``: CPU seconds of this process, all its threads).
 
     Functions that take less than ``budget`` seconds over those rounds get more
     rounds (interleaved among themselves, at most 100 in all) until about that
@@ -218,9 +222,9 @@ def best_of(fns: dict, repeat: int, budget: float = 0.3) -> dict:
     def rounds(names: list, n: int) -> None:
         for _ in range(n):
             for name in names:
-                start = time.perf_counter()
+                start = clock()
                 fns[name]()
-                best[name] = min(best[name], time.perf_counter() - start)
+                best[name] = min(best[name], clock() - start)
 
     best = {name: math.inf for name in fns}
     rounds(list(fns), repeat)
@@ -352,8 +356,11 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
         },
         repeat,
         sizes.budget,
+        time.process_time,
     )
-    best |= best_of({"interpreted": lambda: interpreted.run(duration)}, repeat, sizes.budget)
+    best |= best_of(
+        {"interpreted": lambda: interpreted.run(duration)}, repeat, sizes.budget, time.process_time
+    )
     fingerprints = fingerprints_per_run(compiled, duration)
     t_hand = best["hand"]
     t_loop = best["loop"] - best["buffers"]
@@ -361,6 +368,7 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
     # The first compile again, in this process (numba imported and warmed up): fresh
     # folders, the module of the program dropped so that numba compiles it anew.
     compile_s = math.inf if sizes.fresh_processes else first["prepare_s"]
+    compile_cpu_s = math.inf if sizes.fresh_processes else first["run_cpu_s"]
     saved = os.environ["BLOCKS_CACHE_DIR"]
     try:
         for i in range(repeat if sizes.fresh_processes else 0):  # tiny: the first compile's
@@ -368,7 +376,9 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
             for name in [m for m in sys.modules if m.startswith("blocks_compiled_")]:
                 del sys.modules[name]
             sim = Simulator(f.diagram, base_step=f.base_step, engine="compiled")
+            started = time.process_time()
             choice = sim.prepare(n_ticks)
+            compile_cpu_s = min(compile_cpu_s, time.process_time() - started)
             assert choice.cache_hit is False
             compile_s = min(compile_s, choice.prepare_s)
             shutil.rmtree(os.environ["BLOCKS_CACHE_DIR"], ignore_errors=True)
@@ -404,9 +414,11 @@ def figure1_section(table: Table, repeat: int, cache: Path, sizes: Sizes = FULL)
     table.add("  run after prepare", sec(cold["run_s"] - cold["prepare_s"]))
     table.add("  from the process's first line to the first tick", sec(cold["first_tick_s"]))
     table.add("first compile, fresh process (prepare_s)", sec(first["prepare_s"]),
-              f"{verdict(first['prepare_s'], 3)}; includes importing numba")  # fmt: skip
-    table.add("first compile, in this process (prepare_s)", sec(compile_s),
-              f"{verdict(compile_s, 3)}; numba already imported")  # fmt: skip
+              f"wall; CPU of the first run, importing numba included: "
+              f"{sec(first['run_cpu_s'])}")  # fmt: skip
+    table.add("first compile, in this process, CPU", sec(compile_cpu_s),
+              f"{verdict(compile_cpu_s, 1)}; numba already imported; wall "
+              f"{sec(compile_s)}")  # fmt: skip
     return {"c": c, "hand": hand}
 
 

@@ -36,10 +36,11 @@ copied to the scratch part when the tick starts.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from blocks.engine.trace.array_lines import ArrayRef, numba_finite_lines
+from blocks.engine.trace.array_lines import ArrayRef, NumbaLines, numba_finite_lines
 from blocks.engine.trace.diagram_trace import DiagramTrace, Layout, TickProgram
 from blocks.engine.trace.ir import Guard
 from blocks.engine.trace.lines import ConstantTable, Dialect, array_writer, live_nodes, node_lines
@@ -226,8 +227,8 @@ class TickCut:
 
     ``groups`` are the block programs in the order they run (every ``output``
     one before any ``update`` one); ``snapshots`` the (from, to) frame positions
-    copied when the tick starts; ``commits`` the flat indices of the states the
-    tick updates (every element of a state kept as one array).
+    copied when the tick starts; ``commits`` the (first flat index, count) runs of
+    the states the tick updates (a state kept as one array is one run).
     """
 
     def __init__(
@@ -243,7 +244,9 @@ class TickCut:
         self.p, self.tick, self.frame, self.dialect = p, tick, frame, dialect
         self.constants = constants
         self.nodes = tick.program.nodes
-        self.commits = [i + e for i, n in tick.state_writes for e in range(self.nodes[n].size)]
+        self.commits = _runs(
+            [i + e for i, n in tick.state_writes for e in range(self.nodes[n].size)]
+        )
         program = tick.program
         live = live_nodes(tick, divide_guards=True)
         position = {trace.plan.slots[name].index: k for k, name in enumerate(tick.active)}
@@ -360,7 +363,7 @@ class TickCut:
         refs: dict[int, ArrayRef] = {}
         uses = _uses(self.nodes, groups)
         weight: dict[int, int] = {}
-        arrays = array_writer(self.dialect)
+        arrays = array_writer(self.dialect, _FrameLines)
         counter = [0]
 
         def fresh(kind: str) -> str:
@@ -404,6 +407,10 @@ class TickCut:
         for g in groups:
             rank = self.rank[id(g)]
             lines: list[str] = []
+            targets: dict[int, Place] = {}  # where each value g stores goes first
+            for at, n in [*g.stores, *((at, n) for n, at in g.exports.items())]:
+                targets.setdefault(n, ("F", at))
+            direct: dict[int, Place] = {}  # float arrays computed in place there: no copy
             for i in g.nodes:
                 node = self.nodes[i]
                 args = [value(a, rank) for a in node.args]
@@ -411,7 +418,12 @@ class TickCut:
                 weight[i] = 0
                 if node.shape or any(isinstance(a, ArrayRef) for a in args):
                     shapes = [self.nodes[a].shape for a in node.args]
+                    in_place = node.shape and node.dtype == "f" and i in targets
+                    if in_place:
+                        arrays.places[local] = slots.array(targets[i], node.size, fresh("e"))
                     written, result = arrays.node(node, local, args, shapes)
+                    if in_place and arrays.places.pop(local, None) is None:
+                        direct[i] = targets[i]  # its buffer was that place (not a view)
                     lines += written
                     if isinstance(result, ArrayRef):
                         refs[i] = result
@@ -434,7 +446,8 @@ class TickCut:
                 names[i] = local
                 weight[i] = 0
             for at, n in [*g.stores, *((at, n) for n, at in g.exports.items())]:
-                lines += store(("F", at), value(n, rank), self.nodes[n].dtype)
+                if direct.get(n) != ("F", at):
+                    lines += store(("F", at), value(n, rank), self.nodes[n].dtype)
             for n in g.checked:
                 v = value(n, rank)
                 (code.arrays if isinstance(v, ArrayRef) else code.checked).append(v)
@@ -443,6 +456,21 @@ class TickCut:
             reads.clear()
         code.lines = body
         return code
+
+
+class _FrameLines(NumbaLines):
+    """numba's array loops, a computed array's buffer the place in the frame it is stored at
+    when :attr:`places` names it (its node's lines then write it there: no copy)."""
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        #: buffer name -> (the lines that reach the place, its reference)
+        self.places: dict[str, tuple[list[str], ArrayRef]] = {}
+
+    def buffer(self, name: str, size: int, dtype: str) -> tuple[list[str], ArrayRef]:
+        if name in self.places:
+            return self.places.pop(name)
+        return super().buffer(name, size, dtype)
 
 
 class _Slots:
@@ -484,6 +512,17 @@ _NOT_FUSED = ("select", "b2f")
 
 #: The most operations written into one line.
 _FUSED = 8
+
+
+def _runs(indices: list[int]) -> list[tuple[int, int]]:
+    """``indices`` as (first, count) runs of consecutive ones, in order."""
+    runs: list[tuple[int, int]] = []
+    for i in indices:
+        if runs and runs[-1][0] + runs[-1][1] == i:
+            runs[-1] = (runs[-1][0], runs[-1][1] + 1)
+        else:
+            runs.append((i, 1))
+    return runs
 
 
 def _loop(size: int, line: str) -> list[str]:

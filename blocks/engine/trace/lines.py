@@ -288,9 +288,10 @@ def tick_lines(
                       checked_arrays, arrays.scratch)  # fmt: skip
 
 
-def array_writer(dialect: Dialect) -> ArrayLines:
-    """A fresh writer of one program's array nodes in ``dialect`` (its ``arrays`` class)."""
-    return dialect.arrays(lambda n, a: _expression(n, a, dialect), dialect.assign)
+def array_writer(dialect: Dialect, kind: type[ArrayLines] | None = None) -> ArrayLines:
+    """A fresh writer of one program's array nodes in ``dialect``: its ``arrays`` class, or
+    ``kind``."""
+    return (kind or dialect.arrays)(lambda n, a: _expression(n, a, dialect), dialect.assign)
 
 
 def node_lines(name: str, node: Node, args: list[str], dialect: Dialect) -> list[str]:

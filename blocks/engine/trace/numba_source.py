@@ -371,7 +371,7 @@ class _CallPlan:
         commits and its recorders (:data:`_COLUMNS` numbers); then the program of
         each start-up tick and of each phase of the hyperperiod; then every call's
         index row, and the parts: the calls (callee, row offset), the snapshots
-        (from, to), the commits (flat state indices), the recorders (recorder,
+        (from, to), the commits ((first flat state index, count) runs), the recorders (recorder,
         [start, end) of the frame positions of its components), and the continuous
         part's tables.
         """
@@ -391,7 +391,7 @@ class _CallPlan:
             spans = (
                 part(rows),
                 part([i for ab in tick.snapshots for i in ab]),
-                part(tick.commits),
+                part([i for run in tick.commits for i in run]),
                 part([i for r, (a, b) in logged for i in (r, a, b)]),
             )
             index[_COLUMNS * p : _COLUMNS * (p + 1)] = [i for span in spans for i in span]
@@ -736,10 +736,11 @@ def _tick_loop(
         "        fault = -1",
         "    break",
     ]
-    commits = f"range(Ip[{row} + {_COMMITS}], Ip[{row} + {_COMMITS + 1}])"
+    commits = f"range(Ip[{row} + {_COMMITS}], Ip[{row} + {_COMMITS + 1}], 2)"
     if part is not None:
         tick += _integration_lines(frame, parts, commits)
-    tick += [f"for q in {commits}:", "    i = Ip[q]", f"    F[i] = F[{n_x} + i]"]
+    tick += [f"for q in {commits}:", "    for i in range(Ip[q], Ip[q] + Ip[q + 1]):",
+             f"        F[i] = F[{n_x} + i]"]  # fmt: skip
     if part is not None:
         lo, hi = parts["continuous"]
         y_lo, y_hi = parts["y_index"]
@@ -782,7 +783,8 @@ def _integration_lines(frame: Frame, parts: dict, commits: str) -> list[str]:
         f"for i in range({n_x}):",
         "    XS[i] = F[i]",
         f"for q in {commits}:",
-        f"    XS[Ip[q]] = F[{n_x} + Ip[q]]",
+        "    for i in range(Ip[q], Ip[q] + Ip[q + 1]):",
+        f"        XS[i] = F[{n_x} + i]",
         f"for j in range({n_v}):",
         f"    VS[j] = F[{frame.values_at} + j]",
         f"for j in range({y_hi - y_lo}):",
