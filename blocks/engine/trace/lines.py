@@ -334,12 +334,6 @@ def array_state_ranges(trace: Any) -> list[tuple[int, int]]:
     return list(getattr(trace, "state_arrays", []) or [])
 
 
-def scalar_states(count: int, ranges: list[tuple[int, int]]) -> list[int]:
-    """The flat state indices that are scalar locals (not part of an array state)."""
-    inside = {i for lo, n in ranges for i in range(lo, lo + n)}
-    return [i for i in range(count) if i not in inside]
-
-
 @dataclass(frozen=True)
 class Syntax:
     """How a language writes the IR's operators: infix symbols, and templates of the rest.

@@ -6,7 +6,7 @@ for a thousand blocks), so no generated function here grows with the diagram:
 
 * the tick programs are cut into block programs (:mod:`.block_programs`); a
   block program that the diagram runs often (a thousand gains) is one function of
-  its structure alone, ``block(t, F, I, o)``, in a module of its own, kept in the
+  its structure alone, ``block(t, F, C, I, o)``, in a module of its own, kept in the
   compile cache under the SHA-256 of its text, so it is compiled once for all its
   instances, and a second diagram that has it loads it;
 * the others are written out, one after the other, in *chunks* of straight-line
@@ -16,18 +16,20 @@ for a thousand blocks), so no generated function here grows with the diagram:
   (``pick_<lo>_<hi>`` functions choose among more).
 
 Members are an outer loop, one independent run per member with its own frame
-(states, held values, constants; :class:`~.block_programs.Frame`), and each
+(states, held values, constants; :class:`~.block_programs.Frame`; the constant
+arrays all members share are one table, ``C``), and each
 tick copies its snapshots, runs its calls (outputs, then updates), logs the
 recorders (the updates wrote no output), checks that no guard held and every
 value is finite, integrates the continuous part when there is one, and commits
 the new states. Slices of members run on threads of their own (the functions
 release the GIL).
 
-Constants are values in the frame, so runs that differ only in parameter values
-share every compiled function. No fastmath: each node is the IEEE operation the
+Constants are values in the frame (and ``C``), so runs that differ only in parameter
+values share every compiled function. Array values are loops over runs of positions
+(:mod:`.array_lines`, as for the other generators). No fastmath: each node is the IEEE operation the
 block wrote, in its order (:func:`~.lines.node_lines` writes it, as for the
-Python engine). The functions reach the frame through a pointer to its data,
-not as a numba array: LLVM's SROA pass takes time quadratic in the uses of an
+Python engine). The functions reach the frame and ``C`` through pointers to their
+data, not as numba arrays: LLVM's SROA pass takes time quadratic in the uses of an
 array within a function. Once the driver's machine code is cached it holds
 every function it calls, so a cached run loads it alone.
 """
