@@ -21,20 +21,25 @@ def pairs(n: int, source: str = "c") -> str:
     return "\n".join([*lines, "record: [g0.y]", ""])
 
 
-def cpu_seconds(fn, *args) -> float:
-    """CPU seconds of this process spent in ``fn(*args)`` (other processes do not count).
+def cpu_seconds(fn, *args, repeat: int = 2) -> float:
+    """The least CPU seconds of this process spent in ``fn(*args)`` over ``repeat`` calls
+    (other processes do not count; the least, since a loaded machine only adds: caches
+    shared with other processes, page faults).
 
     The garbage collector is paused while it measures: its full collections grow with
     the heap, which makes any linear code look superlinear late in a run of the suite.
     """
-    gc.collect()
-    gc.disable()
-    try:
-        start = time.process_time()
-        fn(*args)
-        return time.process_time() - start
-    finally:
-        gc.enable()
+    times = []
+    for _ in range(repeat):
+        gc.collect()
+        gc.disable()
+        try:
+            start = time.process_time()
+            fn(*args)
+            times.append(time.process_time() - start)
+        finally:
+            gc.enable()
+    return min(times)
 
 
 def _load(text: str) -> None:
@@ -49,7 +54,7 @@ def seconds_to_load(text: str) -> float:
 
 def test_checking_grows_linearly_with_the_blocks():
     load_text(pairs(10), "warm.yaml")  # the library and the schema, loaded once
-    small = min(seconds_to_load(pairs(1000)) for _ in range(2))  # 2,000 blocks
+    small = seconds_to_load(pairs(1000))  # 2,000 blocks
     large = seconds_to_load(pairs(4000))  # 8,000 blocks
     assert large / small < 8, f"2,000 blocks: {small:.2f} s, 8,000 blocks: {large:.2f} s"
 
@@ -80,6 +85,6 @@ def chain(n: int) -> str:
 
 
 def test_checking_a_deep_chain_grows_linearly():
-    small = min(seconds_to_load(chain(1000)) for _ in range(2))
+    small = seconds_to_load(chain(1000))
     large = seconds_to_load(chain(4000))
     assert large / small < 8, f"1,000 deep: {small:.2f} s, 4,000 deep: {large:.2f} s"
