@@ -14,7 +14,9 @@ layers, on one slot) to where they branch, and a dot marks each branch point.
 
 Input ports are on a box's left edge, outputs on its right; a sum's inputs show
 their signs. The recorder is left out. All text is XML-escaped. Boxes are
-``rect.block`` (``data-block``), ports ``circle[data-port]``, wires ``path.wire``
+``rect.block`` (``data-block``; a subsystem's ``rect.block.subsystem`` with its type in
+``data-type``, an interface port drawn inside its subsystem ``rect.block.terminal``),
+ports ``circle[data-port]``, wires ``path.wire``
 (``data-source``, ``data-target``, one path per wire even where it shares its
 trunk), branch points ``circle.junction`` (``data-source``).
 """
@@ -39,7 +41,7 @@ from blocks.diagram_file.routing import (
     crossings,
     route,
 )
-from blocks.diagram_file.views import drawn_diagram
+from blocks.diagram_file.views import InterfaceTerminal, drawn_diagram
 from blocks.engine.diagram import Connection, Diagram
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import feedthrough_order
@@ -118,6 +120,9 @@ def draw(diagram: Diagram) -> Drawing:
         order = [n for n in feedthrough_order(diagram) if n in present]
     except Exception:  # an algebraic loop: no execution order to follow
         order = None
+    if order is not None:  # a block without outputs waits for nothing in the execution
+        # order, but is drawn after what feeds it (an output terminal, at the right)
+        order.sort(key=lambda n: not diagram.blocks[n].output_ports)
     if order is not None and len(order) == len(names):
         flows.append(order)
     flows.append(None)
@@ -381,6 +386,8 @@ def _caption(diagram: Diagram, name: str) -> str:
     block = diagram.blocks[name]
     if isinstance(block, Subsystem):
         return block.label  # its type: the component's name
+    if isinstance(block, InterfaceTerminal):
+        return block.caption
     kind = block.type_name or type(block).__name__
     rate = f"dt {block.sample_time.period:g} s" if block.sample_time else "every tick"
     return f"{kind}, {rate}"
@@ -409,11 +416,13 @@ def _box(diagram: Diagram, name: str, box: tuple[float, float, float, float]) ->
             f'height="{_num(h - 6)}" rx="4" fill="none" stroke="#335" stroke-width="0.6" '
             'pointer-events="none"/>',
         ]
-    else:
+    else:  # a block, or an interface port drawn inside its subsystem (round, grey)
+        terminal = isinstance(block, InterfaceTerminal)
         out = [
-            f'<rect class="block" data-block={quoteattr(name)} x="{_num(x)}" y="{_num(y)}" '
-            f'width="{_num(w)}" height="{_num(h)}" rx="6" fill="#eef3fb" '
-            f'stroke="#335" stroke-width="1.2"/>',
+            f'<rect class="{"block terminal" if terminal else "block"}" '
+            f'data-block={quoteattr(name)} x="{_num(x)}" y="{_num(y)}" '
+            f'width="{_num(w)}" height="{_num(h)}" rx="{18 if terminal else 6}" '
+            f'fill="{"#f1f1f1" if terminal else "#eef3fb"}" stroke="#335" stroke-width="1.2"/>',
         ]
     out += [
         f'<text x="{x + w / 2:.1f}" y="{y + 15:.1f}" text-anchor="middle" font-weight="bold" '

@@ -16,7 +16,7 @@ import base64
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from blocks.engine.untrusted_files import (
     size_text,
 )
 from blocks.errors import DiagramError
+
+if TYPE_CHECKING:
+    from blocks.report.views import View
 
 #: Most samples one signal keeps on the page; a longer one keeps every k-th row (said on the
 #: page). 200,000 rows of a 2-wide signal are 4.3 MB of base64.
@@ -68,10 +71,15 @@ class ReportContent:
 
     title: str
     results: Results
-    svg: str | None
+    views: list[View]
     drawing_note: str
     figures: list[Figure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def svg(self) -> str | None:
+        """The drawing of the diagram's top level (None: it could not be drawn)."""
+        return self.views[0].svg if self.views else None
 
 
 def read_content(
@@ -83,8 +91,10 @@ def read_content(
     results = Results.load(folder)
     title = str(results.metadata.get("diagram") or folder.name)
     with UntrustedFolder(folder) as files:
-        svg, drawing_note = draw_run_diagram(files, results.metadata)
-        content = ReportContent(title, results, svg, drawing_note)
+        views, drawing_note, notes = draw_run_diagram(
+            files, results.metadata, list(results.signals)
+        )
+        content = ReportContent(title, results, views, drawing_note, notes=notes)
         _add_figures(content, files, files.names())
     for source in extra_figures:
         if source.is_dir():
@@ -119,8 +129,12 @@ def _add_figures(content: ReportContent, files: UntrustedFolder, names: list[str
             content.figures.append(Figure(name, png))
 
 
-def draw_run_diagram(files: UntrustedFolder, metadata: dict[str, Any]) -> tuple[str | None, str]:
-    """The SVG drawing of the diagram a run ran, and a note on where it came from (or why not).
+def draw_run_diagram(
+    files: UntrustedFolder, metadata: dict[str, Any], signal_names: list[str]
+) -> tuple[list[View], str, list[str]]:
+    """The drawings of the diagram a run ran (its top level, then the inside of each
+    subsystem: :func:`~blocks.report.views.report_views`, for a run that recorded
+    ``signal_names``), a note on where they came from (or why not), and notes for the page.
 
     The original file is drawn when it still holds what was run (its relative paths, to an
     FMU say, resolve from there); otherwise the copy in the results folder. The original is
@@ -130,28 +144,29 @@ def draw_run_diagram(files: UntrustedFolder, metadata: dict[str, Any]) -> tuple[
     """
     copy_name = next((n for n in DIAGRAM_COPIES if files.exists(n)), None)
     if copy_name is None:
-        return None, "No drawing: the results folder holds no copy of the diagram (diagram.yaml)."
+        return [], "No drawing: the results folder holds no copy of the diagram (diagram.yaml).", []
     copy = files.path / copy_name
     try:
         text = files.read(copy_name, MAX_DIAGRAM_BYTES)
     except UntrustedFileError as exc:
-        return None, f"No drawing: {exc}."
+        return [], f"No drawing: {exc}.", []
     source = copy
     original = metadata.get("diagram_file")
     if isinstance(original, str) and original and _holds(Path(original), text):
         source = Path(original)
-    from blocks.diagram_file.drawing import diagram_svg
+    from blocks.report.views import report_views
 
     overrides = metadata.get("overrides")
     overrides = overrides if isinstance(overrides, dict) else {}
     try:
         loaded = _load(source, text, overrides, yaml=copy_name == "diagram.yaml")
-        return diagram_svg(loaded.diagram), f"Drawn from {source}."
+        views, notes = report_views(loaded.diagram, signal_names)
+        return views, f"Drawn from {source}.", notes
     except DiagramError as exc:
-        return None, f"The diagram could not be drawn from {source}: {_failure(exc)}"
+        return [], f"The diagram could not be drawn from {source}: {_failure(exc)}", []
     except Exception as exc:  # an untrusted folder's file: the page says why, and goes on
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        return None, f"The diagram could not be drawn from {source}: {first}"
+        return [], f"The diagram could not be drawn from {source}: {first}", []
 
 
 def _failure(exc: DiagramError) -> str:

@@ -90,6 +90,7 @@ def render_page(content: ReportContent, folder: Path, *, max_points: int) -> str
 
     results = content.results
     data: dict[str, Any] = signals_payload(results, max_points)
+    data["views"] = {view.path: view.data for view in content.views}
     status = results.status
     if status != "completed" and len(results.t):
         data["stop"] = {"t": float(results.t[-1]), "text": stop_text(results)}
@@ -107,8 +108,12 @@ def render_page(content: ReportContent, folder: Path, *, max_points: int) -> str
         status_class=status if status in ("completed", "failed", "interrupted") else "other",
         status_line=escape(status_line),
         notes="".join(f'<p class="note">{escape(n)}</p>' for n in content.notes),
+        drawing_hint=escape(_drawing_hint(content)),
         drawing_note=escape(content.drawing_note),
         svg=content.svg or "",
+        inside_views="".join(
+            f'<template data-view="{escape(v.path)}">{v.svg}</template>' for v in content.views[1:]
+        ),
         signal_buttons=_signal_buttons(data["signals"]),
         plot_hint=escape(
             "Nothing was recorded in this run." if not results.signals else "No signal chosen yet."
@@ -123,6 +128,17 @@ def render_page(content: ReportContent, folder: Path, *, max_points: int) -> str
         plotly=plotly,
         script=script,
     )
+
+
+def _drawing_hint(content: ReportContent) -> str:
+    """What the drawing does on a click."""
+    hint = "Click a block or a wire to plot its recorded signals."
+    if content.views and "subsystem" in content.views[0].data["boxes"].values():
+        hint += (
+            " A framed box is a subsystem: a click on it opens its inside; the path above "
+            "the drawing (or the browser's Back) leads out again."
+        )
+    return hint
 
 
 def _signal_buttons(signals: dict[str, Any]) -> str:

@@ -111,3 +111,11 @@ def test_the_controller_as_a_subsystem_gives_the_same_run(tmp_path, capsys, monk
     assert set(ours.signals) == {"target.y", "mass.y", "controller.force", "controller.error.y"}
     for option in ("controller.Kd=8", "controller.law.dt=0.02"):  # the page's --set examples
         assert main(["run", "nested.yaml", "--out", "set", "--no-plots", "--set", option]) == 0
+    # drawn as the page says: the controller a box labelled pd, its inside on the report
+    capsys.readouterr()
+    assert main(["show", "nested.yaml", "--svg", "nested.svg"]) == 0
+    assert "└── controller: pd, 2 blocks" in capsys.readouterr().out
+    assert 'data-block="controller" data-type="pd"' in Path("nested.svg").read_text()
+    assert main(["show", "nested.yaml", "--no-svg", "--expand", "controller"]) == 0
+    assert main(["report", "nested"]) == 0
+    assert '<template data-view="controller">' in Path("nested/report.html").read_text()

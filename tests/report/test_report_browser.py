@@ -17,7 +17,7 @@ import pytest
 
 from blocks.report import write_report
 from tests.fmu.native_tools import missing_tool
-from tests.report.pages import FIGURE1, run
+from tests.report.pages import FIGURE1, ROOT, run
 
 #: Chromium's flags for a machine with no display and a closed network: no sandbox (root in a
 #: container), no GPU, and none of the background connections it would otherwise try.
@@ -61,6 +61,14 @@ def browser():
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("figure1") / "results"
     assert run("run", FIGURE1, "--out", out, "--duration", "6", "--engine", "python") == 0
+    return write_report(out)
+
+
+@pytest.fixture(scope="module")
+def subsystems_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("figure1_subsystems") / "results"
+    diagram = ROOT / "diagrams" / "figure1_subsystems.yaml"
+    assert run("run", diagram, "--out", out, "--duration", "1", "--engine", "python") == 0
     return write_report(out)
 
 
@@ -169,4 +177,73 @@ def test_an_injected_script_or_form_can_neither_run_nor_send(browser, report, tm
     # (page.title() reads '' after a refused navigation in Playwright; the document's stays.)
     assert page.evaluate("[document.title, location.href]") == [title, hostile.as_uri()]
     assert requests == [hostile.as_uri()]
+    page.close()
+
+
+def drawn_blocks(page) -> list[str]:
+    """The boxes of the drawing shown now."""
+    return page.evaluate(
+        "Array.from(document.querySelectorAll('#drawing rect.block'), r => r.dataset.block)"
+    )
+
+
+def test_a_click_on_a_subsystem_opens_its_inside_and_the_path_leads_back(
+    browser, subsystems_report, tmp_path
+):
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    problems: list[str] = []
+    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}"))
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    requests: list[str] = []
+    page.on("request", lambda r: requests.append(r.url))
+    uri = subsystems_report.as_uri()
+    page.goto(uri)
+    page.wait_for_selector("body[data-ready=true]")
+    assert drawn_blocks(page) == ["trajectory", "controller", "arm"]
+    assert page.inner_text("#view-path") == "figure1_subsystems"
+
+    # A click on the controller's box (on its type, as a user would) draws its inside and
+    # plots its output.
+    page.locator("#drawing text", has_text="adaptive_impedance_controller").first.click()
+    page.wait_for_function("location.hash === '#controller'")
+    inside = drawn_blocks(page)
+    assert "controller.impedance" in inside and "controller.xd" in inside and "arm" not in inside
+    assert page.inner_text("#view-path") == (
+        "figure1_subsystems \u203a controller (adaptive_impedance_controller)"
+    )
+    assert plotted(page) == ["controller.Fa[0]", "controller.Fa[1]"]
+    assert page.inner_text("#plot-title").startswith("subsystem controller")
+    # Its blocks and wires plot their signals as at the top level, by their scoped names.
+    page.locator("#drawing text", has_text="impedance_filter").first.click()
+    assert plotted(page)[:2] == ["controller.impedance.xa[0]", "controller.impedance.xa[1]"]
+    assert page.locator('rect.block[data-block="controller.impedance"].selected').count() == 1
+    # The wire from the input terminal xd carries what drives it from outside.
+    page.locator('#drawing path.wire-hit[data-source="controller.xd.xd"]').first.dispatch_event(
+        "click"
+    )
+    assert plotted(page) == ["trajectory.xd[0]", "trajectory.xd[1]"]
+    shot = tmp_path / "inside.png"
+    page.screenshot(path=str(shot), full_page=True)
+    assert shot.stat().st_size > 50_000
+
+    # The browser's Back leads out, to the top level with the controller's box marked.
+    page.go_back()
+    page.wait_for_function("document.querySelector('#drawing rect[data-block=arm]') !== null")
+    assert drawn_blocks(page) == ["trajectory", "controller", "arm"]
+    assert page.locator('rect.block[data-block="controller"].selected').count() == 1
+    # ... and the path above the drawing leads out as well.
+    page.go_forward()
+    page.wait_for_function("location.hash === '#controller'")
+    assert "controller.adaptive" in drawn_blocks(page)
+    page.locator("#view-path button", has_text="figure1_subsystems").click()
+    assert drawn_blocks(page) == ["trajectory", "controller", "arm"]
+
+    # An address names a signal inside: its subsystem opens and the signal is plotted.
+    page.goto(uri + "#controller.lambda_filter.v")
+    page.reload()
+    page.wait_for_selector("body[data-ready=true]")
+    assert "controller.lambda_filter" in drawn_blocks(page)
+    assert plotted(page) == ["controller.lambda_filter.v[0]", "controller.lambda_filter.v[1]"]
+    assert problems == []
+    assert set(requests) == {uri}  # (a request's address has no fragment)
     page.close()

@@ -7,8 +7,6 @@ or address, and text from the results folder cannot break out of where it is put
 
 from __future__ import annotations
 
-import base64
-import hashlib
 import json
 import re
 
@@ -20,7 +18,7 @@ from blocks.engine.results import Results, check_replaceable
 from blocks.library import Constant, Gain
 from blocks.report import REPORT_FILE, report_html, write_report
 from tests.cli.test_cli import DIVERGING  # a run that fails at its 11th tick
-from tests.report.pages import FIGURE1, decode, page_data, run
+from tests.report.pages import FIGURE1, check_policy, decode, page_data, run
 
 
 @pytest.fixture(scope="module")
@@ -49,32 +47,20 @@ def test_the_page_loads_nothing_from_anywhere(figure1_run):
     html = report_html(figure1_run)
     csp = re.search(r'http-equiv="Content-Security-Policy" content="([^"]+)"', html).group(1)
     assert "default-src 'none'" in csp
-    assert not re.search(r"<(script|img|link|iframe)[^>]+(src|href)=\"(?!data:)", html)
-    assert "<link" not in html
+    check_policy(html)
     # The drawing and a button for every signal are there, and the run's plots are embedded.
     assert 'data-block="arm"' in html and 'data-source="arm.x"' in html
     buttons = html.count('<button type="button" data-signal=')
     assert buttons == len(Results.load(figure1_run).signals)
     assert html.count("<figure><img alt=") == len(list(figure1_run.glob("*.png")))
     assert "plotly.js v" in html
+    # A diagram written flat is one drawing: its views are the top level alone.
+    assert "<template" not in html.split("<script")[0]
+    assert list(page_data(html)["views"]) == [""]
 
 
 def test_the_policy_runs_only_the_pages_own_scripts_by_their_hashes(figure1_run):
-    html = report_html(figure1_run)
-    csp = re.search(r'http-equiv="Content-Security-Policy" content="([^"]+)"', html).group(1)
-    directives = dict(d.strip().split(" ", 1) for d in csp.split(";"))
-    scripts = re.findall(r"<script>(.*?)</script>", html, re.S)  # the ones that run
-    assert len(scripts) == 2
-    hashes = {
-        "'sha256-" + base64.b64encode(hashlib.sha256(s.encode()).digest()).decode() + "'"
-        for s in scripts
-    }
-    assert set(directives["script-src"].split()) == hashes
-    assert directives["script-src-attr"] == "'none'"
-    assert directives["default-src"] == "'none'" and directives["img-src"] == "data:"
-    assert directives["form-action"] == "'none'" and directives["base-uri"] == "'none'"
-    assert "unsafe-inline" not in directives["script-src"]
-    assert not re.search(r"<[a-z]+[^>]*\son[a-z]+=", html)  # no handler attributes of its own
+    check_policy(report_html(figure1_run))
 
 
 def test_the_report_is_written_into_the_folder_and_a_run_may_replace_it(figure1_run, tmp_path):

@@ -43,7 +43,7 @@ import yaml
 
 from blocks.diagram_file import load_diagram, load_text
 from blocks.diagram_file.drawing import _draw, draw, wire_crossings
-from blocks.diagram_file.views import drawn_diagram, subsystem_names
+from blocks.diagram_file.views import drawn_diagram, level_diagram, subsystem_names
 
 SVG = "{http://www.w3.org/2000/svg}"
 DIAGRAMS = sorted((Path(__file__).parents[2] / "diagrams").glob("*.yaml"))
@@ -155,12 +155,14 @@ def generated() -> dict[str, object]:
 
 def views(diagram, name: str) -> list[object]:
     """The drawings of ``diagram`` a user gets: its top level (each subsystem a box), with
-    each subsystem opened, and with every level opened."""
+    each subsystem opened, with every level opened, and each subsystem's inside alone (the
+    report page's)."""
     if diagram.hierarchy is None:
         return [pytest.param(diagram, id=name)]
     out = [pytest.param(drawn_diagram(diagram), id=name)]
     for path in subsystem_names(diagram.hierarchy):
         out.append(pytest.param(drawn_diagram(diagram, [path]), id=f"{name}--expand-{path}"))
+        out.append(pytest.param(level_diagram(diagram, path), id=f"{name}--inside-{path}"))
     deepest = max(path.count(".") + 1 for path in subsystem_names(diagram.hierarchy))
     out.append(pytest.param(drawn_diagram(diagram, depth=deepest), id=f"{name}--depth-{deepest}"))
     return out

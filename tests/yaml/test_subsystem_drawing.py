@@ -14,7 +14,7 @@ import pytest
 from blocks.cli.main import main
 from blocks.diagram_file import load_diagram, load_text
 from blocks.diagram_file.drawing import diagram_svg, draw
-from blocks.diagram_file.views import drawn_diagram
+from blocks.diagram_file.views import InterfaceTerminal, drawn_diagram, level_diagram
 from blocks.errors import DiagramError
 from tests.yaml.test_drawing_layout import NESTED, SVG, parse
 
@@ -162,3 +162,47 @@ def test_show_refuses_a_wrong_expand_or_depth(tmp_path, capsys):
     assert main(["show", path, "--svg", svg, "--depth", "-1"]) == 2
     assert "expected a whole number, 0 or more" in capsys.readouterr().err
     assert not (tmp_path / "x.svg").exists()
+
+
+def test_the_inside_of_a_subsystem_alone_its_ports_terminals():
+    diagram = loaded("figure1_subsystems")
+    inside = level_diagram(diagram, "controller")
+    node = diagram.hierarchy.find("controller")
+    terminals = {n: b for n, b in inside.blocks.items() if isinstance(b, InterfaceTerminal)}
+    assert sorted(n for n in inside.blocks if n not in terminals) == sorted(node.blocks)
+    assert list(terminals) == [f"controller.{p}" for p in (*node.inputs, *node.outputs)]
+    assert terminals["controller.xd"].caption == "input of controller"
+    assert terminals["controller.Fa"].caption == "output of controller"
+    # the wires written inside, and one from each input terminal to every inner input the
+    # port drives (x_dot drives two), one into each output terminal
+    fed = sorted(str(c.target) for c in inside.connections if c.source.block == "controller.x_dot")
+    assert fed == ["controller.adaptive.x_dot", "controller.xi_dot.u1"]
+    assert [str(c) for c in inside.connections if c.target.block == "controller.Fa"] == [
+        "controller.adaptive.Fa -> controller.Fa.Fa"
+    ]
+    written = {str(c) for c in node.connections}
+    assert written == {
+        str(c)
+        for c in inside.connections
+        if c.source.block not in terminals and c.target.block not in terminals
+    }
+    # an output drawn on the right: after what feeds it
+    drawing = draw(inside)
+    assert drawing.boxes["controller.Fa"][0] > drawing.boxes["controller.adaptive"][0]
+    assert not drawing.feedback
+
+
+def test_inside_a_level_its_subsystems_are_boxes_and_names_do_not_clash():
+    diagram = load_text(NESTED, "nested.yaml").diagram
+    inside = level_diagram(diagram, "a.b")
+    assert sorted(inside.blocks) == ["a.b.c", "a.b.g", "a.b.h", "a.b.u", "a.b.y"]
+    assert subsystem_boxes(draw(inside).svg) == {"a.b.c": "subsystem"}
+    clash = load_text(
+        "base_step: 1\nduration: 1\nblocks:\n  c: {type: constant, value: 1}\n"
+        "  s:\n    type: subsystem\n    inputs: {u: u.u}\n    outputs: {u: u.y}\n"
+        "    blocks:\n      u: {type: gain, K: 2}\nconnections: [c.y -> s.u]\n",
+        "clash.yaml",
+    ).diagram
+    assert sorted(level_diagram(clash, "s").blocks) == ["s.u", "s.u_input", "s.u_output"]
+    with pytest.raises(DiagramError, match="no subsystem 'c' in .*its subsystems are s"):
+        level_diagram(clash, "c")
