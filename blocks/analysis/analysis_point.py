@@ -50,19 +50,29 @@ from blocks.errors import DiagramError
 
 @dataclass(frozen=True)
 class Signal:
-    """A named signal: the output port ``block.port``, or one component of it."""
+    """A named signal: the output port ``block.port``, or one component of it.
+
+    ``block`` and ``port`` are as the signal was named (``controller.Fa``, the output of a
+    subsystem instance, names its transfers); ``flat`` is the output port of the flat
+    diagram that it is (``controller.adaptive.Fa``), whose block is touched.
+    """
 
     block: str
     port: str
     slot: int
     components: tuple[int, ...]
+    flat: Endpoint
+
+    @property
+    def label(self) -> str:
+        """``block_port``, for the name of a system (python-control refuses dots, so those of a
+        scoped block, ``controller.impedance``, become underscores too)."""
+        return f"{self.block.replace('.', '_')}_{self.port}"
 
     @property
     def names(self) -> list[str]:
-        """One name per component, ``block_port[i]`` (python-control refuses dots, so those of
-        a scoped block, ``controller.impedance``, become underscores too)."""
-        block = self.block.replace(".", "_")
-        return [f"{block}_{self.port}[{i}]" for i in self.components]
+        """One name per component, ``block_port[i]`` (dots as in :attr:`label`)."""
+        return [f"{self.label}[{i}]" for i in self.components]
 
 
 def resolve_signal(sim: Simulator, text: str) -> Signal:
@@ -72,6 +82,16 @@ def resolve_signal(sim: Simulator, text: str) -> Signal:
         raise DiagramError(f"{text!r} is not a signal: write block.port or block.port[i]")
     named, port_name, index = found
     end = signal_end(sim.diagram, Endpoint(named, port_name))  # controller.Fa: its inner port
+    hierarchy = sim.diagram.hierarchy
+    instance = hierarchy.find(named) if hierarchy is not None and end.block == named else None
+    if instance is not None and instance.subsystem is not None and named not in sim.diagram.blocks:
+        outputs = ", ".join(instance.outputs) or "none"
+        raise DiagramError(
+            f"{text!r}: subsystem {named!r} has no output {port_name!r}; its outputs are "
+            f"{outputs} (a signal inside it is {named}.BLOCK.PORT)",
+            block=named,
+            port=port_name,
+        )
     block_name = end.block
     block = sim.diagram.block(block_name)
     port = block.output_port(end.port)
@@ -86,7 +106,7 @@ def resolve_signal(sim: Simulator, text: str) -> Signal:
                 port=port_name,
             )
         comps = (index,)
-    return Signal(named, port_name, slot, comps)
+    return Signal(named, port_name, slot, comps, end)
 
 
 def run_window(
@@ -151,7 +171,7 @@ def loop_transfer(
         states=open_loop.state_labels,
         inputs=open_loop.input_labels,
         outputs=[f"{n}_return" for n in point.names],
-        name=f"L_{point.block}_{point.port}",
+        name=f"L_{point.label}",
     )
     return loop
 
@@ -161,19 +181,20 @@ def _io_system(
 ) -> control.StateSpace:
     window = sim.plan.hyperperiod
     k0 = start.k
-    block_index = sim.plan.slots[source.block].index
+    block = source.flat.block
+    block_index = sim.plan.slots[block].index
     if block_index not in {row[0] for row in sim.plan.plan_at(k0).outputs}:
         raise DiagramError(
-            f"block {source.block!r} does not hit at t = {k0 * sim.base_step:g} s; "
+            f"block {block!r} does not hit at t = {k0 * sim.base_step:g} s; "
             "choose a time at one of its samples",
-            block=source.block,
+            block=block,
         )
-    if sim.continuous is not None and source.block in {s.name for s in sim.continuous.minor}:
+    if sim.continuous is not None and block in {s.name for s in sim.continuous.minor}:
         raise DiagramError(
             f"{source.block}.{source.port} is recomputed between ticks by the solver: in a "
             "hybrid diagram take a signal held between ticks (the output of a discrete "
             "block); a continuous diagram's loop is continuous_io.continuous_loop_transfer",
-            block=source.block,
+            block=block,
         )
     layout: StateLayout = layout_for(sim, k0)
     x0 = layout.flatten(start)
@@ -241,7 +262,7 @@ def _io_system(
         states=layout.names,
         inputs=[f"{name}_in" for name in source.names],
         outputs=target.names if not (replace and target == source) else source.names,
-        name=f"{source.block}_{source.port}_to_{target.block}_{target.port}",
+        name=f"{source.label}_to_{target.label}",
     )
 
 

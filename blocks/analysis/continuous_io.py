@@ -59,7 +59,7 @@ def continuous_loop_transfer(sim: Simulator, start: RunState, signal: str) -> IO
         states=g.state_labels,
         inputs=g.input_labels,
         outputs=[f"{n}_return" for n in point.names],
-        name=f"L_{point.block}_{point.port}",
+        name=f"L_{point.label}",
     )
     return IOSystem(loop, found.method, found.note)
 
@@ -105,7 +105,7 @@ def io_system(
             states=y_names,
             inputs=[f"{name}_in" for name in source.names],
             outputs=source.names if same else target.names,
-            name=f"{source.block}_{source.port}_to_{target.block}_{target.port}",
+            name=f"{source.label}_to_{target.label}",
         ),
         method,
         note,
@@ -154,7 +154,7 @@ def evaluate(
         for s, comps in zip(slot.outputs, out, strict=True):
             for i, v in enumerate(comps):
                 current[value_offset[s] + i] = v
-        if name == source.block:
+        if name == source.flat.block:
             base = value_offset[source.slot]
             for k, i in enumerate(source.components):
                 computed.append(current[base + i])
