@@ -38,7 +38,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "export",
         help="write a diagram as an SSP package, one FMU per block or group",
         description="Write diagram file DIAGRAM as an SSP 1.0 package: SystemStructure.ssd "
-        "and one native co-simulation FMU per block (recorders excepted) in resources/.",
+        "and one native co-simulation FMU per block (recorders excepted) in resources/; "
+        "each subsystem a system nested in its level's.",
     )
     export.add_argument("diagram", help="the diagram file (YAML)")
     export.add_argument("-o", "--output", metavar="FILE", help="the package to write (NAME.ssp)")
@@ -47,7 +48,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         action="append",
         metavar="NAME=a,b,c",
         default=[],
-        help="make blocks a, b, c one component FMU called NAME (repeatable)",
+        help="make blocks a, b, c one component FMU called NAME (repeatable); a member may "
+        "be a subsystem (all its blocks), all members written at one level of the diagram",
     )
     export.add_argument(
         "--fmi-version", choices=("2.0", "3.0"), default="2.0", help="FMI version (2.0)"
@@ -138,8 +140,9 @@ def run_inspect(args: argparse.Namespace) -> int:
     """Handle ``blocks ssp inspect``: the package as a reader sees it.
 
     Ports, wires and recorded signals are named as a run of the package names
-    them (``component.port``, :mod:`fmu.ssp.to_diagram`), each port with the SSP
-    connectors it carries.
+    them (``component.port``, :mod:`fmu.ssp.to_diagram`; a component or a system
+    nested in another by its path, ``controller.impedance``), each port with the
+    SSP connectors it carries.
     """
     from blocks.errors import BlocksError
     from fmu.ssp.namespaces import DEFAULT_SSD
@@ -158,9 +161,14 @@ def run_inspect(args: argparse.Namespace) -> int:
     print(f"{structure.name}: system {structure.system!r}")
     if structure.stop_time is not None:
         print(f"  default experiment: {structure.start_time or 0:g} s to {structure.stop_time:g} s")
-    for component in structure.components:
-        print(f"  component {component.name} ({component.source})")
-        by_port = {"inputs": ports.inputs(component.name), "outputs": ports.outputs(component.name)}
+    for path, _level in structure.levels()[1:]:
+        print(f"  system {path} (nested)")
+        for side, found in (("inputs", ports.inputs(path)), ("outputs", ports.outputs(path))):
+            if found:
+                print(f"    {side}: {'; '.join(_port(p, c) for p, c in found.items())}")
+    for path, component in structure.all_components():
+        print(f"  component {path} ({component.source})")
+        by_port = {"inputs": ports.inputs(path), "outputs": ports.outputs(path)}
         for side, found in by_port.items():
             if found:
                 print(f"    {side}: {'; '.join(_port(p, c) for p, c in found.items())}")
@@ -179,7 +187,8 @@ def run_inspect(args: argparse.Namespace) -> int:
         if component.parameters:
             values = ", ".join(f"{p.name}={_value(p.value)}" for p in component.parameters)
             print(f"    values: {values}")
-    print(f"  connections ({len(structure.connections)} connectors, {len(wires)} wires):")
+    count = sum(len(level.connections) for _, level in structure.levels())
+    print(f"  connections ({count} connectors, {len(wires)} wires):")
     for source, target in wires:
         print(f"    {source} -> {target}")
     which = "" if structure.recorded is not None else " (no record annotation: every output)"

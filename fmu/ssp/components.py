@@ -1,8 +1,9 @@
 """A diagram cut into SSP components: which blocks each FMU holds, and its connectors.
 
-Every block but the recorders is one component FMU named after it; a
-``--group NAME=a,b,c`` makes blocks a, b, c one component NAME, the
-connections among them inside the FMU. Each is planned once with
+Every block but the recorders is one component FMU named after it (a block
+inside a subsystem by its scoped name, ``controller.impedance``); a ``--group
+NAME=a,b,c`` makes blocks a, b, c (or all the blocks of a subsystem named
+there) one component NAME, the connections among them inside the FMU. Each is planned once with
 :func:`fmu.export.interface` and compiled from that plan with
 :func:`fmu.export.write_fmu` (what ``export_fmu`` and ``export_group_fmu``
 do). Recorders are not components: what they record is written as blocks's
@@ -65,33 +66,66 @@ class ComponentPlan:
 
 
 def partition(diagram: Diagram, groups: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
-    """Component name -> its blocks, in diagram order; SSPExportError for a wrong grouping."""
+    """Component path -> its blocks, in diagram order; SSPExportError for a wrong grouping.
+
+    A block alone is the component of its (scoped) name. A group's members are blocks, or
+    subsystem instances (all the blocks inside), written at one level of the diagram: the
+    group is a component of that level's system, ``NAME`` there (``controller.NAME`` for
+    blocks of the subsystem ``controller``).
+    """
     recorders = set(diagram.recorders())
     blocks = [n for n in diagram.blocks if n not in recorders]
+    hierarchy = diagram.hierarchy
     owner: dict[str, str] = {}
     for group, members in groups.items():
         where = f"--group {group}"
         if not _NAME.fullmatch(group):
             raise SSPExportError(f"{where}: the name must be an identifier")
-        if group in diagram.blocks and group not in members:
-            raise SSPExportError(f"{where}: the name is that of another block of the diagram")
         if not members:
             raise SSPExportError(f"{where}: names no block")
-        for block in members:
-            if block in recorders:
-                raise SSPExportError(f"{where}: {block!r} is a recorder, not a component")
-            if block not in diagram.blocks:
+        levels: dict[str, str] = {}
+        chosen: list[str] = []
+        for member in members:
+            if member in recorders:
+                raise SSPExportError(f"{where}: {member!r} is a recorder, not a component")
+            instance = hierarchy.find(member) if hierarchy is not None and member else None
+            if member in diagram.blocks:
+                chosen.append(member)
+            elif instance is not None and instance.subsystem is not None:
+                chosen += instance.all_blocks()
+            else:
                 raise SSPExportError(
-                    f"{where}: the diagram has no block {block!r}; its blocks are "
+                    f"{where}: the diagram has no block {member!r}; its blocks are "
                     + ", ".join(blocks)
+                    + (f"; its subsystems {', '.join(_instances(diagram))}" if hierarchy else "")
                 )
+            levels[member] = member.rpartition(".")[0]
+        if len(set(levels.values())) > 1:
+            listing = ", ".join(f"{m} ({lv or 'the top'})" for m, lv in levels.items())
+            raise SSPExportError(
+                f"{where}: a component is made of blocks written at one level of the diagram; "
+                f"these are at several: {listing}"
+            )
+        level = next(iter(levels.values()))
+        path = f"{level}.{group}" if level else group
+        clash = path in diagram.blocks or path in _instances(diagram)
+        if clash and path not in members:
+            raise SSPExportError(f"{where}: the name is that of another block of the diagram")
+        for block in chosen:
             if block in owner:
                 raise SSPExportError(f"{where}: block {block!r} is in group {owner[block]!r}")
-            owner[block] = group
+            owner[block] = path
     components: dict[str, list[str]] = {}
     for block in blocks:
         components.setdefault(owner.get(block, block), []).append(block)
     return components
+
+
+def _instances(diagram: Diagram) -> list[str]:
+    """The scoped names of the diagram's subsystem instances."""
+    if diagram.hierarchy is None:
+        return []
+    return [n.path for n in diagram.hierarchy.walk() if n.subsystem is not None]
 
 
 def plan_component(
@@ -102,7 +136,7 @@ def plan_component(
 
     path = folder / f"{name}.fmu"
     single = len(blocks) == 1 and blocks[0] == name
-    planned = interface(diagram, blocks, model_name=None if single else name)
+    planned = interface(diagram, blocks, model_name=None if single else name.replace(".", "_"))
     write_fmu(planned, path, fmi_version)  # the export that was planned: traced once
     md = load_description(str(path), path.name)
     rows = planned.variables

@@ -1,8 +1,9 @@
 """An SSP system as blocks reads and writes it: components, connectors, connections, values.
 
-One flat system of FMU components (what :mod:`fmu.ssp.writer` writes and
-:mod:`fmu.ssp.reader` reads back). Each item keeps the line it was read from,
-so that a later mistake (a connector the FMU does not have) can say where.
+A system of FMU components, and of systems nested in it (a diagram's subsystems:
+what :mod:`fmu.ssp.writer` writes and :mod:`fmu.ssp.reader` reads back). Each item
+keeps the line it was read from, so that a later mistake (a connector the FMU does
+not have) can say where.
 """
 
 from __future__ import annotations
@@ -63,7 +64,11 @@ class Component:
 
 @dataclass(frozen=True)
 class Connection:
-    """A connection from an output connector to an input connector (data-flow order)."""
+    """A connection from an output connector to an input connector (data-flow order).
+
+    An element ``""`` is the system the connection is written in: its own connector (an
+    input of the system feeds its elements, an output is fed by one).
+    """
 
     source_element: str
     source_connector: str
@@ -72,9 +77,12 @@ class Connection:
     line: int = 0
 
     def __str__(self) -> str:
+        def end(element: str, connector: str) -> str:
+            return f"{element}.{connector}" if element else connector
+
         return (
-            f"{self.source_element}.{self.source_connector} -> "
-            f"{self.target_element}.{self.target_connector}"
+            f"{end(self.source_element, self.source_connector)} -> "
+            f"{end(self.target_element, self.target_connector)}"
         )
 
 
@@ -98,17 +106,48 @@ class RecordedSignal:
 
 
 @dataclass
-class SystemStructure:
-    """One SSD: a flat system of FMU components, its units and its default experiment.
+class System:
+    """A system nested in another (an ``ssd:System`` among its elements): its own connectors
+    (inputs and outputs, what the system around it connects to), its components, the
+    systems nested in it, and the connections written in it."""
 
-    ``recorded`` is None when the SSD does not say what to record (then a run
-    records every output connector).
+    name: str
+    connectors: list[Connector] = field(default_factory=list)
+    components: list[Component] = field(default_factory=list)
+    systems: list[System] = field(default_factory=list)
+    connections: list[Connection] = field(default_factory=list)
+    description: str = ""
+    line: int = 0
+
+    def connector(self, name: str) -> Connector | None:
+        """The system's own connector called ``name``, or None."""
+        return next((c for c in self.connectors if c.name == name), None)
+
+    def component(self, name: str) -> Component | None:
+        """The component called ``name`` of this system (not of one nested in it), or None."""
+        return next((c for c in self.components if c.name == name), None)
+
+    def system(self, name: str) -> System | None:
+        """The system called ``name`` nested in this one, or None."""
+        return next((s for s in self.systems if s.name == name), None)
+
+
+@dataclass
+class SystemStructure:
+    """One SSD: its system of FMU components (and systems nested in it), its units and its
+    default experiment.
+
+    ``components``, ``systems`` and ``connections`` are those of the SSD's system itself.
+    An element of a nested system is named by its path (``controller.impedance``), as the
+    diagram it is read into names its blocks. ``recorded`` is None when the SSD does not
+    say what to record (then a run records every output connector).
     """
 
     name: str
     system: str
     components: list[Component] = field(default_factory=list)
     connections: list[Connection] = field(default_factory=list)
+    systems: list[System] = field(default_factory=list)
     units: dict[str, Unit] = field(default_factory=dict)
     start_time: float | None = None
     stop_time: float | None = None
@@ -117,5 +156,21 @@ class SystemStructure:
     generation_tool: str = ""
 
     def component(self, name: str) -> Component | None:
-        """The component called ``name``, or None."""
-        return next((c for c in self.components if c.name == name), None)
+        """The component of path ``name`` (``arm``, ``controller.impedance``), or None."""
+        return dict(self.all_components()).get(name)
+
+    def levels(self) -> list[tuple[str, System | SystemStructure]]:
+        """The SSD's system (path ``""``) and every system nested in it, by path, outermost
+        first: what each holds is named relative to it."""
+        found: list[tuple[str, System | SystemStructure]] = [("", self)]
+        for path, level in found:  # grows while it is walked: breadth first
+            found += [(f"{path}.{s.name}" if path else s.name, s) for s in level.systems]
+        return found
+
+    def all_components(self) -> list[tuple[str, Component]]:
+        """Every component, of every level, by path."""
+        return [
+            (f"{path}.{c.name}" if path else c.name, c)
+            for path, level in self.levels()
+            for c in level.components
+        ]

@@ -4,10 +4,11 @@
 ``SystemStructure.ssd`` without DTDs or entities (:mod:`fmu.ssp.safe_xml`),
 checks the SSP 1.0 structure (:mod:`fmu.ssp.schema`) and the rules between
 elements (:mod:`fmu.ssp.references`), and reports all the mistakes found at
-once. Only then is the model built. What is valid SSP 1.0 but beyond what
-blocks imports (nested systems, signal dictionaries, the system's own
-connectors, connection transformations, parameter mappings, components that
-are not FMUs) is refused with a message saying so.
+once. Only then is the model built: the system, and the systems nested in it
+(their own connectors, their elements, the connections written in them). What
+is valid SSP 1.0 but beyond what blocks imports (signal dictionaries,
+connection transformations, parameter mappings, components that are not FMUs)
+is refused with a message saying so.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from fmu.ssp.model import (
     Connector,
     Parameter,
     RecordedSignal,
+    System,
     SystemStructure,
     Unit,
 )
@@ -108,16 +110,46 @@ class _Builder:
             stop_time=_float(experiment, "stopTime"),
             recorded=self.recorded(root),
         )
+        self.fill(system, result)
+        return result
+
+    def fill(self, system: etree._Element, level: System | SystemStructure) -> None:
+        """Read the elements, connections and bindings of the ssd:System ``system`` into
+        ``level``, the systems nested in it too."""
         dictionaries = system.find(q("ssd", "SignalDictionaries"))
         if dictionaries is not None:
             raise self.unsupported(dictionaries, "signal dictionaries (ssd:SignalDictionaries)")
         holder = system.find(q("ssd", "Elements"))
         for element in holder.iterchildren() if holder is not None else ():
-            if isinstance(element.tag, str):
-                result.components.append(self.component(element))
-        result.connections = self.connections(system, result)
-        self.system_bindings(system, result)
-        return result
+            if not isinstance(element.tag, str):
+                continue
+            if element.tag == q("ssd", "System"):
+                level.systems.append(self.nested(element))
+            else:
+                level.components.append(self.component(element))
+        level.connections = self.connections(system, level)
+        self.system_bindings(system, level)
+
+    def nested(self, element: etree._Element) -> System:
+        """A system nested in another: its own connectors and what it holds."""
+        nested = System(
+            element.get("name"),
+            connectors=[
+                Connector(c.get("name"), c.get("kind"), *_type_of(c), line=c.sourceline)
+                for c in connectors_of(element).values()
+            ],
+            description=element.get("description", ""),
+            line=element.sourceline,
+        )
+        for connector in nested.connectors:
+            if connector.kind not in ("input", "output"):
+                raise self.unsupported(
+                    element,
+                    f"a {connector.kind} connector of a nested system ({nested.name!r}: "
+                    f"{connector.name!r}); its inputs and outputs only",
+                )
+        self.fill(element, nested)
+        return nested
 
     def units(self, holder: etree._Element | None) -> dict[str, Unit]:
         units: dict[str, Unit] = {}
@@ -151,8 +183,6 @@ class _Builder:
 
     def component(self, element: etree._Element) -> Component:
         name = element.get("name")
-        if element.tag == q("ssd", "System"):
-            raise self.unsupported(element, f"nested systems (ssd:System {name!r})")
         if element.tag != q("ssd", "Component"):
             raise self.unsupported(element, f"{short(element.tag)} {name!r}")
         kind = element.get("type", FMU_TYPE)
@@ -220,18 +250,24 @@ class _Builder:
             raise SSPFileError(found)
         return root, where
 
-    def connections(self, system: etree._Element, result: SystemStructure) -> list[Connection]:
+    def connections(
+        self, system: etree._Element, level: System | SystemStructure
+    ) -> list[Connection]:
         holder = system.find(q("ssd", "Connections"))
         connections = []
         for connection in holder.iterchildren(q("ssd", "Connection")) if holder is not None else ():
-            connections.append(self.connection(connection, result))
+            connections.append(self.connection(connection, level))
         return connections
 
-    def connection(self, element: etree._Element, result: SystemStructure) -> Connection:
-        start = element.get("startElement"), element.get("startConnector")
-        end = element.get("endElement"), element.get("endConnector")
-        if start[0] is None or end[0] is None:
-            raise self.unsupported(element, "connections to the system's own connectors")
+    def connection(self, element: etree._Element, level: System | SystemStructure) -> Connection:
+        """One connection, in data-flow order; an end without an element is ``level``'s own
+        connector (``""``)."""
+        start = element.get("startElement") or "", element.get("startConnector")
+        end = element.get("endElement") or "", element.get("endConnector")
+        if isinstance(level, SystemStructure) and not (start[0] and end[0]):
+            raise self.unsupported(
+                element, "connections to the own connectors of the SSD's system (the outermost)"
+            )
         transformation = next(
             (c for c in element if isinstance(c.tag, str) and "Transformation" in c.tag), None
         )
@@ -239,41 +275,85 @@ class _Builder:
             raise self.unsupported(
                 element, f"connection transformations ({short(transformation.tag)})"
             )
-        a = result.component(start[0]).connector(start[1])
-        b = result.component(end[0]).connector(end[1])
-        if (("element", a.kind), ("element", b.kind)) in ALLOWED:
-            (src, s), (dst, d) = (start, a), (end, b)
+        a, b = _connector(level, *start), _connector(level, *end)
+        owner_a, owner_b = (
+            ("element" if start[0] else "system"),
+            ("element" if end[0] else "system"),
+        )
+        if ((owner_a, a.kind), (owner_b, b.kind)) in ALLOWED:
+            (src, s, s_owner), (dst, d, d_owner) = (start, a, owner_a), (end, b, owner_b)
         else:
-            (src, s), (dst, d) = (end, b), (start, a)
-        if d.kind != "input" or s.kind not in ("output", "calculatedParameter"):
+            (src, s, s_owner), (dst, d, d_owner) = (end, b, owner_b), (start, a, owner_a)
+        into = d.kind == ("input" if d_owner == "element" else "output")
+        out_of = s.kind in (
+            ("output", "calculatedParameter") if s_owner == "element" else ("input",)
+        )
+        if not (into and out_of):
             raise self.unsupported(
                 element,
-                f"a connection from a {s.kind} to a {d.kind} connector (outputs to inputs only)",
+                f"a connection from a {s_owner} {s.kind} to a {d_owner} {d.kind} connector "
+                "(outputs to inputs only)",
+            )
+        if s_owner == d_owner == "system":
+            raise self.unsupported(
+                element,
+                f"a connection from an input of nested system {level.name!r} straight to one of "
+                f"its outputs ({src[1]} -> {dst[1]})",
             )
         suppress = element.get("suppressUnitConversion", "false") in ("true", "1")
         if s.unit and d.unit and s.unit != d.unit and not suppress:
             raise self.unsupported(
                 element,
-                f"unit conversion on a connection ({src[0]}.{src[1]} in {s.unit} to "
-                f'{dst[0]}.{dst[1]} in {d.unit}); set suppressUnitConversion="true" to pass '
+                f"unit conversion on a connection ({_end_text(*src)} in {s.unit} to "
+                f'{_end_text(*dst)} in {d.unit}); set suppressUnitConversion="true" to pass '
                 "the value as it is",
             )
         return Connection(src[0], src[1], dst[0], dst[1], element.sourceline)
 
-    def system_bindings(self, system: etree._Element, result: SystemStructure) -> None:
-        """Values bound at the system (``element.variable``), over the components' own (5.2.3)."""
-        names = sorted((c.name for c in result.components), key=len, reverse=True)
+    def system_bindings(self, system: etree._Element, level: System | SystemStructure) -> None:
+        """Values bound at the system (``element.variable``), over the components' own (5.2.3);
+        a value for an element of a nested system (``inner.element.variable``) goes on to it."""
         for values in self.bindings(system, prefix=""):
             for parameter in values:
-                owner = next((n for n in names if parameter.name.startswith(n + ".")), None)
-                if owner is None:
-                    continue  # a value no element has: ignored (5.2.3)
-                local = parameter.name[len(owner) + 1 :]
-                result.component(owner).parameters.append(
-                    Parameter(
-                        local, parameter.type, parameter.value, parameter.unit, parameter.line
-                    )
-                )
+                _bind(level, parameter)
+
+
+def _connector(level: System | SystemStructure, element: str, name: str) -> Connector:
+    """The connector ``name`` of ``element`` of ``level`` (a component or a nested system),
+    or of ``level`` itself for ``""``; the checks made sure it is there."""
+    if not element:
+        return level.connector(name)
+    owners = [*level.components, *level.systems]
+    return next(o for o in owners if o.name == element).connector(name)
+
+
+def _end_text(element: str, connector: str) -> str:
+    return f"{element}.{connector}" if element else connector
+
+
+def _bind(level: System | SystemStructure, parameter: Parameter) -> None:
+    """Give the value ``element.variable`` of a system's binding to the element of ``level``
+    it names (the longest name that fits): a component takes it, a nested system passes
+    ``variable`` on to its own elements. A value no element has is ignored (5.2.3)."""
+    owners = [*level.components, *level.systems]
+    owner = max(
+        (o for o in owners if parameter.name.startswith(o.name + ".")),
+        key=lambda o: len(o.name),
+        default=None,
+    )
+    if owner is None:
+        return
+    local = Parameter(
+        parameter.name[len(owner.name) + 1 :],
+        parameter.type,
+        parameter.value,
+        parameter.unit,
+        parameter.line,
+    )
+    if isinstance(owner, System):
+        _bind(owner, local)
+    else:
+        owner.parameters.append(local)
 
 
 def _type_of(connector: etree._Element) -> tuple[str | None, str | None]:

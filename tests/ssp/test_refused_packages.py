@@ -306,9 +306,16 @@ def test_every_mistake_is_reported_at_once(tmp_path):
 
 
 def test_what_blocks_does_not_import_is_said_plainly(tmp_path, capsys):
-    nested = broken("</ssd:Elements>", '<ssd:System name="inner"/></ssd:Elements>')
+    nested = broken(
+        "</ssd:Elements>",
+        '<ssd:System name="inner"><ssd:Connectors><ssd:Connector name="k" kind="parameter">'
+        "<ssc:Real/></ssd:Connector></ssd:Connectors></ssd:System></ssd:Elements>",
+    )
     err = run_refused(write_ssp(tmp_path / "nested.ssp", nested), tmp_path, capsys)
-    assert "blocks does not import nested systems (ssd:System 'inner')" in err
+    assert (
+        "blocks does not import a parameter connector of a nested system ('inner': 'k'); "
+        "its inputs and outputs only"
+    ) in err
     scaled = broken(
         'endConnector="u[1]"/>',
         'endConnector="u[1]"><ssc:LinearTransformation factor="2"/></ssd:Connection>',
