@@ -1,10 +1,12 @@
 """``blocks fmu``: FMU commands of the command line.
 
     blocks fmu export DIAGRAM BLOCK -o arm.fmu [--fmi-version 2.0|3.0] [--python]
+    blocks fmu export DIAGRAM SUBSYSTEM -o controller.fmu
     blocks fmu export DIAGRAM --blocks a,b,c -o part.fmu [--fmi-version 2.0|3.0]
 
-``export`` builds block BLOCK (or the sub-diagram of blocks a, b, c) of the
-diagram file DIAGRAM as a native co-simulation FMU, generated as C from the
+``export`` builds block BLOCK (a subsystem with its declared interface, or the
+sub-diagram of blocks a, b, c) of the diagram file DIAGRAM as a native
+co-simulation FMU, generated as C from the
 blocks' traced programs and compiled with the system's C compiler (see
 docs/fmu.md); it prints the FMU's variables and the parameters that keep the
 diagram's values, with why. ``--python`` exports any Python block through
@@ -41,7 +43,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     export.add_argument("diagram", help="the diagram file (YAML)")
     export.add_argument(
-        "block", nargs="?", help="the name of the block to export, e.g. arm (or give --blocks)"
+        "block",
+        nargs="?",
+        help="the name of the block to export, e.g. arm, or of a subsystem (its inputs and "
+        "outputs the FMU's), e.g. controller (or give --blocks)",
     )
     export.add_argument(
         "--blocks",
@@ -97,7 +102,11 @@ def run_export(args: argparse.Namespace) -> int:
         if args.python:
             from fmu.export.python_fmu import export_python_fmu
 
-            if args.fmi_version != "2.0" or len(names) != 1:
+            if (
+                args.fmi_version != "2.0"
+                or len(names) != 1
+                or names[0] not in loaded.diagram.blocks
+            ):
                 raise _Usage("--python exports one block, as FMI 2.0 only (pythonfmu)")
             path = export_python_fmu(loaded.diagram, names[0], output)
             print(f"wrote {path} (FMI 2.0 co-simulation, pythonfmu, needs a Python host)")
@@ -113,7 +122,13 @@ def run_export(args: argparse.Namespace) -> int:
     except (_Usage, UsageError, BlocksError, OSError) as exc:
         print(f"blocks fmu export: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    what = f"block {names[0]!r}" if len(names) == 1 else f"blocks {', '.join(names)}"
+    group = found.plan.group
+    if group.interface is not None:
+        what = f"subsystem {group.interface.path!r} ({group.interface.label})"
+    elif len(names) == 1:
+        what = f"block {names[0]!r}"
+    else:
+        what = f"blocks {', '.join(names)}"
     print(
         f"wrote {path} (FMI {args.fmi_version} co-simulation, native, {what}, "
         f"communication step a multiple of {found.base_step!r} s)"
@@ -125,7 +140,7 @@ def run_export(args: argparse.Namespace) -> int:
     for (block, parameter), why in found.fixed.items():
         if why.startswith(("not a number", "it sets the sample time")):
             continue  # structure (widths, signs, methods, sample times), not a value to tune
-        label = parameter if len(names) == 1 else f"{block}.{parameter}"
+        label = group.variable_name(block, parameter)
         print(f"  fixed at the diagram's value: {label} ({why})")
     return EXIT_OK
 

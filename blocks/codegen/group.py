@@ -14,6 +14,12 @@ names a block's own FMU has always had); for a group the endpoints,
 ``controller.Fa[1]``, so that a name says which block it belongs to.
 Parameters follow the same rule (``ke`` or ``arm.ke``); see
 :mod:`blocks.codegen.parameters` for which become parameters of the program.
+
+A subsystem instance named alone (``controller``) is the part of all its blocks with
+its declared interface: one input per interface input (``xd[1]``, feeding every inner
+input the port drives), one output per interface output (``Fa[1]``), nothing else;
+its parameters are named inside it (``impedance.M``). Among several names, a
+subsystem stands for its blocks.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from blocks.engine.diagram import Diagram, Endpoint
 from blocks.engine.inport import Inport
 from blocks.engine.recorder import Recorder
 from blocks.engine.schedule import resolve_base_step
+from blocks.engine.subsystem import SubsystemNode, find_block, signal_end
 from blocks.errors import BlocksError
 
 
@@ -54,7 +61,9 @@ class Group:
     """The blocks of a group, their sub-diagram and its open ports.
 
     ``inports`` maps each Inport of ``sub`` to the input endpoint it stands
-    for; ``outputs`` lists the exposed output endpoints in variable order.
+    for; ``outputs`` lists the exposed output endpoints in variable order. For
+    a subsystem part, ``interface`` is the instance, and those endpoints are its
+    interface ports (``controller.xd``, ``controller.Fa``).
     """
 
     diagram: Diagram
@@ -63,24 +72,36 @@ class Group:
     base_step: float
     inports: dict[str, Endpoint] = field(default_factory=dict)
     outputs: list[Endpoint] = field(default_factory=list)
+    interface: SubsystemNode | None = None
 
     @property
     def single(self) -> bool:
         """Whether the group is one block (its variables are named after its ports)."""
-        return len(self.names) == 1
+        return len(self.names) == 1 and self.interface is None
 
     def variable_name(self, block: str, item: str) -> str:
-        """The variable name of ``item`` (``port[i]`` or a parameter) of ``block``."""
-        return item if self.single else f"{block}.{item}"
+        """The variable name of ``item`` (``port[i]`` or a parameter) of ``block``: ``item``
+        for a single block and for a subsystem part's interface, else ``block.item``, the
+        block named inside the subsystem of a subsystem part."""
+        inside = self.interface.path if self.interface is not None else None
+        if self.single or block == inside:
+            return item
+        if inside is not None and block.startswith(inside + "."):
+            block = block[len(inside) + 1 :]
+        return f"{block}.{item}"
+
+    def flat_output(self, end: Endpoint) -> Endpoint:
+        """The output port of ``sub`` that the output ``end`` (of :attr:`outputs`) is."""
+        return signal_end(self.diagram, end)
 
     def port_variables(self) -> list[InterfaceVariable]:
         """The input and output variables, inputs first, in diagram order."""
         rows: list[InterfaceVariable] = []
         for end in self.inports.values():
-            port = self.diagram.blocks[end.block].input_port(end.port)
+            port = find_block(self.diagram, end.block).input_port(end.port)
             rows += _components(self, end, port, "input", 0.0)
         for end in self.outputs:
-            port = self.diagram.blocks[end.block].output_port(end.port)
+            port = find_block(self.diagram, end.block).output_port(end.port)
             rows += _components(self, end, port, "output", None)
         return rows
 
@@ -128,9 +149,27 @@ def selected_names(
     if blocks:
         return names
     for name in names:
-        if name not in diagram.blocks:
+        if name not in diagram.blocks and _instance(diagram, name) is None:
             raise CodegenError(f"--without {name}: the diagram has no block {name!r}", block=name)
-    return [n for n, b in diagram.blocks.items() if n not in names and not isinstance(b, Recorder)]
+    left_out = set(_blocks_of(diagram, names))
+    return [
+        n for n, b in diagram.blocks.items() if n not in left_out and not isinstance(b, Recorder)
+    ]
+
+
+def _instance(diagram: Diagram, name: str) -> SubsystemNode | None:
+    """The subsystem instance of scoped name ``name`` of the flat ``diagram``, or None."""
+    node = diagram.hierarchy.find(name) if diagram.hierarchy is not None and name else None
+    return node if node is not None and node.subsystem is not None else None
+
+
+def _blocks_of(diagram: Diagram, names: Sequence[str]) -> list[str]:
+    """``names`` with each subsystem instance among them replaced by its blocks."""
+    out: list[str] = []
+    for name in names:
+        node = _instance(diagram, name) if name not in diagram.blocks else None
+        out += node.all_blocks() if node is not None else [name]
+    return out
 
 
 def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = None) -> Group:
@@ -143,10 +182,14 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
     names = list(dict.fromkeys(names))
     if not names:
         raise CodegenError("no blocks to export")
+    interface = _instance(diagram, names[0]) if len(names) == 1 else None
+    names = list(dict.fromkeys(_blocks_of(diagram, names)))
     for name in names:
         if name not in diagram.blocks:
+            there = _instances(diagram)
             raise CodegenError(
-                f"the diagram has no block {name!r}; its blocks are {', '.join(diagram.blocks)}",
+                f"the diagram has no block {name!r}; its blocks are {', '.join(diagram.blocks)}"
+                + (f"; its subsystems {', '.join(there)}" if there else ""),
                 block=name,
             )
         block = diagram.blocks[name]
@@ -162,16 +205,27 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
                 block=name,
             )
     chosen = set(names)
-    sub = Diagram(_model_name(names, diagram), diagram.description)
+    model = interface.path if interface is not None else _model_name(names, diagram)
+    sub = Diagram(model, diagram.description)
     for name in names:
         sub.add(name, diagram.blocks[name])
-    group = Group(diagram, names, sub, base_step or _base_step(diagram, sub))
+    group = Group(diagram, names, sub, base_step or _base_step(diagram, sub), interface=interface)
     taken = set(names)
+    fed: set[Endpoint] = set()  # inner inputs an interface input drives
+    for port in interface.inputs.values() if interface is not None else ():
+        inport = _free_name(f"_in_{port.name}", taken)
+        sub.add(inport, Inport(port.width, 0.0, port.unit))
+        for end in port.flat:
+            sub.connect(Endpoint(inport, "y"), end)
+        fed.update(port.flat)
+        group.inports[inport] = Endpoint(interface.path, port.name)
     for name in names:
         block = diagram.blocks[name]
         for port in block.input_ports:
             end = Endpoint(name, port.name)
             driver = diagram.driver(end)
+            if end in fed:
+                continue
             if driver is not None and driver.block in chosen:
                 sub.connect(driver, end)
                 continue
@@ -179,6 +233,9 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
             sub.add(inport, Inport(port.width, 0.0, port.unit, port.description))
             sub.connect(Endpoint(inport, "y"), end)
             group.inports[inport] = end
+    if interface is not None:
+        group.outputs = [Endpoint(interface.path, port) for port in interface.outputs]
+        return group
     readers: dict[Endpoint, list[str]] = {}
     for connection in diagram.connections:
         readers.setdefault(connection.source, []).append(connection.target.block)
@@ -189,6 +246,13 @@ def group_of(diagram: Diagram, names: Sequence[str], base_step: float | None = N
             if group.single or not consumers or any(b not in chosen for b in consumers):
                 group.outputs.append(end)
     return group
+
+
+def _instances(diagram: Diagram) -> list[str]:
+    """The scoped names of the diagram's subsystem instances."""
+    if diagram.hierarchy is None:
+        return []
+    return [n.path for n in diagram.hierarchy.walk() if n.subsystem is not None]
 
 
 def _model_name(names: list[str], diagram: Diagram) -> str:

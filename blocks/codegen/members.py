@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 from blocks.codegen.names import Namer
 from blocks.codegen.plan import PartPlan, PlannedVariable
+from blocks.engine.subsystem import find_block
 
 
 @dataclass
@@ -84,7 +85,7 @@ def part_members(plan: PartPlan) -> PartMembers:
             continue
         key = (bound.block, bound.name)
         if key not in by_name:
-            stem = bound.name if group.single else f"{bound.block}_{bound.name}"
+            stem = group.variable_name(bound.block, bound.name).replace(".", "_")
             by_name[key] = Member(
                 namer.name(stem, "parameter"),
                 label,
@@ -131,9 +132,9 @@ def _port_members(plan: PartPlan, causality: str) -> list[Member]:
         v = planned.variable
         key = (v.block, v.port)
         if key not in by_port:
-            block = group.diagram.blocks[v.block]
+            block = find_block(group.diagram, v.block)  # a subsystem's, for its interface
             port = block.input_port(v.port) if causality == "input" else block.output_port(v.port)
-            stem = v.port if group.single else f"{v.block}_{v.port}"
+            stem = group.variable_name(v.block, v.port).replace(".", "_")
             by_port[key] = Member(
                 namer.name(stem, causality),
                 f"{v.block}.{v.port}",

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from blocks.codegen.errors import CodegenError
 from blocks.codegen.group import Group, InterfaceVariable
 from blocks.codegen.parameters import CONSTANT, Binding, BoundParameter, bind_parameters
+from blocks.engine.diagram import Endpoint
 from blocks.engine.trace.c_source import CProgram, CSourceError, c_program
 from blocks.engine.trace.diagram_trace import DiagramTrace, Layout
 from blocks.errors import BlocksError
@@ -135,7 +136,11 @@ def _first_block(text: str, group: Group) -> str | None:
 
 def flat_index(group: Group, layout: Layout, v: InterfaceVariable) -> int:
     """The flat held-value index an input variable writes (its Inport's) or an output reads."""
-    block, port = _driver_of(group, v) if v.causality == "input" else (v.block, v.port)
+    if v.causality == "input":
+        block, port = _driver_of(group, v)
+    else:
+        end = group.flat_output(Endpoint(v.block, v.port))  # a subsystem's output: inside
+        block, port = end.block, end.port
     ports = [p.name for p in group.sub.blocks[block].output_ports]
     return layout.output_components(block)[ports.index(port)][v.index - 1]
 

@@ -31,7 +31,9 @@ from blocks.codegen.generate import GeneratedPart, generate_part, write_part
 from blocks.codegen.sources import EXACT_FLAGS
 from blocks.engine.diagram import Diagram, Endpoint
 from blocks.engine.recorder import Recorder
+from blocks.engine.scoped_names import split_last
 from blocks.engine.simulator import Simulator
+from blocks.engine.subsystem import input_driver
 from blocks.errors import SimulationError
 
 #: The warnings the generated code is compiled with, as production C is.
@@ -155,10 +157,10 @@ def sil_case(
 ) -> SilCase:
     """Generate the part and simulate ``diagram`` for ``duration`` s, recording its ports."""
     part = generate_part(diagram, block_names, name=name, base_step=base_step, precision=precision)
-    inputs = [(m, Endpoint(*m.label.split(".", 1))) for m in part.members.inputs]
+    inputs = [(m, Endpoint(*split_last(m.label))) for m in part.members.inputs]
     signals: list[str] = []
     for _, end in inputs:
-        driver = diagram.driver(end)
+        driver = input_driver(diagram, end)  # a subsystem's input: what drives it outside
         if driver is not None and str(driver) not in signals:
             signals.append(str(driver))
     outputs = [m.label for m in part.members.outputs]
@@ -175,7 +177,7 @@ def sil_case(
     steps = len(results.t)
     columns = []
     for member, end in inputs:
-        driver = diagram.driver(end)
+        driver = input_driver(diagram, end)
         values = (
             np.zeros((steps, member.size))
             if driver is None
@@ -196,6 +198,7 @@ def _recording(diagram: Diagram, signals: list[str]) -> Diagram:
     for c in diagram.connections:
         if c.target.block in copy.blocks:
             copy.connect(c.source, c.target)
+    copy.hierarchy = diagram.hierarchy  # the same blocks: a subsystem's output records
     taken = set(copy.blocks)
     recorder = "sil_recorder"
     while recorder in taken:

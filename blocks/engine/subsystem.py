@@ -260,6 +260,18 @@ def signal_end(diagram: Diagram, end: Endpoint) -> Endpoint:
     return port.flat[0] if port is not None else end
 
 
+def input_driver(diagram: Diagram, end: Endpoint) -> Endpoint | None:
+    """The output port that drives the input ``end`` of ``diagram`` (None: nothing does):
+    its driver, except for an interface input of a flattened subsystem instance
+    (``controller.xd``), which is what drives the inner inputs it feeds."""
+    if end.block not in diagram.blocks and diagram.hierarchy is not None:
+        node = diagram.hierarchy.find(end.block)
+        port = node.inputs.get(end.port) if node is not None and node.subsystem else None
+        if port is not None:
+            return diagram.driver(port.flat[0]) if port.flat else None
+    return diagram.driver(end)
+
+
 def has_subsystems(diagram: Diagram) -> bool:
     """Whether some block of ``diagram`` is a :class:`Subsystem`."""
     return any(isinstance(b, Subsystem) for b in diagram.blocks.values())
