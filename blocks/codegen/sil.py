@@ -30,7 +30,6 @@ from blocks.codegen.errors import SilError
 from blocks.codegen.generate import GeneratedPart, generate_part, write_part
 from blocks.codegen.sources import EXACT_FLAGS
 from blocks.engine.diagram import Diagram, Endpoint
-from blocks.engine.recorder import Recorder
 from blocks.engine.scoped_names import split_last
 from blocks.engine.simulator import Simulator
 from blocks.engine.subsystem import input_driver
@@ -191,14 +190,7 @@ def sil_case(
 
 def _recording(diagram: Diagram, signals: list[str]) -> Diagram:
     """A copy of ``diagram`` (the same blocks, its recorders left out) recording ``signals``."""
-    copy = Diagram(diagram.name, diagram.description)
-    for n, b in diagram.blocks.items():
-        if not isinstance(b, Recorder):
-            copy.add(n, b)
-    for c in diagram.connections:
-        if c.target.block in copy.blocks:
-            copy.connect(c.source, c.target)
-    copy.hierarchy = diagram.hierarchy  # the same blocks: a subsystem's output records
+    copy = diagram.without_recorders()  # a subsystem's output (controller.Fa) records too
     taken = set(copy.blocks)
     recorder = "sil_recorder"
     while recorder in taken:

@@ -55,15 +55,7 @@ def drawn_diagram(diagram: Diagram, expand: Iterable[str] = (), depth: int = 0) 
             )
         parts = name.split(".")
         opened.update(".".join(parts[: i + 1]) for i in range(len(parts)))
-    level = hierarchy.diagram
-    top = Diagram(level.name, level.description)
-    for name, block in level.blocks.items():
-        if not isinstance(block, Recorder):
-            top.add(name, block)
-    for wire in level.connections:
-        if wire.source.block in top.blocks and wire.target.block in top.blocks:
-            top.connect(wire.source, wire.target)
-    drawn = flatten(top, opened.__contains__)
+    drawn = flatten(hierarchy.diagram.without_recorders(), opened.__contains__)
     drawn.hierarchy = None  # what is drawn, as it is: drawn again, it is drawn the same
     return drawn
 

@@ -124,6 +124,20 @@ class Diagram:
         self._drivers[dst] = src
         self.connections.append(Connection(src, dst))
 
+    def without_recorders(self) -> Diagram:
+        """A copy of this diagram without its recorders: the same block objects, the wires
+        between them, the same ``hierarchy`` (so that a subsystem's output, ``controller.Fa``,
+        can be recorded in it)."""
+        copy = Diagram(self.name, self.description)
+        for name, block in self.blocks.items():
+            if not isinstance(block, Recorder):
+                copy.add(name, block)
+        for wire in self.connections:
+            if wire.source.block in copy.blocks and wire.target.block in copy.blocks:
+                copy.connect(wire.source, wire.target)
+        copy.hierarchy = self.hierarchy
+        return copy
+
     def record(
         self, *signals: str, recorder: str = "recorder", period: float | None = None
     ) -> None:

@@ -34,7 +34,6 @@ from blocks.diagram_file.files_read import file_digests
 from blocks.engine.diagram import Diagram
 from blocks.engine.engines import EngineError
 from blocks.engine.members import Members
-from blocks.engine.recorder import Recorder
 from blocks.engine.simulator import Simulator
 from blocks.errors import (
     BlocksError,
@@ -275,14 +274,7 @@ def with_recorder(diagram: Diagram, signals: list[str]) -> Diagram:
 
     The blocks are the same objects (a loaded diagram is fresh for each run).
     """
-    bare = Diagram(diagram.name, diagram.description)
-    for name, block in diagram.blocks.items():
-        if not isinstance(block, Recorder):
-            bare.add(name, block)
-    for connection in diagram.connections:
-        if connection.source.block in bare.blocks and connection.target.block in bare.blocks:
-            bare.connect(connection.source, connection.target)
-    bare.hierarchy = diagram.hierarchy  # a subsystem's outputs (controller.Fa) are recorded
+    bare = diagram.without_recorders()  # a subsystem's outputs (controller.Fa) recorded too
     if signals:
         bare.record(*signals, recorder=RECORDER)
     return bare

@@ -77,15 +77,22 @@ def plotted(page) -> list[str]:
     return page.evaluate("Array.from(document.getElementById('plot').data || [], d => d.name)")
 
 
-def test_the_page_loads_clean_and_a_click_on_the_arm_plots_arm_x(browser, report, tmp_path):
+def watched_page(browser, uri: str):
+    """A page opened at ``uri`` and ready, the console's messages and errors said in
+    ``problems``, every address it requests in ``requests``."""
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     problems: list[str] = []
     page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}"))
     page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
     requests: list[str] = []
     page.on("request", lambda r: requests.append(r.url))
-    page.goto(report.as_uri())
+    page.goto(uri)
     page.wait_for_selector("body[data-ready=true]")
+    return page, problems, requests
+
+
+def test_the_page_loads_clean_and_a_click_on_the_arm_plots_arm_x(browser, report, tmp_path):
+    page, problems, requests = watched_page(browser, report.as_uri())
 
     # A click on the arm's box (on its title text, as a user would) plots its outputs.
     page.locator("#drawing text", has_text="two_link_arm").first.click()
@@ -190,15 +197,8 @@ def drawn_blocks(page) -> list[str]:
 def test_a_click_on_a_subsystem_opens_its_inside_and_the_path_leads_back(
     browser, subsystems_report, tmp_path
 ):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    problems: list[str] = []
-    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}"))
-    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
-    requests: list[str] = []
-    page.on("request", lambda r: requests.append(r.url))
     uri = subsystems_report.as_uri()
-    page.goto(uri)
-    page.wait_for_selector("body[data-ready=true]")
+    page, problems, requests = watched_page(browser, uri)
     assert drawn_blocks(page) == ["trajectory", "controller", "arm"]
     assert page.inner_text("#view-path") == "figure1_subsystems"
 
