@@ -33,7 +33,7 @@ of one subsystem.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -260,28 +260,49 @@ def signal_end(diagram: Diagram, end: Endpoint) -> Endpoint:
     return port.flat[0] if port is not None else end
 
 
+def input_driver(diagram: Diagram, end: Endpoint) -> Endpoint | None:
+    """The output port that drives the input ``end`` of ``diagram`` (None: nothing does):
+    its driver, except for an interface input of a flattened subsystem instance
+    (``controller.xd``), which is what drives the inner inputs it feeds."""
+    if end.block not in diagram.blocks and diagram.hierarchy is not None:
+        node = diagram.hierarchy.find(end.block)
+        port = node.inputs.get(end.port) if node is not None and node.subsystem else None
+        if port is not None:
+            return diagram.driver(port.flat[0]) if port.flat else None
+    return diagram.driver(end)
+
+
 def has_subsystems(diagram: Diagram) -> bool:
     """Whether some block of ``diagram`` is a :class:`Subsystem`."""
     return any(isinstance(b, Subsystem) for b in diagram.blocks.values())
 
 
-def flatten(diagram: Diagram) -> Diagram:
+def flatten(diagram: Diagram, opened: Callable[[str], bool] | None = None) -> Diagram:
     """``diagram`` with every subsystem replaced by its blocks, named by their path.
 
     A diagram without subsystems is returned as it is. The flat diagram's ``hierarchy``
     is the :class:`SubsystemNode` of the top level. DiagramError when a flat name is
     taken twice (a block ``c.g`` beside a subsystem ``c`` holding ``g``) or when
     subsystems nest deeper than :data:`MAX_DEPTH`.
+
+    ``opened`` says which subsystem instances (by scoped name) are replaced; the others
+    stay :class:`Subsystem` blocks of their scoped name, wired at their interface (what a
+    drawing of some levels shows; such a diagram does not run). Default: all of them.
     """
     if not has_subsystems(diagram):
         return diagram
     flat = Diagram(diagram.name, diagram.description)
-    flat.hierarchy = _flatten_level(flat, diagram, "", None, 0)
+    flat.hierarchy = _flatten_level(flat, diagram, "", None, 0, opened)
     return flat
 
 
 def _flatten_level(
-    flat: Diagram, level: Diagram, scope: str, subsystem: Subsystem | None, depth: int
+    flat: Diagram,
+    level: Diagram,
+    scope: str,
+    subsystem: Subsystem | None,
+    depth: int,
+    opened: Callable[[str], bool] | None = None,
 ) -> SubsystemNode:
     if depth > MAX_DEPTH:
         raise DiagramError(
@@ -291,8 +312,10 @@ def _flatten_level(
     node = SubsystemNode(scope, level, subsystem)
     for name, block in level.blocks.items():
         full = join(scope, name)
-        if isinstance(block, Subsystem):
-            node.children[name] = _flatten_level(flat, block.diagram, full, block, depth + 1)
+        if isinstance(block, Subsystem) and (opened is None or opened(full)):
+            node.children[name] = _flatten_level(
+                flat, block.diagram, full, block, depth + 1, opened
+            )
             continue
         if full in flat.blocks:
             raise DiagramError(
