@@ -271,13 +271,15 @@ def test_a_second_signal_during_the_save_abandons_it(tmp_path, capsys, monkeypat
 
 
 def test_stop_signals_raise_during_the_run():
+    # The handlers before, restored after: Python's own, or SIG_IGN for SIGINT where the
+    # suite was started in the background by a shell without job control.
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     with StopSignals() as stop:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGTERM)
             time.sleep(1)  # the handler runs here
         assert stop.received == signal.SIGTERM and stop.name == "SIGTERM"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert {s: signal.getsignal(s) for s in before} == before
 
 
 def test_after_the_last_tick_the_first_signal_is_noted_and_a_second_raises():
