@@ -32,6 +32,7 @@ from blocks.engine.block import Block
 from blocks.engine.members import Members
 from blocks.engine.trace.diagram_trace import DiagramTrace, trace_diagram
 from blocks.engine.trace.lines import ConstantTable
+from blocks.engine.trace.structure import same_structure
 from fmu.export.group import Group
 
 #: Where a bound parameter component is written: the constant table or the initial state.
@@ -156,7 +157,7 @@ def _bind(
         return f"the traced program does not take other values of it ({type(exc).__name__})"
     finally:
         group.sub.blocks[name] = block
-    if not _same_structure(trace, probed):
+    if not same_structure(trace, probed):
         return "its value shapes the program (a branch or a size depends on it)"
     where: dict[int, list[tuple[str, int]]] = {}
     for (p, i), slot in constants.names.items():
@@ -211,26 +212,3 @@ def _ports(block: Block) -> tuple:
         tuple((p.name, p.width) for p in block.input_ports),
         tuple((p.name, p.width) for p in block.output_ports),
     )
-
-
-def _same_structure(a: DiagramTrace, b: DiagramTrace) -> bool:
-    if len(a.programs) != len(b.programs) or a.phase_programs != b.phase_programs:
-        return False
-    if a.startup_programs != b.startup_programs or a.opaque != b.opaque:
-        return False
-    for pa, pb in zip(a.programs, b.programs, strict=True):
-        na, nb = pa.program.nodes, pb.program.nodes
-        if len(na) != len(nb):
-            return False
-        for x, y in zip(na, nb, strict=True):
-            if x.op != y.op or x.args != y.args or x.dtype != y.dtype or x.shape != y.shape:
-                return False
-            if x.op != "const" and x.attr != y.attr:
-                return False
-        if [(g.node, g.kind) for g in pa.program.guards] != [
-            (g.node, g.kind) for g in pb.program.guards
-        ]:
-            return False
-        if (pa.writes, pa.state_writes) != (pb.writes, pb.state_writes):
-            return False
-    return True

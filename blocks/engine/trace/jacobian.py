@@ -35,6 +35,16 @@ An op or ops function without a rule (an opaque call, a function added to ops
 later) raises :class:`NoDerivativeRule` naming it, and a point where a rule is
 undefined (√ at 0, log at 0) :class:`NotDifferentiable`: the analyses then fall
 back to finite differences and say why.
+
+The scalar rules are written once, with arithmetic and :mod:`blocks.engine.ops`,
+as a block is: on floats and numpy rows they compute the derivative here, and on
+traced values and rows of traced values they record it, which is how
+:mod:`blocks.engine.trace.tangent` builds the tangent program of a whole run from
+the same rules. A row is always the left operand of a product (``row * c``), so
+that a row type of traced values decides how it is scaled; a branch on a value
+is ``ops.where``, and a condition a rule needs (√ of a positive number) is
+checked where the value is known (a traced one leaves it to the run: the
+derivative is not finite there, and the run's finite check stops it).
 """
 
 from __future__ import annotations
@@ -47,8 +57,9 @@ from typing import Any
 
 import numpy as np
 
-from blocks.engine.ops import ceil_float, floor_float
+from blocks.engine import ops
 from blocks.engine.trace.ir import Node, Program, is_member_constant
+from blocks.engine.trace.tracer import Traced
 
 Row = np.ndarray | None  # a derivative row; None is identically zero
 
@@ -224,7 +235,7 @@ def _scalar_rule(node: Node, a: list, da: list[Row]) -> tuple[float | bool, Row]
     if op == "b2f":
         return (1.0 if a[0] else 0.0), None
     if op == "select":
-        return (a[1], da[1]) if a[0] else (a[2], da[2])
+        return ops.where(a[0], a[1], a[2]), chosen_row(a[0], da[1], da[2])
     if op == "neg":
         return -a[0], _scaled(-1.0, da[0])
     if op in _ARITHMETIC:
@@ -377,7 +388,7 @@ def _take(node: Node, a: list, da: list[Row], dims: tuple[int, ...]) -> tuple[fl
 
 
 def _scaled(c: float, r: Row) -> Row:
-    return None if r is None else c * r
+    return None if r is None else r * c
 
 
 def _combine(ca: float, ra: Row, cb: float, rb: Row) -> Row:
@@ -385,8 +396,19 @@ def _combine(ca: float, ra: Row, cb: float, rb: Row) -> Row:
     if ra is None:
         return _scaled(cb, rb)
     if rb is None:
-        return ca * ra
-    return ca * ra + cb * rb
+        return ra * ca
+    return ra * ca + rb * cb
+
+
+def chosen_row(condition: Any, if_true: Row, if_false: Row) -> Row:
+    """The row of the branch a ``select`` takes: by the condition's value, or, for a traced
+    condition, chosen by the program (the row type's ``where``)."""
+    if not isinstance(condition, Traced):
+        return if_true if condition else if_false
+    if if_true is None and if_false is None:
+        return None
+    kind = type(if_true if if_true is not None else if_false)
+    return kind.where(condition, if_true, if_false)
 
 
 # -- arithmetic -------------------------------------------------------------------------------
@@ -413,10 +435,13 @@ def _pow(a: float, b: float, da: Row, db: Row) -> tuple[float, Row]:
     v = a**b
     if isinstance(v, complex):
         raise NotDifferentiable(f"pow: {a!r} ** {b!r} is not a real number")
-    ca = 0.0 if da is None else (0.0 if b == 0.0 else b * a ** (b - 1.0))
+    ca = 0.0 if da is None else _base_slope(a, b)
     if db is None:
         return v, _scaled(ca, da)
-    if a > 0.0:
+    if isinstance(a, Traced):  # recorded: 0 where a = 0 (0^b = 0 for b > 0), NaN below 0
+        positive = ops.where(a > 0.0, a, 1.0)
+        cb = ops.where(a > 0.0, v * ops.log(positive), ops.where(a == 0.0, 0.0, math.nan))
+    elif a > 0.0:
         cb = v * math.log(a)
     elif a == 0.0 and b > 0.0:
         cb = 0.0  # 0^b = 0 for every b > 0
@@ -425,9 +450,20 @@ def _pow(a: float, b: float, da: Row, db: Row) -> tuple[float, Row]:
     return v, _combine(ca, da, cb, db)
 
 
+def _base_slope(a: Any, b: Any) -> Any:
+    """d(a^b)/da = b·a^(b−1), 0 for b = 0 (a^0 is 1 everywhere)."""
+    if isinstance(b, Traced):
+        return ops.where(b == 0.0, 0.0, b * a ** (b - 1.0))
+    return 0.0 if b == 0.0 else b * a ** (b - 1.0)
+
+
 def _mod(a: float, b: float, da: Row, db: Row) -> tuple[float, Row]:
     v = a % b
-    quotient = float(round((a - v) / b))  # ⌊a/b⌋ as Python's a % b used it
+    quotient = (a - v) / b  # ⌊a/b⌋ as Python's a % b used it, to the nearest whole number
+    if isinstance(quotient, Traced):
+        quotient = ops.floor(quotient + 0.5)
+    else:
+        quotient = float(round(quotient))
     return v, _combine(1.0, da, -quotient, db)
 
 
@@ -469,7 +505,7 @@ def _unary(
     def rule(a: list, da: list[Row]) -> tuple[float, Row]:
         x = a[0]
         v = value(x)
-        return v, None if da[0] is None else slope(x, v) * da[0]
+        return v, None if da[0] is None else da[0] * slope(x, v)
 
     return rule
 
@@ -483,7 +519,9 @@ def _piecewise_constant(value: Callable[[float], float]) -> Callable[[list, list
     return rule
 
 
-def _needs(condition: bool, message: str) -> None:
+def _needs(condition: Any, message: str) -> None:
+    if isinstance(condition, Traced):
+        return  # not known until the run: a derivative that is not finite stops it there
     if not condition:
         raise NotDifferentiable(message)
 
@@ -504,25 +542,25 @@ def _log_slope(scale: float) -> Callable[[float, float], float]:
 def _arcsine_slope(sign: float) -> Callable[[float, float], float]:
     def slope(x: float, v: float) -> float:
         _needs(abs(x) < 1.0, f"asin/acos have no derivative at {x!r}")
-        return sign / math.sqrt(1.0 - x * x)
+        return sign / ops.sqrt(1.0 - x * x)
 
     return slope
 
 
 def _sign(x: float, v: float) -> float:
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+    return ops.where(x > 0.0, 1.0, ops.where(x < 0.0, -1.0, 0.0))
 
 
 def _atan2(a: list, da: list[Row]) -> tuple[float, Row]:
     y, x = a
     r2 = x * x + y * y
     _needs(r2 > 0.0, "atan2 has no derivative at (0, 0)")
-    return math.atan2(y, x), _combine(x / r2, da[0], -y / r2, da[1])
+    return ops.atan2(y, x), _combine(x / r2, da[0], -y / r2, da[1])
 
 
 def _hypot(a: list, da: list[Row]) -> tuple[float, Row]:
     x, y = a
-    v = math.hypot(x, y)
+    v = ops.hypot(x, y)
     if da[0] is None and da[1] is None:
         return v, None
     _needs(v > 0.0, "hypot has no derivative at (0, 0)")
@@ -531,22 +569,22 @@ def _hypot(a: list, da: list[Row]) -> tuple[float, Row]:
 
 #: The derivative rule of each :mod:`blocks.engine.ops` function, by name.
 CALL_RULES: dict[str, Callable[[list, list[Row]], tuple[float, Row]]] = {
-    "sin": _unary(math.sin, lambda x, v: math.cos(x)),
-    "cos": _unary(math.cos, lambda x, v: -math.sin(x)),
-    "tan": _unary(math.tan, lambda x, v: 1.0 + v * v),
-    "asin": _unary(math.asin, _arcsine_slope(1.0)),
-    "acos": _unary(math.acos, _arcsine_slope(-1.0)),
-    "atan": _unary(math.atan, lambda x, v: 1.0 / (1.0 + x * x)),
-    "sinh": _unary(math.sinh, lambda x, v: math.cosh(x)),
-    "cosh": _unary(math.cosh, lambda x, v: math.sinh(x)),
-    "tanh": _unary(math.tanh, lambda x, v: 1.0 - v * v),
-    "exp": _unary(math.exp, lambda x, v: v),
-    "log": _unary(math.log, _log_slope(1.0)),
-    "log10": _unary(math.log10, _log_slope(math.log(10.0))),
-    "sqrt": _unary(math.sqrt, _sqrt_slope),
-    "fabs": _unary(math.fabs, _sign),
-    "floor": _piecewise_constant(floor_float),
-    "ceil": _piecewise_constant(ceil_float),
+    "sin": _unary(ops.sin, lambda x, v: ops.cos(x)),
+    "cos": _unary(ops.cos, lambda x, v: -ops.sin(x)),
+    "tan": _unary(ops.tan, lambda x, v: 1.0 + v * v),
+    "asin": _unary(ops.asin, _arcsine_slope(1.0)),
+    "acos": _unary(ops.acos, _arcsine_slope(-1.0)),
+    "atan": _unary(ops.atan, lambda x, v: 1.0 / (1.0 + x * x)),
+    "sinh": _unary(ops.sinh, lambda x, v: ops.cosh(x)),
+    "cosh": _unary(ops.cosh, lambda x, v: ops.sinh(x)),
+    "tanh": _unary(ops.tanh, lambda x, v: 1.0 - v * v),
+    "exp": _unary(ops.exp, lambda x, v: v),
+    "log": _unary(ops.log, _log_slope(1.0)),
+    "log10": _unary(ops.log10, _log_slope(math.log(10.0))),
+    "sqrt": _unary(ops.sqrt, _sqrt_slope),
+    "fabs": _unary(ops.fabs, _sign),
+    "floor": _piecewise_constant(ops.floor),
+    "ceil": _piecewise_constant(ops.ceil),
     "atan2": _atan2,
     "hypot": _hypot,
 }

@@ -45,10 +45,21 @@ class Recording:
         self.merge_constants = merge_constants
 
     def add(
-        self, op: str, args: tuple[int, ...], attr: Any, dtype: str, shape: tuple[int, ...] = ()
+        self,
+        op: str,
+        args: tuple[int, ...],
+        attr: Any,
+        dtype: str,
+        shape: tuple[int, ...] = (),
+        *,
+        unique: bool = False,
     ) -> int:
-        """The index of the node ``op(args)``, recorded now unless it was already."""
-        if op == "const" and not self.merge_constants:
+        """The index of the node ``op(args)``, recorded now unless it was already.
+
+        A ``unique`` constant is a node of its own whatever its value (a parameter's, whose
+        value may later differ from an equal one's).
+        """
+        if op == "const" and (unique or not self.merge_constants):
             key: tuple = (op, len(self.program.nodes))
         else:
             key = (op, args, _const_key(attr) if op == "const" else attr, shape)
