@@ -12,9 +12,9 @@ from blocks.design.sensitivity import Sensitivities, SensitivityResults, sensiti
 __all__ = [
     "DesignError",
     "Parameter",
+    "Sensitivities",
     "SensitivityError",
     "SensitivityResults",
-    "Sensitivities",
     "Target",
     "block_parameter",
     "sensitivities",

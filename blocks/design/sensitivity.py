@@ -71,7 +71,8 @@ class SensitivityResults:
     def derivative(self, signal: str, parameter: str | int | None = None) -> np.ndarray:
         """∂signal/∂parameter, shape (rows, width); all parameters (rows, width, p) if None."""
         if signal not in self.derivatives:
-            raise KeyError(f"no recorded signal {signal!r}; recorded are {', '.join(self.derivatives)}")
+            known = ", ".join(self.derivatives)
+            raise KeyError(f"no recorded signal {signal!r}; recorded are {known}")
         d = self.derivatives[signal]
         if parameter is None:
             return d
@@ -163,7 +164,8 @@ class Sensitivities:
             "engine_prepare_s": prepared - started,
         }
         status = "completed" if stopped is None else "failed"
-        out = _assemble(plan, rows, len(self.parameters), duration, status, meta, self.names, values)
+        p = len(self.parameters)
+        out = _assemble(plan, rows, p, duration, status, meta, self.names, values)
         if stopped is not None:
             self._explain(values, duration, stopped, out)
         return out
@@ -247,8 +249,10 @@ def _compiling_pays(extended: DiagramTrace, n_ticks: int) -> bool:
     saving = (COSTS.python_node_tick - COSTS.compiled_node_tick) * nodes * n_ticks
     if saving < COSTS.load_cached:
         return False
-    cost = COSTS.load_cached if is_cached(extended) else (
-        COSTS.compile_fixed + COSTS.compile_node * nodes * len(extended.programs)
+    cost = (
+        COSTS.load_cached
+        if is_cached(extended)
+        else (COSTS.compile_fixed + COSTS.compile_node * nodes * len(extended.programs))
     )
     if not numba_running():
         cost += COSTS.numba_start
@@ -385,4 +389,4 @@ def _assemble(
     return SensitivityResults(results, names, values, derivatives, meta)
 
 
-__all__ = ["SensitivityResults", "Sensitivities", "sensitivities"]
+__all__ = ["Sensitivities", "SensitivityResults", "sensitivities"]

@@ -460,10 +460,8 @@ def _base_slope(a: Any, b: Any) -> Any:
 def _mod(a: float, b: float, da: Row, db: Row) -> tuple[float, Row]:
     v = a % b
     quotient = (a - v) / b  # ⌊a/b⌋ as Python's a % b used it, to the nearest whole number
-    if isinstance(quotient, Traced):
-        quotient = ops.floor(quotient + 0.5)
-    else:
-        quotient = float(round(quotient))
+    traced = isinstance(quotient, Traced)
+    quotient = ops.floor(quotient + 0.5) if traced else float(round(quotient))
     return v, _combine(1.0, da, -quotient, db)
 
 

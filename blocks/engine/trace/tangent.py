@@ -212,7 +212,9 @@ def tangent_program(
     rec.block, rec.stage = -1, "update" if any(s == "update" for s in source.stage_of) else "output"
     new.writes = [(v, mapped[n]) for v, n in tick.writes]
     new.writes += [
-        (layout.value(v, j), tangents_of(n, j)) for j in range(layout.parameters) for v, n in tick.writes
+        (layout.value(v, j), tangents_of(n, j))
+        for j in range(layout.parameters)
+        for v, n in tick.writes
     ]
     new.records = [
         (r, [mapped[n] for n in nodes]
@@ -331,9 +333,7 @@ def _guards(original: list[Guard], mapped: list[int], recorded: list[Guard]) -> 
 
 def _per_entry(da: list[TangentRow | None], fn: Any) -> TangentRow | None:
     count = len(next(r for r in da if r is not None).entries)
-    return row_of(
-        fn([None if r is None else r.entries[j] for r in da]) for j in range(count)
-    )
+    return row_of(fn([None if r is None else r.entries[j] for r in da]) for j in range(count))
 
 
 def _item(node: Node, a: list, da: list) -> TangentRow | None:
@@ -395,9 +395,7 @@ def _sum(node: Node, a: list, da: list) -> TangentRow | None:
 
 def _take(node: Node, a: list, da: list) -> TangentRow | None:
     indices = tuple(a[1:])
-    return _per_entry(
-        da, lambda e: None if e[0] is None else trace_take(e[0], indices, node.attr)
-    )
+    return _per_entry(da, lambda e: None if e[0] is None else trace_take(e[0], indices, node.attr))
 
 
 _LINEAR_ARRAY_OPS = {
