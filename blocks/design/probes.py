@@ -129,12 +129,22 @@ def _constant_slopes(
         for i, node in enumerate(tick.program.nodes):
             if node.op != "const":
                 continue
+            if not node.shape:
+                c, a, b = float(node.attr), float(low[i].attr), float(high[i].attr)
+                if _same(a, c) and _same(b, c):
+                    continue
+                found[(k, i)] = float(_slopes(*map(np.atleast_1d, (c, a, b)), p, lo, hi, width)[0])
+                continue
             c, a, b = (np.asarray(n.attr, dtype=float) for n in (node, low[i], high[i]))
             if np.array_equal(a, c, equal_nan=True) and np.array_equal(b, c, equal_nan=True):
                 continue
             slope = _slopes(c.reshape(-1), a.reshape(-1), b.reshape(-1), p, lo, hi, width)
-            found[(k, i)] = slope.reshape(c.shape) if node.shape else float(slope[0])
+            found[(k, i)] = slope.reshape(c.shape)
     return found
+
+
+def _same(a: float, b: float) -> bool:
+    return a == b or (a != a and b != b)
 
 
 def _slopes(

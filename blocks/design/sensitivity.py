@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -39,7 +39,8 @@ from blocks.engine.schedule import ExecutionPlan
 from blocks.engine.subsystem import flatten
 from blocks.engine.trace.diagram_trace import DiagramTrace
 from blocks.engine.trace.jacobian import JacobianError
-from blocks.engine.trace.tangent import tangent_trace
+from blocks.engine.trace.structure import same_structure
+from blocks.engine.trace.tangent import TangentProgram, tangent_trace
 from blocks.errors import SimulationError
 
 ENGINES = ("auto", "compiled", "python")
@@ -124,7 +125,7 @@ class Sensitivities:
 
         #: A plain simulator of the diagram: its base step and tick count are the runs'.
         self._simulator = Simulator(self.diagram, base_step=base_step, engine="python")
-        self._loops: dict[str, Any] = {}
+        self._kept: list[_Prepared] = []
         if any(b.is_continuous for b in self.diagram.blocks.values()):
             continuous = [n for n, b in self.diagram.blocks.items() if b.is_continuous]
             raise DesignError(
@@ -149,19 +150,15 @@ class Sensitivities:
         started = _time.perf_counter()
         probed = probe(self.diagram, self.parameters, values, self.base_step)
         plan = probed.trace.plan
-        try:
-            extended, _ = tangent_trace(probed.trace, len(self.parameters), probed.constants)
-        except JacobianError as exc:
-            raise DesignError(f"the run cannot be differentiated: {exc}") from None
         n_ticks = self._simulator.ticks_for(duration)
-        engine = self._engine(extended, n_ticks)
-        prepared = _time.perf_counter()
-        rows, stopped = _RUNNERS[engine](self, extended, probed, n_ticks)
+        prepared = self._prepared(probed, n_ticks)
+        ready = _time.perf_counter()
+        rows, stopped = _RUNNERS[prepared.engine](self, prepared, probed, n_ticks)
         meta = {
-            "engine": engine,
+            "engine": prepared.engine,
             "sensitivity_parameters": list(self.names),
             "sensitivity_values": values.tolist(),
-            "engine_prepare_s": prepared - started,
+            "engine_prepare_s": ready - started,
         }
         status = "completed" if stopped is None else "failed"
         p = len(self.parameters)
@@ -169,6 +166,21 @@ class Sensitivities:
         if stopped is not None:
             self._explain(values, duration, stopped, out)
         return out
+
+    def _prepared(self, probed: Probed, n_ticks: int) -> _Prepared:
+        """The tangent program of the probed trace: one made for a trace of the same structure
+        (its constants' values replaced), or a new one."""
+        pattern = _pattern(probed)
+        for kept in self._kept:
+            if kept.pattern == pattern and same_structure(kept.trace, probed.trace):
+                return kept.at(probed)
+        try:
+            extended, programs = tangent_trace(probed.trace, len(self.parameters), probed.constants)
+        except JacobianError as exc:
+            raise DesignError(f"the run cannot be differentiated: {exc}") from None
+        made = _Prepared(probed.trace, pattern, extended, programs, self._engine(extended, n_ticks))
+        self._kept = [made, *self._kept[: _KEPT - 1]]
+        return made
 
     def _engine(self, extended: DiagramTrace, n_ticks: int) -> str:
         from blocks.engine.trace.numba_source import numba_available
@@ -212,6 +224,73 @@ class Sensitivities:
             time=k * dt,
             results=out,
         )
+
+
+#: Tangent programs kept for other points of a study (of other structures: a branch taken).
+_KEPT = 4
+
+
+def _pattern(probed: Probed) -> frozenset:
+    """Which constants depend on which parameters: with the structure, what makes the tangent
+    program's structure."""
+    return frozenset(
+        (key, tuple(d is not None for d in derivatives))
+        for key, derivatives in probed.constants.items()
+    )
+
+
+@dataclass
+class _Prepared:
+    """A tangent program ready to run, and the trace whose constants it was made with.
+
+    ``loop`` is the compiled loop once built; ``at(probed)`` is the same program with the
+    constants of another trace of the same structure.
+    """
+
+    trace: DiagramTrace
+    pattern: frozenset
+    extended: DiagramTrace
+    programs: list[TangentProgram]
+    engine: str
+    loop: Any = None
+    table: Any = None
+    probed: Probed | None = None
+
+    def at(self, probed: Probed) -> _Prepared:
+        """This program at the constants of ``probed`` (a trace of the same structure)."""
+        return replace(self, probed=probed)
+
+    def compiled_loop(self) -> Any:
+        """The compiled loop, with the constants of the trace it is at."""
+        from blocks.engine.trace.lines import ConstantTable
+        from blocks.engine.trace.numba_source import build_compiled_loop
+
+        if self.loop is None:
+            self.loop = build_compiled_loop(self.extended)
+            self.table = ConstantTable.of(self.extended)
+        if self.probed is None:
+            return self.loop
+        return replace(self.loop, shared=self._shared(self.probed))
+
+    def _shared(self, probed: Probed) -> np.ndarray:
+        """The packed constant table of the program at ``probed``'s constants."""
+        table = self.table
+        shared = list(table.shared)
+        for (k, node), name in table.names.items():
+            shared[int(name[1:])] = float(self._value(k, node, probed))
+        arrays = list(table.arrays)
+        for (k, node), (name, j) in table.array_names.items():
+            if name.startswith("ca"):
+                arrays[j] = np.asarray(self._value(k, node, probed), dtype=float).reshape(-1)
+        return np.concatenate([np.asarray(shared, dtype=np.float64), *arrays])
+
+    def _value(self, k: int, node: int, probed: Probed) -> Any:
+        origin = self.programs[k].origins[node]
+        if origin[0] == "value":
+            return probed.trace.programs[k].program.nodes[origin[1]].attr
+        if origin[0] == "tangent":
+            return probed.constants[(k, origin[1])][origin[2]]
+        return self.extended.programs[k].program.nodes[node].attr
 
 
 def sensitivities(
@@ -279,12 +358,10 @@ _CHUNK = 100_000
 
 
 def _run_compiled(
-    owner: Sensitivities, extended: DiagramTrace, probed: Probed, n_ticks: int
+    owner: Sensitivities, prepared: _Prepared, probed: Probed, n_ticks: int
 ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[int, int] | None]:
-    from blocks.engine.trace.numba_source import build_compiled_loop
-
-    loop = build_compiled_loop(extended)
-    plan = extended.plan
+    loop = prepared.compiled_loop()
+    plan = prepared.extended.plan
     names = list(plan.diagram.blocks)
     p = len(owner.parameters)
     X0, V0 = _initial(probed)
@@ -313,10 +390,13 @@ def _run_compiled(
 
 
 def _run_python(
-    owner: Sensitivities, extended: DiagramTrace, probed: Probed, n_ticks: int
+    owner: Sensitivities, prepared: _Prepared, probed: Probed, n_ticks: int
 ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[int, int] | None]:
     from blocks.engine.trace.python_source import TickInterrupted, build_python_loop
 
+    extended = prepared.extended
+    if prepared.probed is not None:  # the program at other constants: generated again
+        extended, _ = tangent_trace(probed.trace, len(owner.parameters), probed.constants)
     loop = build_python_loop(extended)
     plan = extended.plan
     names = list(plan.diagram.blocks)
