@@ -13,8 +13,10 @@ the metric's own evaluation, vectorized over members: member 0 is y, members
 the metric names the parameter itself), and the central difference of the
 metric over them is its directional derivative, with no run of the diagram
 again. For the metrics smooth in y (mean, rms, integral, ISE, a final value)
-this is the derivative to about 1e-10 relative; for a max or min it is the
-derivative at the row of the extremum (the subgradient, exact but for ties);
+this is the derivative to the rounding of m over the step (about
+1e-16·|m|/(δ_j·|∂m/∂p_j|) relative, 1e-8 for Figure 1's smallest); for a max or
+min it is the derivative at the row of the extremum (the subgradient, exact but
+for ties and that rounding);
 a metric measured in whole rows (rise and settling time, ``first_time``, a
 peak's time) is piecewise constant in y, and its derivative is 0 almost
 everywhere, as it is for the run: an optimizer needs a smooth cost.

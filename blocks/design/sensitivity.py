@@ -412,8 +412,10 @@ def _run_python(
         k, fault = exc.k, -3
     stopped = None if fault == 0 else (k, fault)
     rows = {}
+    p = len(owner.parameters)
     for r in recorders:
-        data = np.asarray(logs[r], dtype=float).reshape(len(logs[r]), -1)
+        width = 1 + sum(plan.diagram.blocks[names[r]].widths) * (1 + p)
+        data = np.asarray(logs[r], dtype=float).reshape(len(logs[r]), width)
         rows[names[r]] = (data[:, 0].astype(np.int64), data[:, 1:])
     return rows, stopped
 
