@@ -18,7 +18,9 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from blocks.design.spec import FitSpec, TuneSpec
 from blocks.diagram_file.build_blocks import build_blocks
+from blocks.diagram_file.design_sections import read_fit, read_tune
 from blocks.diagram_file.limits import MAX_BLOCKS
 from blocks.diagram_file.locate import Mark, Source, read_source
 from blocks.diagram_file.parameters import (
@@ -80,6 +82,9 @@ class DiagramFile:
     solver: SolverOptions | None = None
     #: The ``sweep:`` section (None: the file has none; see :mod:`blocks.sweep`).
     sweep: SweepSpec | None = None
+    #: The ``tune:`` and ``fit:`` sections (None: none; see :mod:`blocks.design`).
+    tune: TuneSpec | None = None
+    fit: FitSpec | None = None
     #: The files it reads besides itself: tables, FMUs, the modules of its ``module:function``
     #: references (:mod:`blocks.diagram_file.files_read`).
     files: list[str] = field(default_factory=list)
@@ -219,6 +224,8 @@ def load_text(
     recorded = record_all(signals + plotted_signals(plots), period, diagram, declared, problems)
 
     sweep = read_sweep(data.get("sweep"), reader, problems, diagram)
+    tune = read_tune(data.get("tune"), reader, problems, diagram)
+    fit = read_fit(data.get("fit"), reader, problems, diagram)
     if not problems and set(blocks) <= set(diagram.blocks):
         check_unconnected(diagram, problems)
     flat = diagram
@@ -267,6 +274,8 @@ def load_text(
         warnings=warnings,
         solver=solver,
         sweep=sweep,
+        tune=tune,
+        fit=fit,
         files=list(dict.fromkeys(reader.files)),
         subsystem_parameters=loading.parameters,
     )

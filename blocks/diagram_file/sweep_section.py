@@ -130,24 +130,29 @@ def read_number(reader: Reader, raw: Any, path: tuple) -> float:
     return float(value)
 
 
-def swept_name_problem(name: str, data: Mapping[str, Any], diagram: Diagram) -> str | None:
-    """Why ``name`` cannot be swept (None: it can): a file parameter or ``block.param``."""
+def swept_name_problem(
+    name: str, data: Mapping[str, Any], diagram: Diagram, section: str = SECTION
+) -> str | None:
+    """Why ``name`` cannot be swept (None: it can): a file parameter or ``block.param``.
+
+    ``section`` begins the message (``tune`` and ``fit`` vary parameters the same way).
+    """
     parameters = data.get("parameters") or {}
     if "." not in name:
         if name in parameters:
             return None
         close = similar(name, [str(p) for p in parameters], n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        return f"sweep: no parameter called {name!r}{hint}; a block's parameter is block.param"
+        return f"{section}: no parameter called {name!r}{hint}; a block's parameter is block.param"
     owner, param = owner_and_member(name)
     head = owner.partition(".")[0]
     blocks = data.get("blocks") or {}
     if head not in blocks:
         close = similar(head, [str(b) for b in blocks], n=3)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        return f"sweep {name}: no block called {head!r}{hint}"
+        return f"{section} {name}: no block called {head!r}{hint}"
     if param == "type" or not param.isidentifier():
-        return f"sweep {name}: {param!r} is not a parameter of block {owner!r}"
+        return f"{section} {name}: {param!r} is not a parameter of block {owner!r}"
     spec = blocks[head] if isinstance(blocks[head], Mapping) else {}
     block = find_block(diagram, owner)
     known: list[str] | None
@@ -156,7 +161,7 @@ def swept_name_problem(name: str, data: Mapping[str, Any], diagram: Diagram) -> 
         known = _parameters_of(type_name)
     elif block is None:
         built = find_block(diagram, head) is not None  # else its mistake is reported already
-        return f"sweep {name}: no block called {owner!r}" if built else None
+        return f"{section} {name}: no block called {owner!r}" if built else None
     elif isinstance(block, Subsystem):
         type_name, known = f"subsystem {owner!r}", list(block.parameters_given)
     else:
@@ -166,7 +171,7 @@ def swept_name_problem(name: str, data: Mapping[str, Any], diagram: Diagram) -> 
         close = similar(param, known, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         return (
-            f"sweep {name}: {type_name} has no parameter {param!r}{hint} "
+            f"{section} {name}: {type_name} has no parameter {param!r}{hint} "
             f"(its parameters: {', '.join(known) or '(none)'})"
         )
     return None
@@ -193,20 +198,35 @@ def _metrics(
         if message:
             problems.add(message, path, key=True)
             continue
-        expression, found = check_metric(name, text, reader, diagram, declared)
-        for message, part in found:
-            if not message:
-                continue  # reported where the block or parameter is
-            if isinstance(part, int):
-                where = problems.source.within(path, part)
-            elif isinstance(part, str):
-                where = _within(problems, path, text, part)
-            else:
-                where = problems.source.at(path)
-            problems.add(message, where)
-        if expression is not None and not found:
+        expression = located_metric(name, text, path, reader, problems, diagram, declared)
+        if expression is not None:
             good[name] = expression
     return good
+
+
+def located_metric(
+    name: str,
+    text: Any,
+    path: tuple,
+    reader: Reader,
+    problems: Problems,
+    diagram: Diagram,
+    declared: Collection[str] = frozenset(),
+) -> str | None:
+    """The metric written ``text`` at ``path`` if it is one (:func:`check_metric`), else None
+    with each of its mistakes in ``problems`` at its place in the text."""
+    expression, found = check_metric(name, text, reader, diagram, declared)
+    for message, part in found:
+        if not message:
+            continue  # reported where the block or parameter is
+        if isinstance(part, int):
+            where = problems.source.within(path, part)
+        elif isinstance(part, str):
+            where = within_metric(problems, path, text, part)
+        else:
+            where = problems.source.at(path)
+        problems.add(message, where)
+    return expression if expression is not None and not found else None
 
 
 def metric_name_problem(name: str, swept: Collection[str] = ()) -> str | None:
@@ -305,7 +325,7 @@ def signal_problem(
     return None
 
 
-def _within(problems: Problems, path: tuple, text: str, part: str) -> Any:
+def within_metric(problems: Problems, path: tuple, text: str, part: str) -> Any:
     """The position of ``part`` (a name) in the metric's text, else of the text."""
     found = re.search(rf"(?<![\w.]){re.escape(part)}(?![\w\[])", text)
     if found is None and part in text:
