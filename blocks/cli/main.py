@@ -37,6 +37,8 @@ _BUILTIN = (
     "blocks.cli.report",
     "blocks.cli.schema",
     "blocks.cli.sweep",
+    "blocks.cli.tune",
+    "blocks.cli.fit",
 )
 
 

@@ -152,10 +152,23 @@ def fit(
     if not np.all(np.isfinite(errors)):
         message += "; the data do not determine every parameter (JᵀJ is singular)"
     return FitResult(
-        names, x0, x, errors, interval, level, covariance, math.sqrt(sigma2),
-        0.5 * float(r0 @ r0), 0.5 * float(r @ r), n, message, history, len(runs),
-        start_run, run,
-    )  # fmt: skip
+        names,
+        x0,
+        x,
+        errors,
+        interval,
+        level,
+        covariance,
+        math.sqrt(sigma2),
+        0.5 * float(r0 @ r0),
+        0.5 * float(r @ r),
+        n,
+        message,
+        history,
+        len(runs),
+        start_run,
+        run,
+    )
 
 
 def _check(names, x0, lo, hi, measured, level) -> None:

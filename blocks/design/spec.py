@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 #: The defaults of the sections' settings.
 MAX_ITERATIONS = 40
-TOLERANCE = 1e-6
+TOLERANCE = 1e-4
 MAX_RUNS = 100
 LEVEL = 0.95
 TIME = "t"

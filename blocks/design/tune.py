@@ -15,9 +15,12 @@ value at the start, so that one tolerance fits gains of any size.
 
 Every point evaluated is kept: the result is the best feasible one seen (the
 lowest cost among those whose constraints hold), not whatever point the optimizer
-stopped at. When no point beats the start (or the optimizer could not move), the
-result says so and is the start point itself, unchanged. A run that fails at some
-point (a diverging loop) ends the search there with the best point before it.
+stopped at; the search stops when that best point has not improved (by the
+tolerance, relative) for :data:`STALL` iterations in a row, as it does near a
+constraint on a max, whose gradient jumps from row to row. When no point beats
+the start (or the optimizer could not move), the result says so and is the start
+point itself, unchanged. A run that fails at some point (a diverging loop) ends the
+search there with the best point before it.
 """
 
 from __future__ import annotations
@@ -130,7 +133,7 @@ class TuneProblem:
     metric_names: Sequence[str | None] = ()
     method: str = "SLSQP"
     max_iterations: int = 40
-    tolerance: float = 1e-6
+    tolerance: float = 1e-4
 
     def check(self) -> None:
         """DesignError for bounds that do not hold the start, or an unknown method."""
@@ -189,11 +192,15 @@ def tune(problem: TuneProblem, progress: Progress | None = None) -> TuneResult:
     def constraint_jacobian(z):
         return -evaluate(z).constraint_gradients * span / scales[:, None]
 
+    stall = _Stall(problem.tolerance, scales)
+
     def callback(z, *_state):
         point = evaluate(z)
         history.append(_record(problem, len(history), point, scales, len(seen)))
         if progress is not None:
             progress(_line(problem, history[-1], start.cost))
+        if stall.stalled(_best(seen, start, scales)):
+            raise StopIteration
 
     bounds = optimize.Bounds(np.zeros_like(z0), np.ones_like(z0))
     stopped = ""
@@ -205,23 +212,39 @@ def tune(problem: TuneProblem, progress: Progress | None = None) -> TuneResult:
                 else []
             )
             optimize.minimize(
-                cost, z0, jac=cost_gradient, method="SLSQP", bounds=bounds,
-                constraints=constraints, callback=callback,
+                cost,
+                z0,
+                jac=cost_gradient,
+                method="SLSQP",
+                bounds=bounds,
+                constraints=constraints,
+                callback=callback,
                 options={"maxiter": problem.max_iterations, "ftol": problem.tolerance},
-            )  # fmt: skip
+            )
         else:
             constraints = (
-                [optimize.NonlinearConstraint(constraint_values, 0.0, np.inf,
-                                              jac=constraint_jacobian)]
+                [
+                    optimize.NonlinearConstraint(
+                        constraint_values, 0.0, np.inf, jac=constraint_jacobian
+                    )
+                ]
                 if problem.constraints
                 else []
-            )  # fmt: skip
+            )
             optimize.minimize(
-                cost, z0, jac=cost_gradient, method="trust-constr", bounds=bounds,
-                constraints=constraints, callback=callback,
-                options={"maxiter": problem.max_iterations, "gtol": problem.tolerance,
-                         "xtol": problem.tolerance},
-            )  # fmt: skip
+                cost,
+                z0,
+                jac=cost_gradient,
+                method="trust-constr",
+                bounds=bounds,
+                constraints=constraints,
+                callback=callback,
+                options={
+                    "maxiter": problem.max_iterations,
+                    "gtol": problem.tolerance,
+                    "xtol": problem.tolerance,
+                },
+            )
     except _RunFailed as failed:
         stopped = f"; the run failed at {failed.where} ({failed.reason}), the search stopped there"
     best = _best(seen, start, scales)
@@ -242,9 +265,43 @@ def tune(problem: TuneProblem, progress: Progress | None = None) -> TuneResult:
             f"values are kept{stopped}"
         )
     return TuneResult(
-        problem.study.names, start, best, improved, message, history, len(seen),
+        problem.study.names,
+        start,
+        best,
+        improved,
+        message,
+        history,
+        len(seen),
         problem.constraints,
-    )  # fmt: skip
+    )
+
+
+#: Iterations in a row without a better point after which the search stops.
+STALL = 3
+
+
+class _Stall:
+    """Whether the best point has stopped improving: for :data:`STALL` iterations, no
+    feasible point better by more than ``tolerance`` (relative) than the best before."""
+
+    def __init__(self, tolerance: float, scales: np.ndarray) -> None:
+        self.tolerance = tolerance
+        self.scales = scales
+        self.best: Evaluation | None = None
+        self.count = 0
+
+    def stalled(self, best: Evaluation) -> bool:
+        previous, self.best = self.best, best
+        better = best is not previous and (
+            previous is None
+            or previous.violation(self.scales) > FEASIBILITY
+            or previous.cost - best.cost > self.tolerance * abs(previous.cost)
+        )
+        if previous is None or better:
+            self.count = 0
+            return False
+        self.count += 1
+        return self.count >= STALL
 
 
 class _RunFailed(Exception):

@@ -46,13 +46,15 @@ def read_tune(
     parameters = _varied("tune", section.get("parameters") or {}, reader, problems, diagram)
     declared = set(problems.source.data.get("blocks") or {})
     path = ("tune", "minimize")
-    cost = located_metric("minimize", section.get("minimize"), path, reader, problems, diagram,
-                          declared)  # fmt: skip
+    cost = located_metric(
+        "minimize", section.get("minimize"), path, reader, problems, diagram, declared
+    )
     constraints = []
     for i, text in enumerate(section.get("subject_to") or []):
         where = ("tune", "subject_to", i)
-        checked = located_metric(f"subject_to[{i}]", text, where, reader, problems, diagram,
-                                 declared)  # fmt: skip
+        checked = located_metric(
+            f"subject_to[{i}]", text, where, reader, problems, diagram, declared
+        )
         if checked is None:
             continue
         from blocks.design.tune import parse_constraint

@@ -68,8 +68,15 @@ def test_a_noisy_first_order_loop_is_recovered_within_its_interval():
     data = clean + rng.normal(0.0, 0.02, k.size)
     study = Sensitivities(loop(0.5, 1.0), ["ax.K", "bu.K"], engine="python")
     lines = []
-    result = fit(study, 5.0, [Measured("x.y", 0, 0.05 * k, data)], start=[0.5, 1.0],
-                 lower=[0.0, 0.0], upper=[0.99, 10.0], progress=lines.append)  # fmt: skip
+    result = fit(
+        study,
+        5.0,
+        [Measured("x.y", 0, 0.05 * k, data)],
+        start=[0.5, 1.0],
+        lower=[0.0, 0.0],
+        upper=[0.99, 10.0],
+        progress=lines.append,
+    )
     assert np.all(result.interval[:, 0] < truth) and np.all(truth < result.interval[:, 1])
     assert np.all(result.standard_errors < 0.05 * truth)
     assert result.sigma == pytest.approx(0.02 / np.sqrt(np.mean(data**2)), rel=0.2)

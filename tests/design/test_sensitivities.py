@@ -41,8 +41,9 @@ def test_a_geometric_sequence_against_its_closed_form(engine):
     assert run.metadata["engine"] == engine
     np.testing.assert_array_equal(run["delay.y"][:, 0], run.results["delay.y"][:, 0])
     np.testing.assert_allclose(run["delay.y"][:, 0], x0 * g**k, rtol=1e-14)
-    np.testing.assert_allclose(run.derivative("delay.y", "gain.K")[:, 0], k * x0 * g ** (k - 1),
-                               rtol=1e-13)  # fmt: skip
+    np.testing.assert_allclose(
+        run.derivative("delay.y", "gain.K")[:, 0], k * x0 * g ** (k - 1), rtol=1e-13
+    )
     np.testing.assert_allclose(run.derivative("delay.y", "delay.initial")[:, 0], g**k, rtol=1e-13)
 
 

@@ -41,8 +41,9 @@ QUADRATIC = "mean((g.y[0] - 3)**2) + mean((g.y[1] + 1)**2)"
 
 @pytest.mark.parametrize("method", ["SLSQP", "trust-constr"])
 def test_an_unconstrained_quadratic_finds_its_minimum(method):
-    study = Sensitivities(constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1,
-                          engine="python")  # fmt: skip
+    study = Sensitivities(
+        constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1, engine="python"
+    )
     lines = []
     result = tune(problem(study, QUADRATIC, method=method), progress=lines.append)
     assert result.improved
@@ -55,8 +56,9 @@ def test_an_unconstrained_quadratic_finds_its_minimum(method):
 
 def test_a_constraint_moves_the_optimum_to_its_projection():
     """min (a−3)² + (b+1)² with a + b <= 1: the projection of (3, −1), (2.5, −1.5)."""
-    study = Sensitivities(constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1,
-                          engine="python")  # fmt: skip
+    study = Sensitivities(
+        constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1, engine="python"
+    )
     result = tune(problem(study, QUADRATIC, ["final(g.y[0]) + final(g.y[1]) <= 1"]))
     np.testing.assert_allclose(result.best.values, [2.5, -1.5], atol=1e-5)
     assert result.best.cost == pytest.approx(0.5, abs=1e-5)
@@ -64,8 +66,9 @@ def test_a_constraint_moves_the_optimum_to_its_projection():
 
 
 def test_a_bound_holds_the_optimum_at_it():
-    study = Sensitivities(constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1,
-                          engine="python")  # fmt: skip
+    study = Sensitivities(
+        constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1, engine="python"
+    )
     p = problem(study, QUADRATIC, lower=-0.5, upper=2.0)
     result = tune(p)
     np.testing.assert_allclose(result.best.values, [2.0, -0.5], atol=1e-6)
@@ -100,8 +103,9 @@ def test_a_dynamic_loop_is_tuned_to_deadbeat():
 
 
 def test_a_start_at_the_optimum_is_kept_and_said_so():
-    study = Sensitivities(constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1,
-                          engine="python")  # fmt: skip
+    study = Sensitivities(
+        constant_pair(), ["c.value[0]", "c.value[1]"], base_step=0.1, engine="python"
+    )
     result = tune(problem(study, QUADRATIC, start=[3.0, -1.0]))
     assert not result.improved
     assert result.best is result.start
