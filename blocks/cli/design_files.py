@@ -13,6 +13,9 @@ from blocks.cli.common import add_diagram_argument, output_file, parse_sets, wri
 from blocks.cli.main import UsageError
 from blocks.design.spec import Varied
 
+#: The suffix of the new diagram file of each command.
+SUFFIX = {"tune": "tuned", "fit": "fitted"}
+
 
 def add_study_arguments(parser: argparse.ArgumentParser, command: str, default_out: str) -> None:
     """The arguments both commands take: the diagram, --set, --param, the outputs, the engine."""
@@ -21,7 +24,8 @@ def add_study_arguments(parser: argparse.ArgumentParser, command: str, default_o
         "-o",
         "--output",
         metavar="FILE",
-        help=f"the {command}d diagram file (default: DIAGRAM's name with .{command}d.yaml, "
+        help=f"the {SUFFIX[command]} diagram file (default: DIAGRAM's name with "
+        f".{SUFFIX[command]}.yaml, "
         "beside it, so that its relative paths still hold)",
     )
     parser.add_argument(
@@ -103,7 +107,8 @@ def duration_of(file: Any, section_duration: float | None, args: argparse.Namesp
 def output_path(args: argparse.Namespace, command: str) -> Path:
     """The new diagram file's path (checked writable before the work starts)."""
     source = Path(args.diagram)
-    path = Path(args.output) if args.output else source.with_name(f"{source.stem}.{command}d.yaml")
+    default = source.with_name(f"{source.stem}.{SUFFIX[command]}.yaml")
+    path = Path(args.output) if args.output else default
     if path.resolve() == source.resolve():
         raise UsageError(f"-o {path}: that is the diagram itself; give another file")
     return output_file(path, "-o", make=False)
