@@ -25,6 +25,7 @@ import numpy as np
 
 from blocks.design.errors import DesignError
 from blocks.engine.diagram import Diagram
+from blocks.engine.members import Members
 from blocks.engine.scoped_names import split_last
 from blocks.errors import BlocksError
 from blocks.suggestions import similar
@@ -127,16 +128,17 @@ def values_of(diagram: Diagram, parameters: Sequence[Parameter]) -> np.ndarray:
 
 
 def with_values(
-    diagram: Diagram, parameters: Sequence[Parameter], values: Sequence[float]
+    diagram: Diagram, parameters: Sequence[Parameter], values: Sequence[Any]
 ) -> Diagram:
     """A copy of ``diagram`` whose blocks take ``values`` for ``parameters`` (rebuilt; the
-    blocks that take none are shared). DesignError when a block refuses a value."""
+    blocks that take none are shared). A value is a number, or ``Members`` of numbers for a
+    whole parameter (not a component). DesignError when a block refuses a value."""
     changes: dict[str, dict[str, Any]] = {}
     for parameter, value in zip(parameters, values, strict=True):
         for target in parameter.targets:
             params = changes.setdefault(target.block, {})
             if target.component is None:
-                params[target.key] = float(value)
+                params[target.key] = value if isinstance(value, Members) else float(value)
                 continue
             old = params.get(target.key, diagram.blocks[target.block].parameters()[target.key])
             params[target.key] = _with_component(old, target.component, float(value))

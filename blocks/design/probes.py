@@ -31,10 +31,12 @@ import numpy as np
 
 from blocks.design.errors import DesignError
 from blocks.design.parameters import Parameter, with_values
-from blocks.engine.backend import SCALAR
+from blocks.engine.backend import SCALAR, member_backend
 from blocks.engine.diagram import Diagram
+from blocks.engine.members import Members
 from blocks.engine.schedule import compile_plan
 from blocks.engine.trace.diagram_trace import DiagramTrace, trace_plan
+from blocks.engine.trace.ir import is_member_constant
 from blocks.engine.trace.structure import same_structure
 
 #: The probe step, relative to the parameter's value (absolute for a parameter at 0).
@@ -65,12 +67,20 @@ def trace_of(diagram: Diagram, base_step: float | None) -> DiagramTrace:
     return trace_plan(compile_plan(diagram, SCALAR, base_step), merge_constants=False)
 
 
-def initial_vectors(diagram: Diagram) -> tuple[np.ndarray, np.ndarray]:
-    """The flat initial states and initial outputs of the diagram's blocks, in diagram order."""
+def initial_vectors(diagram: Diagram, members: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The flat initial states and initial outputs of the diagram's blocks, in diagram order
+    (with ``members``, one row per member)."""
     blocks = list(diagram.blocks.values())
-    states = [float(c) for b in blocks for c in b.initial_state()]
-    values = [float(c) for b in blocks for port in b.initial_output() for c in port]
-    return np.array(states), np.array(values)
+    states = [c for b in blocks for c in b.initial_state()]
+    values = [c for b in blocks for port in b.initial_output() for c in port]
+    if members is None:
+        return np.array(states, dtype=float), np.array(values, dtype=float)
+    return tuple(  # type: ignore[return-value]
+        np.stack([np.broadcast_to(np.asarray(c, dtype=float), (members,)) for c in part], 1)
+        if part
+        else np.zeros((members, 0))
+        for part in (states, values)
+    )
 
 
 def probe(
@@ -80,37 +90,141 @@ def probe(
     base_step: float | None,
 ) -> Probed:
     """Trace the run at ``values`` and find the derivatives of its constants and initial
-    vectors with respect to each parameter (see the module doc)."""
+    vectors with respect to each parameter (see the module doc).
+
+    The parameters whose blocks take ``Members`` are probed together, in one members
+    trace (member 2j at p_j − h, 2j + 1 at p_j + h, the others at their values); the
+    others one by one, each side a trace of its own.
+    """
     nominal = with_values(diagram, parameters, values)
     trace = trace_of(nominal, base_step)
     states, held = initial_vectors(nominal)
-    constants: dict[tuple[int, int], list[Any]] = {}
-    d_states = np.zeros((len(parameters), states.size))
-    d_values = np.zeros((len(parameters), held.size))
-    for j, parameter in enumerate(parameters):
-        p = float(values[j])
-        h = RELATIVE_STEP * abs(p) if p != 0.0 else RELATIVE_STEP
-        sides = []
-        for value in (p - h, p + h):
-            shifted = list(values)
-            shifted[j] = value
-            built = with_values(diagram, parameters, shifted)
-            probed = trace_of(built, base_step)
-            if not same_structure(trace, probed):
-                raise DesignError(
-                    f"parameter {parameter.name!r} shapes the program (a branch, a size or a "
-                    f"sample time depends on its value, between {p - h:.6g} and {p + h:.6g}): "
-                    "it has no derivative to follow",
-                    block=parameter.targets[0].block,
-                )
-            sides.append((value, probed, *initial_vectors(built)))
-        (lo, below, s_lo, v_lo), (hi, above, s_hi, v_hi) = sides
-        width = hi - lo
-        for key, d in _constant_slopes(trace, below, above, p, lo, hi, width).items():
-            constants.setdefault(key, [None] * len(parameters))[j] = d
-        d_states[j] = _slopes(states, s_lo, s_hi, p, lo, hi, width)
-        d_values[j] = _slopes(held, v_lo, v_hi, p, lo, hi, width)
-    return Probed(trace, constants, states, held, d_states, d_values)
+    found = Probed(
+        trace,
+        {},
+        states,
+        held,
+        np.zeros((len(parameters), states.size)),
+        np.zeros((len(parameters), held.size)),
+    )
+    steps = [_step(float(v)) for v in values]
+    together = [j for j, p in enumerate(parameters) if _takes_members(diagram, p)]
+    if together and not _probe_together(
+        found, diagram, parameters, values, steps, together, base_step
+    ):
+        together = []
+    for j in range(len(parameters)):
+        if j not in together:
+            _probe_alone(found, diagram, parameters, values, steps, j, base_step)
+    return found
+
+
+def _step(p: float) -> float:
+    return RELATIVE_STEP * abs(p) if p != 0.0 else RELATIVE_STEP
+
+
+def _shapes_program(parameter: Parameter, p: float, h: float) -> DesignError:
+    return DesignError(
+        f"parameter {parameter.name!r} shapes the program (a branch, a size or a sample time "
+        f"depends on its value, between {p - h:.6g} and {p + h:.6g}): it has no derivative to "
+        "follow",
+        block=parameter.targets[0].block,
+    )
+
+
+def _probe_alone(
+    found: Probed,
+    diagram: Diagram,
+    parameters: Sequence[Parameter],
+    values: Sequence[float],
+    steps: Sequence[float],
+    j: int,
+    base_step: float | None,
+) -> None:
+    """Parameter j probed on its own: the diagram built and traced at p − h and at p + h."""
+    p, h = float(values[j]), steps[j]
+    sides = []
+    for value in (p - h, p + h):
+        shifted = list(values)
+        shifted[j] = value
+        built = with_values(diagram, parameters, shifted)
+        probed = trace_of(built, base_step)
+        if not same_structure(found.trace, probed):
+            raise _shapes_program(parameters[j], p, h)
+        sides.append((value, probed, *initial_vectors(built)))
+    (lo, below, s_lo, v_lo), (hi, above, s_hi, v_hi) = sides
+    for key, d in _constant_slopes(found.trace, below, above, p, lo, hi, hi - lo).items():
+        found.constants.setdefault(key, [None] * len(parameters))[j] = d
+    found.d_states[j] = _slopes(found.states, s_lo, s_hi, p, lo, hi, hi - lo)
+    found.d_values[j] = _slopes(found.values, v_lo, v_hi, p, lo, hi, hi - lo)
+
+
+def _takes_members(diagram: Diagram, parameter: Parameter) -> bool:
+    """Whether every block the parameter goes to can be built with ``Members`` of it."""
+    for target in parameter.targets:
+        block = diagram.blocks[target.block]
+        if target.component is not None or block.members is not None:
+            return False
+        value = block.parameters()[target.key]
+        try:
+            type(block)(**{**block.parameters(), target.key: Members([value, value])})
+        except Exception:  # the block refuses one value per member: probed alone
+            return False
+    return True
+
+
+def _probe_together(
+    found: Probed,
+    diagram: Diagram,
+    parameters: Sequence[Parameter],
+    values: Sequence[float],
+    steps: Sequence[float],
+    together: Sequence[int],
+    base_step: float | None,
+) -> bool:
+    """The parameters ``together`` probed in one members trace; False when that trace is not
+    the single one's with other constants (then each is probed alone)."""
+    n = 2 * len(together)
+    columns = np.tile(np.asarray(values, dtype=float)[:, None], (1, n))
+    for k, j in enumerate(together):
+        columns[j, 2 * k] -= steps[j]
+        columns[j, 2 * k + 1] += steps[j]
+    per_member = [Members(list(row)) if j in together else float(values[j])
+                  for j, row in enumerate(columns)]  # fmt: skip
+    try:
+        built = with_values(diagram, parameters, per_member)
+        members = trace_plan(
+            compile_plan(built, member_backend(n), base_step), merge_constants=False
+        )
+        states, held = initial_vectors(built, n)
+    except Exception:  # a block takes Members alone but not together: probe one by one
+        return False
+    if not same_structure(found.trace, members):
+        return False
+    for k, tick in enumerate(found.trace.programs):
+        nodes = members.programs[k].program.nodes
+        for i, node in enumerate(tick.program.nodes):
+            attr = nodes[i].attr
+            if node.op != "const" or not is_member_constant(attr, node.shape):
+                continue
+            c = np.asarray(node.attr, dtype=float).reshape(-1)
+            for m, j in enumerate(together):
+                low, high = (np.asarray(attr[2 * m + e], dtype=float).reshape(-1) for e in (0, 1))
+                if np.array_equal(low, c, equal_nan=True) and np.array_equal(
+                    high, c, equal_nan=True
+                ):
+                    continue
+                p, h = float(values[j]), steps[j]
+                slope = _slopes(c, low, high, p, p - h, p + h, 2 * h)
+                d = slope.reshape(node.shape) if node.shape else float(slope[0])
+                found.constants.setdefault((k, i), [None] * len(parameters))[j] = d
+    for m, j in enumerate(together):
+        p, h = float(values[j]), steps[j]
+        found.d_states[j] = _slopes(found.states, states[2 * m], states[2 * m + 1], p, p - h,
+                                    p + h, 2 * h)  # fmt: skip
+        found.d_values[j] = _slopes(found.values, held[2 * m], held[2 * m + 1], p, p - h,
+                                    p + h, 2 * h)  # fmt: skip
+    return True
 
 
 def _constant_slopes(

@@ -95,7 +95,7 @@ def deadbeat(a: float) -> Diagram:
 def test_a_dynamic_loop_is_tuned_to_deadbeat():
     """The sum of squared errors Σ (1 − a)^2k is smallest at a = 1 (deadbeat)."""
     study = Sensitivities(deadbeat(0.3), ["k.K"], engine="python")
-    p = problem(study, "ise(e.y)", start=[0.3], lower=0.05, upper=1.9)
+    p = problem(study, "ise(e.y)", start=[0.3], lower=0.05, upper=1.9, tolerance=1e-10)
     p.duration = 2.0
     result = tune(p)
     assert result.improved
