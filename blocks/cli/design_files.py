@@ -88,13 +88,18 @@ def load(args: argparse.Namespace) -> tuple[Any, dict[str, str]]:
     return load_diagram(args.diagram, overrides=sets, duration=args.duration), sets
 
 
-def study(file: Any, varied: Sequence[Varied], sets: dict[str, str], engine: str) -> Any:
-    """The Sensitivities of the varied parameters (file parameters followed to their blocks)."""
+def study(
+    file: Any, varied: Sequence[Varied], sets: dict[str, str], engine: str, record: Sequence[str]
+) -> Any:
+    """The Sensitivities of the varied parameters (file parameters followed to their blocks),
+    recording the signals ``record`` alone (what the study reads)."""
     from blocks.design.file_parameters import file_parameters
     from blocks.design.sensitivity import Sensitivities
 
     parameters = file_parameters(file, [v.name for v in varied], sets)
-    return Sensitivities(file.diagram, parameters, base_step=file.base_step, engine=engine)
+    return Sensitivities(
+        file.diagram, parameters, base_step=file.base_step, engine=engine, record=record
+    )
 
 
 def duration_of(file: Any, section_duration: float | None, args: argparse.Namespace) -> float:

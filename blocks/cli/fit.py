@@ -93,7 +93,7 @@ def handle(args: argparse.Namespace) -> int:
     level = args.level if args.level is not None else (spec.level if spec else LEVEL)
     time_name = args.time or (spec.time if spec else TIME)
     measured = _measured(Path(data), pairs, time_name, file)
-    runs = study(file, varied, sets, args.engine)
+    runs = study(file, varied, sets, args.engine, [m.signal for m in measured])
     start = np.array(
         [v.start if v.start is not None else x for v, x in zip(varied, runs.nominal, strict=True)]
     )

@@ -99,7 +99,10 @@ def handle(args: argparse.Namespace) -> int:
         flags=args.minimize is not None,
         constraint_flags=args.subject_to is not None,
     )
-    runs = study(file, varied, sets, args.engine)
+    from blocks.sweep.metrics import signal_names
+
+    read = [cost, *(c.value for c in constraints)]
+    runs = study(file, varied, sets, args.engine, sorted(set().union(*map(signal_names, read))))
     import numpy as np
 
     start = np.array(

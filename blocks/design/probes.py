@@ -19,6 +19,14 @@ gains, the wall's stiffness, the numerators of a filter), and accurate to about
 discretized filter). A constant equal to ±p at all three points has derivative ±1
 exactly. Everything downstream of the constants, through every tick of the run,
 is differentiated exactly (:mod:`blocks.engine.trace.tangent`).
+
+The parameters whose blocks take ``Members`` are probed in one members trace, the
+others one by one. When every constant and initial value the probes moved is affine
+in the parameters (the gains, the wall's stiffness and damping of Figure 1), a study
+at other points does not probe again: the trace at the new point is made, each of
+its constants checked to be the old one carried along its slope, and the slopes
+kept (:func:`follow`); one that is not (a constant that was affine only near the old
+point) makes the point probed afresh.
 """
 
 from __future__ import annotations
@@ -41,6 +49,12 @@ from blocks.engine.trace.structure import same_structure
 
 #: The probe step, relative to the parameter's value (absolute for a parameter at 0).
 RELATIVE_STEP = 1e-4
+#: A second difference over the probes at most this (relative) is rounding: the constant is
+#: affine in the parameter (a nonlinear one shows (h/p)² ≈ 1e-8 of its curvature).
+AFFINE = 1e-12
+#: How close (relative) a constant must be to its value carried along the slopes for
+#: :func:`follow` to take the slopes as they are.
+FOLLOWED = 1e-9
 
 
 @dataclass
@@ -59,6 +73,12 @@ class Probed:
     values: np.ndarray
     d_states: np.ndarray
     d_values: np.ndarray
+    #: Whether every constant and initial value the probes moved is affine in the parameters
+    #: (its second difference over the probes is rounding): then :func:`follow` may carry the
+    #: derivatives to other points without probing.
+    affine: bool = True
+    #: The parameters' values it was probed at.
+    at: np.ndarray | None = None
 
 
 def trace_of(diagram: Diagram, base_step: float | None) -> DiagramTrace:
@@ -107,6 +127,7 @@ def probe(
         np.zeros((len(parameters), states.size)),
         np.zeros((len(parameters), held.size)),
     )
+    found.at = np.asarray(values, dtype=float).copy()
     steps = [_step(float(v)) for v in values]
     together = [j for j, p in enumerate(parameters) if _takes_members(diagram, p)]
     if together and not _probe_together(
@@ -153,10 +174,10 @@ def _probe_alone(
             raise _shapes_program(parameters[j], p, h)
         sides.append((value, probed, *initial_vectors(built)))
     (lo, below, s_lo, v_lo), (hi, above, s_hi, v_hi) = sides
-    for key, d in _constant_slopes(found.trace, below, above, p, lo, hi, hi - lo).items():
+    for key, d in _constant_slopes(found, below, above, p, lo, hi, hi - lo).items():
         found.constants.setdefault(key, [None] * len(parameters))[j] = d
-    found.d_states[j] = _slopes(found.states, s_lo, s_hi, p, lo, hi, hi - lo)
-    found.d_values[j] = _slopes(found.values, v_lo, v_hi, p, lo, hi, hi - lo)
+    found.d_states[j] = _slopes(found.states, s_lo, s_hi, p, lo, hi, hi - lo, found)
+    found.d_values[j] = _slopes(found.values, v_lo, v_hi, p, lo, hi, hi - lo, found)
 
 
 def _takes_members(diagram: Diagram, parameter: Parameter) -> bool:
@@ -189,8 +210,9 @@ def _probe_together(
     for k, j in enumerate(together):
         columns[j, 2 * k] -= steps[j]
         columns[j, 2 * k + 1] += steps[j]
-    per_member = [Members(list(row)) if j in together else float(values[j])
-                  for j, row in enumerate(columns)]  # fmt: skip
+    per_member = [
+        Members(list(row)) if j in together else float(values[j]) for j, row in enumerate(columns)
+    ]
     try:
         built = with_values(diagram, parameters, per_member)
         members = trace_plan(
@@ -215,20 +237,19 @@ def _probe_together(
                 ):
                     continue
                 p, h = float(values[j]), steps[j]
-                slope = _slopes(c, low, high, p, p - h, p + h, 2 * h)
+                slope = _slopes(c, low, high, p, p - h, p + h, 2 * h, found)
                 d = slope.reshape(node.shape) if node.shape else float(slope[0])
                 found.constants.setdefault((k, i), [None] * len(parameters))[j] = d
     for m, j in enumerate(together):
         p, h = float(values[j]), steps[j]
-        found.d_states[j] = _slopes(found.states, states[2 * m], states[2 * m + 1], p, p - h,
-                                    p + h, 2 * h)  # fmt: skip
-        found.d_values[j] = _slopes(found.values, held[2 * m], held[2 * m + 1], p, p - h,
-                                    p + h, 2 * h)  # fmt: skip
+        sides = (p, p - h, p + h, 2 * h, found)
+        found.d_states[j] = _slopes(found.states, states[2 * m], states[2 * m + 1], *sides)
+        found.d_values[j] = _slopes(found.values, held[2 * m], held[2 * m + 1], *sides)
     return True
 
 
 def _constant_slopes(
-    trace: DiagramTrace,
+    found: Probed,
     below: DiagramTrace,
     above: DiagramTrace,
     p: float,
@@ -236,9 +257,9 @@ def _constant_slopes(
     hi: float,
     width: float,
 ) -> dict[tuple[int, int], Any]:
-    """∂c/∂p of every constant of ``trace`` that the probes moved."""
-    found: dict[tuple[int, int], Any] = {}
-    for k, tick in enumerate(trace.programs):
+    """∂c/∂p of every constant of ``found.trace`` that the probes moved."""
+    slopes: dict[tuple[int, int], Any] = {}
+    for k, tick in enumerate(found.trace.programs):
         low, high = below.programs[k].program.nodes, above.programs[k].program.nodes
         for i, node in enumerate(tick.program.nodes):
             if node.op != "const":
@@ -247,14 +268,15 @@ def _constant_slopes(
                 c, a, b = float(node.attr), float(low[i].attr), float(high[i].attr)
                 if _same(a, c) and _same(b, c):
                     continue
-                found[(k, i)] = float(_slopes(*map(np.atleast_1d, (c, a, b)), p, lo, hi, width)[0])
+                three = map(np.atleast_1d, (c, a, b))
+                slopes[(k, i)] = float(_slopes(*three, p, lo, hi, width, found)[0])
                 continue
             c, a, b = (np.asarray(n.attr, dtype=float) for n in (node, low[i], high[i]))
             if np.array_equal(a, c, equal_nan=True) and np.array_equal(b, c, equal_nan=True):
                 continue
-            slope = _slopes(c.reshape(-1), a.reshape(-1), b.reshape(-1), p, lo, hi, width)
-            found[(k, i)] = slope.reshape(c.shape)
-    return found
+            slope = _slopes(c.reshape(-1), a.reshape(-1), b.reshape(-1), p, lo, hi, width, found)
+            slopes[(k, i)] = slope.reshape(c.shape)
+    return slopes
 
 
 def _same(a: float, b: float) -> bool:
@@ -262,12 +284,86 @@ def _same(a: float, b: float) -> bool:
 
 
 def _slopes(
-    mid: np.ndarray, low: np.ndarray, high: np.ndarray, p: float, lo: float, hi: float, width: float
+    mid: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    p: float,
+    lo: float,
+    hi: float,
+    width: float,
+    found: Probed,
 ) -> np.ndarray:
-    """Central differences of the components, ±1 exactly where a component is ±p itself."""
+    """Central differences of the components, ±1 exactly where a component is ±p itself;
+    ``found.affine`` turns False where a component's second difference is not rounding."""
     with np.errstate(invalid="ignore", over="ignore"):
         slope = (high - low) / width
+        curvature = np.abs(high - 2.0 * mid + low)
+    scale = np.maximum(np.abs(mid), np.maximum(np.abs(low), np.abs(high)))
+    if found.affine and not np.all(curvature <= AFFINE * scale):
+        found.affine = False
     itself = (mid == p) & (low == lo) & (high == hi)
     opposite = (mid == -p) & (low == -lo) & (high == -hi)
     slope = np.where(itself, 1.0, np.where(opposite, -1.0, slope))
     return np.where(np.isnan(slope) & (low == high), 0.0, slope)
+
+
+def follow(
+    model: Probed,
+    diagram: Diagram,
+    parameters: Sequence[Parameter],
+    values: Sequence[float],
+    base_step: float | None,
+) -> Probed | None:
+    """The probes of ``values`` without probing, from those of an affine ``model``: the
+    trace at ``values`` is made, and every one of its constants and initial values must be
+    the model's carried along its slopes, c + Σ ∂c/∂p_j (p_j − p_j⁰) (to :data:`FOLLOWED`,
+    relative); then the slopes are the model's. None when the structure or a value differs
+    (a constant not affine after all): probe again."""
+    if not model.affine or model.at is None:
+        return None
+    step = np.asarray(values, dtype=float) - model.at
+    nominal = with_values(diagram, parameters, values)
+    trace = trace_of(nominal, base_step)
+    if not same_structure(model.trace, trace):
+        return None
+    for k, tick in enumerate(model.trace.programs):
+        nodes = trace.programs[k].program.nodes
+        for i, node in enumerate(tick.program.nodes):
+            if node.op != "const":
+                continue
+            slopes = model.constants.get((k, i))
+            if slopes is None:  # it must not have moved
+                if node.shape:
+                    if not np.array_equal(node.attr, nodes[i].attr, equal_nan=True):
+                        return None
+                elif not _same(float(node.attr), float(nodes[i].attr)):
+                    return None
+                continue
+            predicted = np.asarray(node.attr, dtype=float)
+            for d, dp in zip(slopes, step, strict=True):
+                if d is not None:
+                    predicted = predicted + np.asarray(d) * dp
+            if not _close(np.asarray(nodes[i].attr, dtype=float), predicted):
+                return None
+    states, held = initial_vectors(nominal)
+    if not _close(states, model.states + step @ model.d_states):
+        return None
+    if not _close(held, model.values + step @ model.d_values):
+        return None
+    return Probed(
+        trace,
+        model.constants,
+        states,
+        held,
+        model.d_states,
+        model.d_values,
+        True,
+        np.asarray(values, dtype=float).copy(),
+    )
+
+
+def _close(actual: np.ndarray, predicted: np.ndarray) -> bool:
+    scale = np.maximum(np.abs(actual), np.abs(predicted))
+    with np.errstate(invalid="ignore"):
+        near = np.abs(actual - predicted) <= FOLLOWED * scale
+    return bool(np.all(near | (actual == predicted)))

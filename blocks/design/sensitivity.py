@@ -31,7 +31,7 @@ import numpy as np
 
 from blocks.design.errors import DesignError, SensitivityError
 from blocks.design.parameters import Parameter, block_parameter, values_of
-from blocks.design.probes import Probed, probe
+from blocks.design.probes import Probed, follow, probe
 from blocks.engine.diagram import Diagram
 from blocks.engine.record_log import RecordLog
 from blocks.engine.results import Results, build_results
@@ -96,7 +96,9 @@ class Sensitivities:
     ``parameters`` are ``block.param`` names (or :class:`Parameter`, e.g. a diagram
     file's parameter that several blocks take); ``run(duration, values)`` runs at
     ``values`` (default: the diagram's). The tangent program of one structure is
-    generated and compiled once and serves every point.
+    generated and compiled once and serves every point. ``record`` (``block.port``
+    names) records those signals instead of the diagram's: a study that needs a few
+    signals does not compute the derivatives of the others.
     """
 
     def __init__(
@@ -106,10 +108,13 @@ class Sensitivities:
         *,
         base_step: float | None = None,
         engine: str = "auto",
+        record: Sequence[str] | None = None,
     ) -> None:
         if engine not in ENGINES:
             raise DesignError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
         self.diagram = flatten(diagram)
+        if record is not None:
+            self.diagram = recording(self.diagram, record)
         self.parameters = [
             p if isinstance(p, Parameter) else block_parameter(self.diagram, p) for p in parameters
         ]
@@ -126,6 +131,7 @@ class Sensitivities:
         #: A plain simulator of the diagram: its base step and tick count are the runs'.
         self._simulator = Simulator(self.diagram, base_step=base_step, engine="python")
         self._kept: list[_Prepared] = []
+        self._model: Probed | None = None
         if any(b.is_continuous for b in self.diagram.blocks.values()):
             continuous = [n for n, b in self.diagram.blocks.items() if b.is_continuous]
             raise DesignError(
@@ -148,7 +154,7 @@ class Sensitivities:
                 f"{values.size}"
             )
         started = _time.perf_counter()
-        probed = probe(self.diagram, self.parameters, values, self.base_step)
+        probed = self._probe(values)
         plan = probed.trace.plan
         n_ticks = self._simulator.ticks_for(duration)
         prepared = self._prepared(probed, n_ticks)
@@ -166,6 +172,17 @@ class Sensitivities:
         if stopped is not None:
             self._explain(values, duration, stopped, out)
         return out
+
+    def _probe(self, values: np.ndarray) -> Probed:
+        """The trace at ``values`` and its derivatives: carried from the last probes when they
+        are affine and still hold (:func:`~blocks.design.probes.follow`), else probed."""
+        if self._model is not None:
+            followed = follow(self._model, self.diagram, self.parameters, values, self.base_step)
+            if followed is not None:
+                return followed
+        probed = probe(self.diagram, self.parameters, values, self.base_step)
+        self._model = probed if probed.affine else None
+        return probed
 
     def _prepared(self, probed: Probed, n_ticks: int) -> _Prepared:
         """The tangent program of the probed trace: one made for a trace of the same structure
@@ -291,6 +308,23 @@ class _Prepared:
         if origin[0] == "tangent":
             return probed.constants[(k, origin[1])][origin[2]]
         return self.extended.programs[k].program.nodes[node].attr
+
+
+def recording(diagram: Diagram, signals: Sequence[str]) -> Diagram:
+    """``diagram`` with one recorder of ``signals`` instead of its own recorders (its blocks
+    shared, wired again)."""
+    from blocks.engine.recorder import Recorder
+
+    out = Diagram(diagram.name, diagram.description)
+    for name, block in diagram.blocks.items():
+        if not isinstance(block, Recorder):
+            out.add(name, block)
+    for wire in diagram.connections:
+        if wire.target.block in out.blocks:
+            out.connect(wire.source, wire.target)
+    out.hierarchy = diagram.hierarchy
+    out.record(*dict.fromkeys(signals))
+    return out
 
 
 def sensitivities(
@@ -424,6 +458,8 @@ _RUNNERS = {"compiled": _run_compiled, "python": _run_python}
 
 
 def _joined(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    if len(parts) == 1:
+        return parts[0]
     ticks = np.concatenate([t for t, _ in parts])
     rows = np.concatenate([r for _, r in parts], axis=0)
     return ticks, rows
