@@ -6,10 +6,17 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import add_diagram_argument, output_file, parse_sets, write_output
+from blocks.cli.common import (
+    add_diagram_argument,
+    output_file,
+    output_folder,
+    parse_sets,
+    write_output,
+)
 from blocks.cli.main import UsageError
 from blocks.design.spec import Varied
 
@@ -161,3 +168,63 @@ def write_diagram(
 
 def _left(items: list[str]) -> dict[str, str]:
     return dict(item.split("=", 1) for item in items)
+
+
+@dataclass
+class Setup:
+    """What a command has once its arguments are read: the loaded file, its section, the varied
+    parameters, where it writes, and the CPU time it started at."""
+
+    started: float
+    out: Path
+    target: Path
+    file: Any
+    sets: dict[str, str]
+    spec: Any
+    varied: list[Varied]
+
+    def starts(self, nominal: Sequence[float]) -> Any:
+        """Each varied parameter's start: its own, else its value in the file."""
+        import numpy as np
+
+        return np.array(
+            [
+                v.start if v.start is not None else x
+                for v, x in zip(self.varied, nominal, strict=True)
+            ]
+        )
+
+
+def setup(args: argparse.Namespace, command: str, example: str) -> Setup:
+    """Check the outputs, load the file, merge the section's parameters with ``--param``.
+
+    ``example`` is the shape of ``--param`` (``NAME=LOWER:UPPER``), said when none is given.
+    """
+    import time
+
+    started = time.process_time()
+    out = output_folder(Path(args.out), "--out", make=False)
+    target = output_path(args, command)
+    file, sets = load(args)
+    spec = getattr(file, command)
+    flags = parse_varied(args.param, "--param", bounds_required=command == "tune")
+    varied = merged(spec.parameters if spec else (), flags)
+    if not varied:
+        raise UsageError(
+            f"{file.path} has no {command}: section: name what to {command} with --param {example}"
+        )
+    return Setup(started, out, target, file, sets, spec, varied)
+
+
+def finish(setup: Setup, study: Any, values: Sequence[float], what: str, write_report: Any) -> None:
+    """Write the new diagram and the report (``write_report(folder, cpu seconds, diagram,
+    --set options not written in)``), and say where they are."""
+    import time
+
+    written, left = write_diagram(setup.file, study.parameters, values, setup.sets, setup.target)
+    output_folder(setup.out, "--out")
+    write_report(setup.out, time.process_time() - setup.started, written, left)
+    print(f"{what} diagram: {written}")
+    if left:
+        print(f"  (give again: --set {' --set '.join(left)})")
+    print(f"report: {setup.out}")

@@ -14,21 +14,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import output_folder
-from blocks.cli.design_files import (
-    add_study_arguments,
-    duration_of,
-    load,
-    merged,
-    output_path,
-    parse_varied,
-    study,
-    write_diagram,
-)
+from blocks.cli.design_files import add_study_arguments, duration_of, finish, setup, study
 from blocks.cli.main import EXIT_OK, UsageError
 
 
@@ -66,54 +55,34 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def handle(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from blocks.design.fit import fit
     from blocks.design.spec import LEVEL, MAX_RUNS, TIME
 
-    started = time.process_time()
-    out = output_folder(Path(args.out), "--out", make=False)
-    target = output_path(args, "fit")
-    file, sets = load(args)
-    spec = file.fit
-    flags = parse_varied(args.param, "--param", bounds_required=False)
-    varied = merged(spec.parameters if spec else (), flags)
-    if not varied:
-        raise UsageError(
-            f"{file.path} has no fit: section: name what to fit with --param NAME=START"
-        )
-    pairs = (
-        _signals(args.signal) if args.signal is not None else (list(spec.signals) if spec else [])
-    )
+    ready = setup(args, "fit", "NAME=START")
+    file, spec = ready.file, ready.spec
+    given = args.signal is not None
+    pairs = _signals(args.signal) if given else (list(spec.signals) if spec else [])
     if not pairs:
         raise UsageError("name the fitted signals: --signal block.port[i]=COLUMN, or fit: signals:")
     data = args.data or (spec.data if spec else None)
     if not data:
         raise UsageError("give the measured data: --data FILE, or fit: data: FILE")
     level = args.level if args.level is not None else (spec.level if spec else LEVEL)
-    time_name = args.time or (spec.time if spec else TIME)
-    measured = _measured(Path(data), pairs, time_name, file)
-    runs = study(file, varied, sets, args.engine, [m.signal for m in measured])
-    start = np.array(
-        [v.start if v.start is not None else x for v, x in zip(varied, runs.nominal, strict=True)]
-    )
+    measured = _measured(Path(data), pairs, args.time or (spec.time if spec else TIME), file)
+    runs = study(file, ready.varied, ready.sets, args.engine, [m.signal for m in measured])
     result = fit(
         runs,
         duration_of(file, spec.duration if spec else None, args),
         measured,
-        start=start,
-        lower=[v.lower for v in varied],
-        upper=[v.upper for v in varied],
+        start=ready.starts(runs.nominal),
+        lower=[v.lower for v in ready.varied],
+        upper=[v.upper for v in ready.varied],
         level=level,
         max_runs=args.max_runs or (spec.max_runs if spec else MAX_RUNS),
         progress=lambda line: print(f"blocks fit: {line}", file=sys.stderr),
     )
-    written, left = write_diagram(file, runs.parameters, result.values, sets, target)
-    output_folder(out, "--out")
-    _report(out, args, result, measured, str(data), time.process_time() - started, written, left)
-    print(
-        f"{result.message} ({result.runs} runs, cost {result.cost_start:.6g} -> {result.cost:.6g})"
-    )
+    costs = f"cost {result.cost_start:.6g} -> {result.cost:.6g}"
+    print(f"{result.message} ({result.runs} runs, {costs})")
     percent = f"{100 * result.level:g} %"
     for j, name in enumerate(result.names):
         lo, hi = result.interval[j]
@@ -122,10 +91,11 @@ def handle(args: argparse.Namespace) -> int:
             f"  {name} = {value:.10g} ± {error:.4g} ({percent} interval {lo:.6g} .. {hi:.6g}; "
             f"start {begin:.6g})"
         )
-    print(f"fitted diagram: {written}")
-    if left:
-        print(f"  (give again: --set {' --set '.join(left)})")
-    print(f"report: {out}")
+
+    def write_report(out: Path, cpu: float, written: Path, left: list[str]) -> None:
+        _report(out, args, result, measured, str(data), cpu, written, left)
+
+    finish(ready, runs, result.values, "fitted", write_report)
     return EXIT_OK
 
 
@@ -182,8 +152,7 @@ def _report(
     from blocks.design import report
 
     names = list(result.names)
-    summary = {
-        "command": "fit",
+    fields = {
         "diagram": str(args.diagram),
         "fitted_diagram": str(written),
         "data": data,
@@ -203,13 +172,10 @@ def _report(
         "sigma": result.sigma,
         "residuals": result.residuals,
         "cost": {"start": result.cost_start, "fitted": result.cost},
-        "runs": result.runs,
-        "cpu_s": cpu,
-        "not_written": left,
-        "history": result.history,
     }
-    report.write_json(out, summary)
-    report.write_history(out, result.history, names)
+    report.write_summary(
+        out, "fit", names, result.history, fields, runs=result.runs, cpu=cpu, not_written=left
+    )
     if args.no_plots:
         return
     report.cost_figure(out, result.history, "least squares cost")

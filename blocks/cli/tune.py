@@ -14,21 +14,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
-from blocks.cli.common import output_folder
-from blocks.cli.design_files import (
-    add_study_arguments,
-    duration_of,
-    load,
-    merged,
-    output_path,
-    parse_varied,
-    study,
-    write_diagram,
-)
+import numpy as np
+
+from blocks.cli.design_files import add_study_arguments, duration_of, finish, setup, study
 from blocks.cli.main import EXIT_OK, UsageError
 
 
@@ -74,77 +65,56 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def handle(args: argparse.Namespace) -> int:
     from blocks.design.spec import MAX_ITERATIONS, TOLERANCE
     from blocks.design.tune import TuneProblem, tune
+    from blocks.sweep.metrics import signal_names
 
-    started = time.process_time()
-    out = output_folder(Path(args.out), "--out", make=False)
-    target = output_path(args, "tune")
-    file, sets = load(args)
-    spec = file.tune
-    flags = parse_varied(args.param, "--param", bounds_required=True)
-    varied = merged(spec.parameters if spec else (), flags)
-    if not varied:
-        raise UsageError(
-            f"{file.path} has no tune: section: name what to tune with --param NAME=LOWER:UPPER"
-        )
+    ready = setup(args, "tune", "NAME=LOWER:UPPER")
+    file, spec = ready.file, ready.spec
     cost_text = args.minimize or (spec.minimize if spec else None)
     if not cost_text:
         raise UsageError("give the cost to minimize: --minimize EXPR, or tune: minimize: EXPR")
-    constraint_texts = (
-        args.subject_to if args.subject_to is not None else (list(spec.subject_to) if spec else [])
-    )
+    given = args.subject_to is not None
+    constraint_texts = args.subject_to if given else (list(spec.subject_to) if spec else [])
     cost, constraints = _checked_metrics(
-        file,
-        cost_text,
-        constraints=constraint_texts,
-        flags=args.minimize is not None,
-        constraint_flags=args.subject_to is not None,
+        file, cost_text, constraint_texts, args.minimize is not None, given
     )
-    from blocks.sweep.metrics import signal_names
-
     read = [cost, *(c.value for c in constraints)]
-    runs = study(file, varied, sets, args.engine, sorted(set().union(*map(signal_names, read))))
-    import numpy as np
-
-    start = np.array(
-        [v.start if v.start is not None else x for v, x in zip(varied, runs.nominal, strict=True)]
-    )
+    signals = sorted(set().union(*map(signal_names, read)))
+    runs = study(file, ready.varied, ready.sets, args.engine, signals)
     names = list(runs.names)
     problem = TuneProblem(
         study=runs,
         duration=duration_of(file, spec.duration if spec else None, args),
         cost=cost,
         constraints=tuple(constraints),
-        lower=np.array([v.lower for v in varied]),
-        upper=np.array([v.upper for v in varied]),
-        start=start,
+        lower=np.array([v.lower for v in ready.varied]),
+        upper=np.array([v.upper for v in ready.varied]),
+        start=ready.starts(runs.nominal),
         environment={k: v for k, v in file.parameters.items() if isinstance(v, (int, float))},
         metric_names=[n if n in file.parameters else None for n in names],
         method=args.method or (spec.method if spec else "SLSQP"),
         max_iterations=args.max_iterations or (spec.max_iterations if spec else MAX_ITERATIONS),
         tolerance=args.tolerance or (spec.tolerance if spec else TOLERANCE),
     )
-    print(
-        f"blocks tune: {file.path}: minimize {cost.text}"
-        + "".join(f", subject to {c.text}" for c in constraints),
-        file=sys.stderr,
-    )
+    subject = "".join(f", subject to {c.text}" for c in constraints)
+    print(f"blocks tune: {file.path}: minimize {cost.text}{subject}", file=sys.stderr)
     result = tune(problem, progress=lambda line: print(f"blocks tune: {line}", file=sys.stderr))
-    written, left = write_diagram(file, runs.parameters, result.best.values, sets, target)
-    output_folder(out, "--out")
-    _report(out, args, result, problem, time.process_time() - started, written, left)
     print(result.message)
     for name, a, b in zip(names, result.start.values, result.best.values, strict=True):
         print(f"  {name} = {b:.10g}  (start {a:.10g})")
     for c, a, b in zip(constraints, result.start.constraints, result.best.constraints, strict=True):
-        print(
-            f"  {c.text}: {'met' if b <= 1e-6 * c.scale else 'not met'} "
-            f"(start {'met' if a <= 1e-6 * c.scale else 'not met'})"
-        )
-    print(f"tuned diagram: {written}")
-    if left:
-        print(f"  (give again: --set {' --set '.join(left)})")
-    print(f"report: {out}")
+        print(f"  {c.text}: {_met(b, c)} (start {_met(a, c)})")
+
+    def write_report(out: Path, cpu: float, written: Path, left: list[str]) -> None:
+        _report(out, args, result, problem, cpu, written, left)
+
+    finish(ready, runs, result.best.values, "tuned", write_report)
     return EXIT_OK
+
+
+def _met(value: float, constraint: Any) -> str:
+    from blocks.design.tune import FEASIBILITY
+
+    return "met" if value <= FEASIBILITY * constraint.scale else "not met"
 
 
 def _checked_metrics(
@@ -193,8 +163,7 @@ def _report(
     from blocks.sweep.metrics import signal_references
 
     names = list(result.names)
-    data = {
-        "command": "tune",
+    fields = {
         "diagram": str(args.diagram),
         "tuned_diagram": str(written),
         "minimize": problem.cost.text,
@@ -221,13 +190,10 @@ def _report(
             )
         },
         "iterations": len(result.history) - 1,
-        "runs": result.runs,
-        "cpu_s": cpu,
-        "not_written": left,
-        "history": result.history,
     }
-    report.write_json(out, data)
-    report.write_history(out, result.history, names)
+    report.write_summary(
+        out, "tune", names, result.history, fields, runs=result.runs, cpu=cpu, not_written=left
+    )
     if args.no_plots:
         return
     report.cost_figure(out, result.history, f"minimize {problem.cost.text}")

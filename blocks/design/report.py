@@ -29,6 +29,25 @@ from blocks.engine.results import write_atomic
 DPI = 110
 
 
+def write_summary(
+    folder: Path,
+    command: str,
+    names: Sequence[str],
+    history: Sequence[dict[str, Any]],
+    fields: dict[str, Any],
+    *,
+    runs: int,
+    cpu: float,
+    not_written: Sequence[str],
+) -> None:
+    """``report.json`` (``fields`` and what every command says: its runs, CPU seconds, the
+    ``--set`` options not written into the new diagram, the history) and ``history.csv``."""
+    data = {"command": command, **fields, "runs": runs, "cpu_s": cpu}
+    data |= {"not_written": list(not_written), "history": list(history)}
+    write_json(folder, data)
+    write_history(folder, history, names)
+
+
 def write_json(folder: Path, data: dict[str, Any]) -> Path:
     """``report.json`` (NaN and infinities written as null)."""
     text = json.dumps(_jsonable(data), indent=2, allow_nan=False)

@@ -204,47 +204,30 @@ def tune(problem: TuneProblem, progress: Progress | None = None) -> TuneResult:
 
     bounds = optimize.Bounds(np.zeros_like(z0), np.ones_like(z0))
     stopped = ""
+    if not problem.constraints:
+        constraints: list = []
+    elif problem.method == "SLSQP":
+        constraints = [{"type": "ineq", "fun": constraint_values, "jac": constraint_jacobian}]
+    else:
+        constraints = [
+            optimize.NonlinearConstraint(constraint_values, 0.0, np.inf, jac=constraint_jacobian)
+        ]
+    tolerances = (
+        {"ftol": problem.tolerance}
+        if problem.method == "SLSQP"
+        else {"gtol": problem.tolerance, "xtol": problem.tolerance}
+    )
     try:
-        if problem.method == "SLSQP":
-            constraints = (
-                [{"type": "ineq", "fun": constraint_values, "jac": constraint_jacobian}]
-                if problem.constraints
-                else []
-            )
-            optimize.minimize(
-                cost,
-                z0,
-                jac=cost_gradient,
-                method="SLSQP",
-                bounds=bounds,
-                constraints=constraints,
-                callback=callback,
-                options={"maxiter": problem.max_iterations, "ftol": problem.tolerance},
-            )
-        else:
-            constraints = (
-                [
-                    optimize.NonlinearConstraint(
-                        constraint_values, 0.0, np.inf, jac=constraint_jacobian
-                    )
-                ]
-                if problem.constraints
-                else []
-            )
-            optimize.minimize(
-                cost,
-                z0,
-                jac=cost_gradient,
-                method="trust-constr",
-                bounds=bounds,
-                constraints=constraints,
-                callback=callback,
-                options={
-                    "maxiter": problem.max_iterations,
-                    "gtol": problem.tolerance,
-                    "xtol": problem.tolerance,
-                },
-            )
+        optimize.minimize(
+            cost,
+            z0,
+            jac=cost_gradient,
+            method=problem.method,
+            bounds=bounds,
+            constraints=constraints,
+            callback=callback,
+            options={"maxiter": problem.max_iterations, **tolerances},
+        )
     except _RunFailed as failed:
         stopped = f"; the run failed at {failed.where} ({failed.reason}), the search stopped there"
     best = _best(seen, start, scales)
