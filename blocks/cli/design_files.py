@@ -20,6 +20,9 @@ from blocks.cli.common import (
 from blocks.cli.main import UsageError
 from blocks.design.spec import Varied
 
+#: The runs a tuning or a fit takes, as ``auto`` weighs compiling (Figure 1's studies: 9 to 12).
+EXPECTED_RUNS = 10
+
 #: The suffix of the new diagram file of each command.
 SUFFIX = {"tune": "tuned", "fit": "fitted"}
 
@@ -105,7 +108,12 @@ def study(
 
     parameters = file_parameters(file, [v.name for v in varied], sets)
     return Sensitivities(
-        file.diagram, parameters, base_step=file.base_step, engine=engine, record=record
+        file.diagram,
+        parameters,
+        base_step=file.base_step,
+        engine=engine,
+        record=record,
+        expected_runs=EXPECTED_RUNS,
     )
 
 

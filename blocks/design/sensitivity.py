@@ -98,7 +98,8 @@ class Sensitivities:
     ``values`` (default: the diagram's). The tangent program of one structure is
     generated and compiled once and serves every point. ``record`` (``block.port``
     names) records those signals instead of the diagram's: a study that needs a few
-    signals does not compute the derivatives of the others.
+    signals does not compute the derivatives of the others. ``expected_runs`` is how many runs
+    a study expects (an optimizer's): ``engine="auto"`` compiles when that pays over them all.
     """
 
     def __init__(
@@ -109,6 +110,7 @@ class Sensitivities:
         base_step: float | None = None,
         engine: str = "auto",
         record: Sequence[str] | None = None,
+        expected_runs: int = 1,
     ) -> None:
         if engine not in ENGINES:
             raise DesignError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
@@ -125,6 +127,8 @@ class Sensitivities:
             raise DesignError(f"a parameter is named twice: {', '.join(names)}")
         self.base_step = base_step
         self.engine = engine
+        #: How many runs the study expects: ``auto`` weighs compiling against them all.
+        self.expected_runs = max(1, int(expected_runs))
         self.nominal = values_of(self.diagram, self.parameters)
         from blocks.engine.simulator import Simulator
 
@@ -211,7 +215,7 @@ class Sensitivities:
             return "compiled"
         if missing:
             return "python"
-        return "compiled" if _compiling_pays(extended, n_ticks) else "python"
+        return "compiled" if _compiling_pays(extended, n_ticks * self.expected_runs) else "python"
 
     def _explain(
         self, values: np.ndarray, duration: float, stopped: tuple[int, int], out: SensitivityResults
@@ -354,7 +358,8 @@ def sensitivities(
 
 
 def _compiling_pays(extended: DiagramTrace, n_ticks: int) -> bool:
-    """The engine's cost model: compile when getting the program costs less than it saves."""
+    """The engine's cost model: compile when getting the program costs less than it saves over
+    ``n_ticks`` (of all the runs expected)."""
     from blocks.engine.engines import COSTS, numba_running
     from blocks.engine.trace.numba_source import is_cached
 
