@@ -118,6 +118,11 @@ def probe(
     """
     nominal = with_values(diagram, parameters, values)
     trace = trace_of(nominal, base_step)
+    if trace.opaque:
+        name, why = next(iter(trace.opaque.items()))
+        raise DesignError(
+            f"block {name!r} cannot be differentiated: it is not traced ({why})", block=name
+        )
     states, held = initial_vectors(nominal)
     found = Probed(
         trace,

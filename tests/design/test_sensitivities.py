@@ -171,7 +171,7 @@ class Branching(Block):
 
     def output(self, t, state, inputs):
         (u,) = inputs[0]
-        return ((u if self.mode > 0 else -u),)
+        return ((u if self.mode > 0 else -u,),)
 
 
 def test_a_parameter_that_shapes_the_program_is_refused():
@@ -213,6 +213,18 @@ def test_a_vector_parameter_is_differentiated_component_by_component():
     k = np.arange(11.0)
     np.testing.assert_array_equal(run.derivative("delay.y", 0)[:, 0], 0.0)
     np.testing.assert_allclose(run.derivative("delay.y", 0)[:, 1], k, rtol=1e-14)
+
+
+def test_a_block_that_is_not_traced_is_named():
+    from blocks.library.callable_block import FunctionBlock
+
+    d = Diagram()
+    d.add("c", Constant(1.0))
+    d.add("f", FunctionBlock(lambda t, u: (2.0 * u[0],), inputs={"u": 1}, outputs={"y": 1}))
+    d.connect("c.y", "f.u")
+    d.record("f.y")
+    with pytest.raises(DesignError, match="block 'f' cannot be differentiated: it is not traced"):
+        sensitivities(Simulator(d, base_step=0.1), ["c.value"], 1.0, engine="python")
 
 
 def test_continuous_blocks_are_refused_for_now():
