@@ -262,19 +262,27 @@ class TickCut:
                 g.nodes.append(i)
                 self.owner[i] = g
         for j, n in tick.writes:
-            g = group(value_block[j], "output")
+            # A value past the blocks' outputs (a tangent's) is written where it is computed.
+            beyond = j >= len(value_block)
+            g = (self.owner.get(n) if beyond else None) or group(
+                -1 if beyond else value_block[j], "output"
+            )
             g.stores.append((frame.values_at + j, n))
             g.checked.append(n)
-        state_offset = trace.state_offset
+        # The flat index of each new state, in the order of ``new_states`` (an array state
+        # is one node, at its first index; block -1 holds the states of no block).
+        state_at = iter(s for s, _ in tick.state_writes)
         for b, new in tick.new_states:
             g = group(b, "update")
-            for k, n in enumerate(new):  # an array state is one node, at its first index
-                g.stores.append((frame.new_states_at + state_offset[b] + k, n))
+            for n in new:
+                g.stores.append((frame.new_states_at + next(state_at), n))
                 g.checked.append(n)
         for index, guard in enumerate(program.guards):
             group(guard.block, guard.stage).guards.append((index, guard))
         self.groups = sorted(
-            groups.values(), key=lambda g: (g.stage == "update", position[g.block])
+            # The nodes of no block (-1: a tangent's) last in their stage.
+            groups.values(),
+            key=lambda g: (g.stage == "update", position.get(g.block, len(position))),
         )
         self.rank = {id(g): r for r, g in enumerate(self.groups)}
         self.written_at: dict[int, int] = {}  # held value j -> rank of the group writing it
