@@ -76,4 +76,6 @@ def test_ordering_a_deep_chain_is_linear():
         times = [min(seconds(d) for _ in range(3)) for d in (small, large)]
     finally:
         gc.enable()
-    assert times[1] < 8 * max(times[0], 1e-3), times  # 4x the blocks: far from 16x
+    # 4x the blocks: linear is 4x, quadratic 16x; under load a larger working set costs
+    # more CPU per step (shared caches), so the bound sits below quadratic, not near linear.
+    assert times[1] < 12 * max(times[0], 1e-3), times

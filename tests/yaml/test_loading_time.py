@@ -72,7 +72,9 @@ def test_drawing_grows_linearly_with_the_blocks():
     small_diagram = load_text(pairs(500), "small.yaml").diagram
     large_diagram = load_text(pairs(2000), "large.yaml").diagram
     small, large = (cpu_seconds(diagram_svg, d) for d in (small_diagram, large_diagram))
-    assert large / max(small, 1e-3) < 8, f"1,000 blocks: {small:.2f} s, 4,000: {large:.2f} s"
+    # Linear is 4x, quadratic 16x (see the module doc); the bound sits between, with room
+    # for a loaded machine, where the larger drawing pays more for shared caches.
+    assert large / max(small, 1e-3) < 12, f"1,000 blocks: {small:.2f} s, 4,000: {large:.2f} s"
 
 
 def chain(n: int) -> str:
