@@ -45,10 +45,11 @@ class CompiledRunner:
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
         nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
         # Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive,
-        # and record buffers of at most about 32 MB.
+        # and record buffers of at most sim.record_block_bytes (32 MB by default).
         row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
         work = 1e8 / (nodes * (self.members or 1))
-        self.chunk = max(1, int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work))))
+        buffered = sim.record_block_bytes / row_bytes
+        self.chunk = max(1, int(min(1_000_000, buffered, max(256, work))))
         self._solver: tuple = ()
         self.reset_solver()
 

@@ -11,15 +11,25 @@ chunk of ticks (8 bytes a component), and go to disk as a
 a results folder being written (``blocks run``), else once a log holds more than
 its memory budget (``$BLOCKS_RECORD_MEMORY_MB``, default 256 MiB a recorder), to
 anonymous temporary files. The results then read them as memory maps.
+
+A log may instead hand its rows on (``consume``): each compaction passes the rows
+packed since the last one to a function and keeps none, so that what a run keeps
+of them (a running maximum, a final value) is up to that function, and memory is
+one chunk of ticks whatever the duration.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import numpy as np
 
 from blocks.engine.results_rows import RowStream
+
+#: What a handing-on log calls with each block of rows: the times (s, shape (T,)) and the
+#: components ((T, n) for a single run, (N, T, n) for members), in tick order, each row once.
+Consumer = Callable[[np.ndarray, np.ndarray], None]
 
 #: Bytes of packed rows a log keeps in memory before it spills them to a temporary file.
 DEFAULT_BUDGET = 256 * 2**20
@@ -39,12 +49,21 @@ class RecordLog:
 
     ``step`` is the tick in seconds (times are ``k * step``). With ``stream``, every
     compacted row goes to its files at once (the log of a run written into a
-    results folder as it goes); else rows stay in memory up to ``budget`` bytes.
+    results folder as it goes); with ``consume``, to that function (see the
+    module's docstring), and the log ends with no rows; else rows stay in memory
+    up to ``budget`` bytes.
     """
 
     def __init__(
-        self, budget: int | None = None, *, step: float = 1.0, stream: RowStream | None = None
+        self,
+        budget: int | None = None,
+        *,
+        step: float = 1.0,
+        stream: RowStream | None = None,
+        consume: Consumer | None = None,
     ) -> None:
+        if stream is not None and consume is not None:
+            raise ValueError("a log either streams its rows to files or hands them on")
         self._pieces: list[list[tuple] | tuple[np.ndarray, np.ndarray]] = []
         self._rows: list[tuple] = []
         self._pieces.append(self._rows)
@@ -53,6 +72,8 @@ class RecordLog:
         self._stream = stream
         self._budget = 0 if stream is not None else memory_budget() if budget is None else budget
         self._broken: OSError | None = None
+        self._consume = consume
+        self._consumed = 0  # rows handed on
 
     @property
     def stream(self) -> RowStream | None:
@@ -83,6 +104,9 @@ class RecordLog:
                     pieces.append((np.ascontiguousarray(ticks), array[..., 1:]))
             else:
                 pieces.append(piece)
+        if self._consume is not None:
+            self._hand_on(pieces)
+            return
         in_memory = sum(rows.nbytes for _, rows in pieces)
         if self._stream is None and pieces and in_memory > self._budget:
             self._stream = RowStream.temporary(_row_shape(pieces[0][1]))
@@ -102,6 +126,18 @@ class RecordLog:
         self._rows = []
         self._pieces = [*pieces, self._rows]
         self.append = self._rows.append
+
+    def _hand_on(self, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Pass ``pieces`` to the consumer, forgetting each before the next (if the consumer
+        raises, the pieces not handed on yet stay)."""
+        while pieces:
+            ticks, rows = pieces[0]
+            self._rows = []
+            self._pieces = [*pieces[1:], self._rows]
+            self.append = self._rows.append
+            pieces = pieces[1:]
+            self._consumed += len(ticks)
+            self._consume(ticks * self._step, rows)
 
     def _write(self, ticks: np.ndarray, rows: np.ndarray) -> None:
         """Hand a block to the stream, less the rows it holds already (a compaction broken
@@ -134,14 +170,17 @@ class RecordLog:
 
     def __len__(self) -> int:
         in_memory = sum(len(p) if isinstance(p, list) else len(p[0]) for p in self._pieces)
-        return in_memory + (self._stream.rows if self._stream is not None else 0)
+        return in_memory + self._consumed + (self._stream.rows if self._stream is not None else 0)
 
     def __bool__(self) -> bool:
         return len(self) > 0
 
     def finish(self, members: int | None) -> None:
         """For a log on disk: write the rows still in memory, then each file's row count into
-        its header, and flush them, so that the files are whole (nothing is mapped)."""
+        its header, and flush them, so that the files are whole (nothing is mapped). A log
+        that hands its rows on hands the rest on."""
+        if self._consume is not None:
+            self.compact(members)
         if self._stream is not None:
             try:
                 if self._broken is None:
@@ -153,8 +192,11 @@ class RecordLog:
         """The times (T,) in s and the components, (T, n) or (N, T, n).
 
         Rows on disk are finished (:meth:`finish`) and come back as memory maps;
-        rows in memory are copied only to join pieces.
+        rows in memory are copied only to join pieces. A log that hands its rows on
+        has none (the rest are handed on first).
         """
+        if self._consume is not None:
+            self.finish(members)
         if self._stream is not None:
             self.finish(members)
             return self._stream.arrays()

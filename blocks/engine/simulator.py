@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
@@ -23,7 +23,7 @@ from blocks.engine.continuous import ContinuousPart, SolverOptions, continuous_p
 from blocks.engine.diagram import Diagram
 from blocks.engine.engines import ENGINES, EngineChoice, EngineError, choose_engine
 from blocks.engine.faults import block_failure, raise_non_finite
-from blocks.engine.record_log import RecordLog
+from blocks.engine.record_log import Consumer, RecordLog
 from blocks.engine.results import Results, build_results
 from blocks.engine.results_rows import RowStream
 from blocks.engine.schedule import ExecutionPlan, compile_plan
@@ -39,6 +39,8 @@ from blocks.errors import (
 #: Ticks between two calls of the progress callback (and two checks for Ctrl-C's effects);
 #: the compiled engine takes as many ticks as make about 0.1 s of work.
 CHUNK_TICKS = 2000
+#: Bytes of recorded rows the compiled engine fills per call of its loop, by default.
+RECORD_BLOCK_BYTES = 32 * 2**20
 
 Progress = Callable[[int, int], None]
 
@@ -79,6 +81,10 @@ class Simulator:
         How the continuous states are integrated between ticks
         (:class:`~blocks.engine.continuous.SolverOptions`: method, rtol, atol, ...);
         used only by diagrams with continuous blocks.
+    record_block_bytes
+        The most bytes of recorded rows the compiled engine fills between two
+        hand-overs to the logs (default 32 MiB): what a run whose rows are handed
+        on (``run(consumers=...)``) holds of them at once.
     fused
         The former switch of the generated Python loop: True means
         ``engine="python"``, False ``engine="interpreted"``.
@@ -94,6 +100,7 @@ class Simulator:
         fused: bool | None = None,
         threads: int | None = None,
         solver: SolverOptions | None = None,
+        record_block_bytes: int = RECORD_BLOCK_BYTES,
     ) -> None:
         if fused is not None:
             engine = "python" if fused else "interpreted"
@@ -122,6 +129,7 @@ class Simulator:
         self.engine_requested = engine
         #: Threads the compiled engine runs members on (None: $BLOCKS_THREADS, else the cores).
         self.threads = threads
+        self.record_block_bytes = record_block_bytes
         self._choice: EngineChoice | None = None
         self._runner = None
         self._names = list(diagram.blocks)
@@ -192,6 +200,7 @@ class Simulator:
         progress: Progress | None = None,
         metadata: dict | None = None,
         stream_to: Path | None = None,
+        consumers: Mapping[str, Consumer] | None = None,
     ) -> Results:
         """Run from t = 0 to t = ``duration`` (s) and return what the recorders logged.
 
@@ -207,10 +216,16 @@ class Simulator:
         only the last chunk to write; the results map those files. A write that
         fails (a full disk) stops the run as a SimulationError, keeping the rows
         written before.
+
+        ``consumers`` maps recorder names to functions that take their rows as the
+        run goes instead of the results (:class:`~blocks.engine.record_log.RecordLog`'s
+        ``consume``: ``consumers[name](t, rows)`` per chunk of ticks, each row once, in
+        order, the last ones before the run returns or raises); those recorders' signals
+        have no rows in the results.
         """
         state = self.initial_state()
         n_ticks = self.ticks_for(duration)
-        logs = self._logs(stream_to)
+        logs = self._logs(stream_to, consumers or {})
         if not logs:
             warnings.warn(
                 f"diagram {self.diagram.name!r} records no signal: the run keeps nothing "
@@ -259,11 +274,23 @@ class Simulator:
                 progress(state.k, n_ticks)
         return self._results(logs, started, status, metadata, duration, None, stream_to)
 
-    def _logs(self, stream_to: Path | None) -> dict[str, RecordLog]:
-        """A log per recorder; with ``stream_to``, each writing its rows files there."""
+    def _logs(
+        self, stream_to: Path | None, consumers: Mapping[str, Consumer]
+    ) -> dict[str, RecordLog]:
+        """A log per recorder; with ``stream_to``, each writing its rows files there; a
+        recorder in ``consumers`` handing its rows to its consumer."""
         members = self.backend.members
+        unknown = sorted(set(consumers) - set(self.plan.recorders))
+        if unknown:
+            raise SimulationError(
+                f"rows handed on from {', '.join(unknown)}, which the diagram has no recorder "
+                f"of (its recorders: {', '.join(self.plan.recorders) or 'none'})"
+            )
         logs = {}
         for index, name in enumerate(self.plan.recorders):
+            if name in consumers:
+                logs[name] = RecordLog(step=self.base_step, consume=consumers[name])
+                continue
             stream = None
             if stream_to is not None:
                 width = sum(self.diagram.blocks[name].widths)

@@ -4,7 +4,10 @@ The chunk's members are loaded as one diagram whose swept parameters are
 ``Members`` (the structural ones at the chunk's shared value), with a single
 recorder at the base step that records only the signals the metrics and
 ``keep`` read (the file's ``record`` and ``plots`` are dropped), and run with
-the default engine: the compiled one where it applies and pays.
+the default engine: the compiled one where it applies and pays. The recorder's
+rows are handed, a block of ticks at a time, to :class:`~.chunk_rows.ChunkRows`,
+which reduces the metrics as they come (or keeps the signals of those that need
+them whole) and keeps the ``keep`` rows: the run itself keeps no rows.
 
 A member that fails does not fail the chunk. A members run stops at the first
 faulty tick of any member; the member it names (a non-finite value names its
@@ -43,11 +46,15 @@ from blocks.errors import (
     NothingRecordedWarning,
     SimulationError,
 )
-from blocks.sweep.metrics import evaluate_metrics, parse_metric, signal_names
+from blocks.sweep.chunk_rows import ChunkRows
+from blocks.sweep.metrics import parse_metric, signal_names
 from blocks.sweep.plan import ChunkTask
 
 #: The recorder a chunk's run adds (the file's own is dropped).
 RECORDER = "sweep_recorder"
+#: Bytes of recorded rows a chunk's run fills before it hands them on (the compiled engine's
+#: buffer): 256 Figure 1 members x 8 components take 256 ticks at a time.
+BLOCK_BYTES = 4 * 2**20
 _MEMBER = re.compile(r"of member (\d+)")
 
 
@@ -197,40 +204,45 @@ class _Runner:
                 threads=task.threads,
                 solver=file.solver,
                 members=None if single else len(members),
+                record_block_bytes=BLOCK_BYTES,
             )
         except EngineError:
             raise
         except DiagramError as exc:
             return str(exc), None
+        recorder = diagram.blocks.get(RECORDER)
+        rows = ChunkRows(
+            list(zip(self.needed, recorder.widths, strict=True)) if recorder else [],
+            self.metrics,
+            file.parameters,
+            len(members),
+            keep=task.keep,
+            decimate=task.decimate,
+        )
         self.result.runs += 1
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", NothingRecordedWarning)
-                results = sim.run(task.duration)
+                results = sim.run(task.duration, consumers={RECORDER: rows} if recorder else None)
         except SimulationError as exc:
             found = _MEMBER.search(exc.message) if isinstance(exc, NonFiniteError) else None
             return exc.message, int(found.group(1)) if found else None
         self.result.engine = self.result.engine or sim.engine.name
         if results.status == "interrupted":
             raise KeyboardInterrupt
-        self.keep(members, file, results)
+        self.keep(members, rows)
         return None
 
-    def keep(self, members: np.ndarray, file: DiagramFile, results: Any) -> None:
+    def keep(self, members: np.ndarray, taken: ChunkRows) -> None:
         """Store the metrics and kept rows of a members run of ``members``."""
         task, out = self.task, self.result
-        signals = {name: results[name] for name in self.needed}
-        if results.members is None:  # a single run: member 0 of 1
-            signals = {name: rows[None] for name, rows in signals.items()}
-        n = len(members)
-        values, failed = evaluate_metrics(self.metrics, signals, results.t, file.parameters, n)
+        values, failed = taken.metrics()
         for name, v in values.items():
             out.metrics[name][members] = v
         for name, message in failed.items():
             for i in members:
                 self.fail(i, f"metric {name!r}: {message}", erase=False)
-        for name in task.keep:
-            rows = np.asarray(signals[name])[:, :: task.decimate, :]
+        for name, rows in taken.kept().items():
             if rows.shape[1:] != (task.rows, task.widths[name]):
                 for i in members:
                     self.fail(

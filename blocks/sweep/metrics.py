@@ -237,7 +237,7 @@ def evaluate_metric(
     env: dict[str, Any] = {TIME: t[None, :]}
     for name in parameter_names(expression):
         if name in parameters:
-            env[name] = _per_member(parameters[name], members)
+            env[name] = per_member(parameters[name], members)
     for text, (signal, component) in signal_references(expression).items():
         if signal not in signals:
             continue  # evaluate names it as undefined, with the close names
@@ -263,6 +263,12 @@ def evaluate_metric(
         env[text] = rows[:, :, index]
     functions = _reductions(t, members)
     value = expression.evaluate(env, functions=functions, numpy_errors="ignore")
+    return one_per_member(value, expression, members)
+
+
+def one_per_member(value: Any, expression: Expression, members: int) -> np.ndarray:
+    """A metric's value as one number per member (shape ``(members,)``): from a number, or a
+    column of one value per member (or one for all); ExpressionError for anything else."""
     value = np.asarray(value, dtype=float)
     if value.ndim == 0:
         return np.full(members, float(value))
@@ -274,7 +280,7 @@ def evaluate_metric(
     )
 
 
-def _per_member(value: Any, members: int) -> Any:
+def per_member(value: Any, members: int) -> Any:
     """A parameter as a metric sees it: a float, or a column of one value per member."""
     values = getattr(value, "values", value)  # Members
     array = np.asarray(values, dtype=float)
@@ -283,6 +289,22 @@ def _per_member(value: Any, members: int) -> Any:
     if array.shape != (members,):
         raise ExpressionError(f"a parameter of a metric is a number, got shape {array.shape}")
     return array[:, None]
+
+
+def _pairwise(function: Any) -> Any:
+    def fn(*args: Any) -> Any:
+        result = args[0]
+        for a in args[1:]:
+            result = function(result, a)
+        return result
+
+    return fn
+
+
+#: ``max`` and ``min`` of two or more arguments in a metric: elementwise, NaN where any is
+#: (numpy's maximum and minimum, whatever the arguments: Python's max(nan, 1) is nan, but
+#: max(1, nan) is 1).
+ELEMENTWISE = {"max": _pairwise(np.maximum), "min": _pairwise(np.minimum)}
 
 
 def _reductions(t: np.ndarray, members: int) -> dict[str, Any]:
@@ -297,13 +319,10 @@ def _reductions(t: np.ndarray, members: int) -> dict[str, Any]:
             return np.ones((1, rows), dtype=bool)
         return (t[None, :] >= np.asarray(lo)) & (t[None, :] <= np.asarray(hi))
 
-    def extreme(reduce: Any, pairwise: Any) -> Any:
+    def extreme(reduce: Any, name: str) -> Any:
         def fn(*args: Any) -> Any:
             if len(args) > 1:
-                result = args[0]
-                for a in args[1:]:
-                    result = pairwise(result, a)
-                return result
+                return ELEMENTWISE[name](*args)
             if rows == 0:
                 return np.full((members, 1), np.nan)
             return reduce(full(args[0]), axis=1, keepdims=True)
@@ -339,8 +358,8 @@ def _reductions(t: np.ndarray, members: int) -> dict[str, Any]:
         return np.where(holds.any(axis=1, keepdims=True), times, np.nan)
 
     return {
-        "max": extreme(np.max, np.maximum),
-        "min": extreme(np.min, np.minimum),
+        "max": extreme(np.max, "max"),
+        "min": extreme(np.min, "min"),
         "final": final,
         "mean": mean,
         "rms": rms,
