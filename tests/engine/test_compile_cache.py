@@ -473,6 +473,23 @@ def test_a_file_is_read_only_when_it_is_a_regular_file_only_the_user_can_write(t
         assert compile_cache.read_bytes(mine, make_private=True) is None
 
 
+def test_reading_a_file_takes_the_memory_of_the_file_not_of_the_limit(tmp_path):
+    """A sweep's chunk reads cache files (discretized filters) each time: each read holds the
+    file, not a buffer of MAX_FILE_BYTES (256 MiB), as tracemalloc counts it."""
+    import tracemalloc
+
+    mine = tmp_path / "mine"
+    mine.write_bytes(b"x" * 1000)
+    mine.chmod(0o600)
+    tracemalloc.start()
+    try:
+        assert compile_cache.read_bytes(mine) == b"x" * 1000
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 100_000
+
+
 def test_a_seal_holds_only_for_the_files_it_was_made_of(tmp_path):
     files = [tmp_path / "e_0.nbi", tmp_path / "e_0.nbc"]
     for path, data in zip(files, (b"index", b"data" * 100), strict=True):

@@ -241,7 +241,12 @@ def read_bytes(path: Path, *, make_private: bool = False) -> bytes | None:
         if not trusted_file(info) or info.st_size > MAX_FILE_BYTES:
             return None
         with os.fdopen(os.dup(fd), "rb") as file:
-            return file.read(MAX_FILE_BYTES + 1)
+            # As much as the file holds (read(n) allocates n bytes first), then, should it have
+            # grown since, on as far as the limit.
+            data = file.read(info.st_size + 1)
+            if len(data) > info.st_size:
+                data += file.read(MAX_FILE_BYTES + 1 - len(data))
+            return data
     except OSError:
         return None
     finally:
