@@ -122,6 +122,9 @@ def _sweep(args: argparse.Namespace, stop: StopSignals) -> int:
     )
     if plan.default_metrics:
         print(_defaults_note(plan.metrics), file=sys.stderr)
+    stored = {name: path for name, path in plan.metric_paths.items() if path != "online"}
+    if stored:
+        print(_stored_note(stored), file=sys.stderr)
     store = _store(out, plan, resume=args.resume)
     bar = MembersBar()
     try:
@@ -145,6 +148,15 @@ def _defaults_note(metrics: list[str]) -> str:
         "blocks sweep: note: no metric given (--metric NAME=EXPR, or the file's sweep: "
         f"metrics:): measuring final(x) and max(abs(x)) of each signal the file plots (else "
         f"records): {shown}"
+    )
+
+
+def _stored_note(stored: dict[str, str]) -> str:
+    """The metrics whose chunks keep whole signals, and why (the others keep none)."""
+    said = "; ".join(f"{name} ({path.removeprefix('stored: ')})" for name, path in stored.items())
+    return (
+        "blocks sweep: note: each chunk keeps every row of the signals these metrics read, "
+        f"to reduce them at its end: {said}"
     )
 
 

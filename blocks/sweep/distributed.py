@@ -50,6 +50,17 @@ from blocks.errors import BlocksError
 RETRIES = 1
 #: Chunks submitted per worker thread: one running, one queued, so that no worker waits.
 IN_FLIGHT_PER_THREAD = 2
+#: The local cluster's background work, made rarer: what its periodic callbacks cost is CPU
+#: the chunks do not get (about 3 % of each worker's and 5 % of a core in the client's
+#: process at dask's defaults, 0.5 % and 1 % so). No worker profiles (no dashboard shows
+#: them), the event loops' health looked at every second (not 20 ms), the machine's load
+#: (for dashboards) every 5 s, each worker's memory against its limits every 0.5 s.
+QUIET = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
 
 
 class SchedulerUnreachable(BlocksError, ConnectionError):
@@ -173,6 +184,7 @@ def local_cluster(stack: contextlib.ExitStack, workers: int) -> tuple[Any, Any]:
             "distributed.scheduler.http.routes": only_health,
             "distributed.worker.http.routes": only_health,
         }
+        | QUIET
     ):
         cluster = LocalCluster(
             n_workers=workers,

@@ -196,6 +196,16 @@ class SweepPlan:
         return [name for name, _ in self.spec.metrics]
 
     @property
+    def metric_paths(self) -> dict[str, str]:
+        """How each metric is computed: ``"online"`` (reduced as the rows come, no signal
+        kept) or ``"stored: "`` and why (its signals kept whole in each chunk); see
+        :mod:`blocks.sweep.chunk_rows`."""
+        from blocks.sweep.chunk_rows import metric_paths
+        from blocks.sweep.metrics import parse_metric
+
+        return metric_paths({name: parse_metric(text) for name, text in self.spec.metrics})
+
+    @property
     def tasks(self) -> Sequence[ChunkTask]:
         """The chunk tasks, by index (each made when asked for)."""
         return _Tasks(self)
@@ -243,6 +253,7 @@ class SweepPlan:
             "structural": list(self.structural),
             "chunking": self.chunking.describe(),
             "metrics": dict(self.spec.metrics),
+            "metric_paths": self.metric_paths,
             "keep": dict(self.widths),
             "files": dict(self.files),
             "sweep": self.spec.describe(),

@@ -150,22 +150,22 @@ class OnlineMetric:
         for text, column in self._columns.items():
             env[text] = rows[:, :, column]
         shape = (self.members, len(t))
-        for reducer in self._reducers:
-            values = [
-                np.broadcast_to(
-                    np.asarray(
-                        s.evaluate(env, functions=ELEMENTWISE, numpy_errors="ignore"), dtype=float
-                    ),
-                    shape,
-                )
-                for s in reducer.signals
-            ]
-            reducer.update(t, _inside(t, reducer.window, shape), values)
+        with np.errstate(all="ignore"):  # as the stored path: NaN or inf where arithmetic fails
+            for reducer in self._reducers:
+                values = [
+                    np.broadcast_to(
+                        np.asarray(s.evaluate(env, functions=ELEMENTWISE, numpy_errors="ignore")),
+                        shape,
+                    ).astype(float, copy=False)
+                    for s in reducer.signals
+                ]
+                reducer.update(t, _inside(t, reducer.window, shape), values)
 
     def value(self) -> np.ndarray:
         """The metric's value per member (shape ``(members,)``) from the rows taken so far."""
         env = dict(self._parameters)
-        env |= {f"reduced#{i}": r.value()[:, None] for i, r in enumerate(self._reducers)}
+        with np.errstate(all="ignore"):
+            env |= {f"reduced#{i}": r.value()[:, None] for i, r in enumerate(self._reducers)}
         text = self.expression.text
         value = Expression(self._outer, text).evaluate(
             env, functions=ELEMENTWISE, numpy_errors="ignore"
@@ -255,15 +255,11 @@ class _Sum:
     def add(self, block: np.ndarray) -> None:
         total = self.total + block
         bigger = np.abs(self.total) >= np.abs(block)
-        with np.errstate(invalid="ignore"):
-            self.error += np.where(
-                bigger, (self.total - total) + block, (block - total) + self.total
-            )
+        self.error += np.where(bigger, (self.total - total) + block, (block - total) + self.total)
         self.total = total
 
     def value(self) -> np.ndarray:
-        with np.errstate(invalid="ignore"):
-            return np.where(np.isfinite(self.total), self.total + self.error, self.total)
+        return np.where(np.isfinite(self.total), self.total + self.error, self.total)
 
 
 class _Mean(_Reducer):
@@ -413,8 +409,7 @@ class _Overshoot(_Excursion):
         sign = np.sign(step)
         peak = np.where(sign > 0, self.high, np.where(sign < 0, -self.low, np.nan))
         excess = np.abs(peak) - np.abs(step)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            value = np.where(excess > 0, np.abs(100.0 * excess / step), 0.0)
+        value = np.where(excess > 0, np.abs(100.0 * excess / step), 0.0)
         return self.result(value, self.steps)
 
 
@@ -425,8 +420,7 @@ class _Undershoot(_Excursion):
         step = self.step
         sign = np.sign(step)
         lowest = np.where(sign > 0, self.low, np.where(sign < 0, self.high, np.nan))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            value = np.where(sign * lowest < 0, -100.0 * lowest / step, 0.0)
+        value = np.where(sign * lowest < 0, -100.0 * lowest / step, 0.0)
         return self.result(value, self.steps)
 
 
