@@ -285,7 +285,8 @@ def report(args, duration: float | None, root: Path, cache: Path) -> None:
     hand_folder = root / "hand"
     hand_folder.mkdir()
     hand = hand_runs(hand_inputs(plan, hand_folder), workers)
-    print(f"1. hand numba, {n} runs on {workers} processes: runs {hand['runs_wall']:.1f} s wall "
+    processes = f"{workers} process{'es' if workers > 1 else ''}"
+    print(f"1. hand numba, {n} runs on {processes}: runs {hand['runs_wall']:.1f} s wall "
           f"({hand['runs_cpu']:.1f} s CPU); whole {hand['wall']:.1f} s wall, "
           f"{hand['cpu']:.1f} s CPU (processes started, numba imported)")  # fmt: skip
 

@@ -228,6 +228,27 @@ def test_a_sweep_on_the_local_cluster_equals_one_members_run(capsys, tmp_path, a
     assert_equals_reference(out, reference)
 
 
+def test_a_metric_that_keeps_its_signals_is_noted_and_the_plan_says_each_path(
+    capsys, tmp_path, args
+):
+    import json
+
+    out = tmp_path / "o"
+    settle = "settle=settling_time(state.y[0], 0, 1, 0.05)"
+    code, _, err = run_cli(capsys, *args, "--metric", settle, "--workers", "1", "--out", str(out))
+    assert code == 0
+    assert (
+        "blocks sweep: note: each chunk keeps every row of the signals these metrics read, to "
+        "reduce them at its end: settle (settling_time() looks for the last row outside the "
+        "band around the window's final value)"
+    ) in err
+    paths = json.loads((out / "plan.json").read_text())["metric_paths"]
+    assert paths == {"final": "online", "rise": "online", "effort": "online"} | {
+        "settle": "stored: settling_time() looks for the last row outside the band around the "
+        "window's final value"
+    }
+
+
 def test_a_worker_killed_in_the_middle_of_a_sweep_loses_no_member(
     cluster, tmp_path, args, reference
 ):
