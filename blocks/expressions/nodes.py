@@ -142,6 +142,24 @@ def children(node: Node) -> tuple[Node, ...]:
     return ()
 
 
+def with_children(node: Node, kids: tuple[Node, ...]) -> Node:
+    """``node`` with its direct sub-nodes (in the order :func:`children` gives) replaced by
+    ``kids``: for rewriting a tree from its leaves up."""
+    if isinstance(node, (Neg, Not)):
+        return type(node)(kids[0])
+    if isinstance(node, Bin):
+        return Bin(node.op, kids[0], kids[1])
+    if isinstance(node, Call):
+        return Call(node.function, kids)
+    if isinstance(node, Compare):
+        return Compare(node.ops, kids)
+    if isinstance(node, Logic):
+        return Logic(node.op, kids)
+    if isinstance(node, IfElse):
+        return IfElse(*kids)
+    return node
+
+
 # -- printing ------------------------------------------------------------------------------
 
 _PRECEDENCE = {

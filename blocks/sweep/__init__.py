@@ -2,6 +2,8 @@
 
 - :mod:`blocks.sweep.spec`: what a sweep varies (grids, samples), measures and keeps;
 - :mod:`blocks.sweep.metrics`: metrics, expressions over a run's signals, per member;
+- :mod:`blocks.sweep.reducers`: the metrics reduced as the rows come (online);
+- :mod:`blocks.sweep.chunk_rows`: what a chunk's run keeps of its rows (its metrics' state);
 - :mod:`blocks.sweep.plan`: :func:`plan_sweep`, the sweep cut into picklable chunk tasks;
 - :mod:`blocks.sweep.chunk`: :func:`run_chunk`, one chunk as one members run (in a worker);
 - :mod:`blocks.sweep.store`: :class:`SweepStore`, the results written chunk by chunk;

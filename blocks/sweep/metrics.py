@@ -44,7 +44,9 @@ Evaluation is vectorized over the members of a run: a signal is an array
 members x rows, a reduction keeps one column (members x 1), a swept parameter
 is a column too, so that broadcasting pairs each member with its own values.
 Arithmetic that fails for some members (0/0, log of a negative) gives NaN or
-inf for those members only.
+inf for those members only. This module evaluates a metric over a run's whole
+signals; a sweep's chunk reduces most metrics as the rows come instead
+(:mod:`blocks.sweep.reducers`), to the same values.
 
 >>> e = parse_metric("first_time(arm.x[0] >= x1e)")
 >>> sorted(signal_names(e)), sorted(parameter_names(e))

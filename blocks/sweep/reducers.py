@@ -33,18 +33,7 @@ from typing import Any
 import numpy as np
 
 from blocks.expressions import Expression
-from blocks.expressions.nodes import (
-    Bin,
-    Call,
-    Compare,
-    IfElse,
-    Logic,
-    Neg,
-    Node,
-    Not,
-    Var,
-    children,
-)
+from blocks.expressions.nodes import Call, Node, Var, children, with_children
 from blocks.sweep.metrics import ARITIES, ELEMENTWISE, TIME, WINDOWED, one_per_member
 
 #: Reductions that need the window's final value before they can judge a row, and why.
@@ -110,22 +99,9 @@ class OnlineMetric:
     def _replace(self, node: Node) -> Node:
         """``node`` with each reduction made a reducer and replaced by its value's name."""
         if is_reduction(node):
-            assert isinstance(node, Call)
-            self._reducers.append(self._reducer(node))
+            self._reducers.append(self._reducer(node))  # type: ignore[arg-type]
             return Var(f"reduced#{len(self._reducers) - 1}")
-        if isinstance(node, Call):
-            return Call(node.function, tuple(self._replace(a) for a in node.args))
-        if isinstance(node, Neg | Not):
-            return type(node)(self._replace(node.operand))
-        if isinstance(node, Bin):
-            return Bin(node.op, self._replace(node.left), self._replace(node.right))
-        if isinstance(node, Compare):
-            return Compare(node.ops, tuple(self._replace(o) for o in node.operands))
-        if isinstance(node, Logic):
-            return Logic(node.op, tuple(self._replace(o) for o in node.operands))
-        if isinstance(node, IfElse):
-            return IfElse(*(self._replace(n) for n in children(node)))
-        return node
+        return with_children(node, tuple(self._replace(child) for child in children(node)))
 
     def _reducer(self, node: Call) -> _Reducer:
         spec = WINDOWED.get(node.function)

@@ -308,3 +308,24 @@ def test_random_text_either_parses_or_raises_expression_error(text):
     assert isinstance(e, Expression)
     with contextlib.suppress(ExpressionError):
         e.evaluate({"x": 1.0, "y": 2.0})
+
+
+def test_a_tree_rebuilt_from_its_children_is_itself_and_can_be_rewritten():
+    from blocks.expressions.nodes import Num, Var, children, with_children
+
+    text = "-a + b * c ** 2 if not (a < b <= c) and a or b else max(a, sin(b))"
+    tree = parse_expression(text).tree
+
+    def rebuilt(node):
+        return with_children(node, tuple(rebuilt(child) for child in children(node)))
+
+    def renamed(node):
+        if isinstance(node, Var):
+            return Num(2.0) if node.name == "b" else node
+        return with_children(node, tuple(renamed(child) for child in children(node)))
+
+    assert rebuilt(tree) == tree
+    env = {"a": 0.5, "c": 3.0}
+    assert Expression(renamed(tree)).evaluate(env) == parse_expression(text).evaluate(
+        env | {"b": 2.0}
+    )
