@@ -229,7 +229,7 @@ def sequential(plan) -> Clock:
     return clock
 
 
-def sweep(plan, workers: int, folder: Path) -> tuple[Clock, list[float]]:
+def sweep(plan, workers: int, folder: Path) -> tuple[Clock, list[float], float]:
     from blocks.sweep.distributed import run_sweep
     from blocks.sweep.store import SweepStore
 
@@ -238,11 +238,9 @@ def sweep(plan, workers: int, folder: Path) -> tuple[Clock, list[float]]:
     with Clock() as clock:
         summary = run_sweep(plan, store, workers=workers)
     assert summary.complete and summary.done == plan.members and not summary.failed, summary
-    seconds = [
-        json.loads(marker.read_text())["seconds"] for marker in (out / "chunks").glob("*.json")
-    ]
+    markers = [json.loads(marker.read_text()) for marker in (out / "chunks").glob("*.json")]
     shutil.rmtree(out)
-    return clock, seconds
+    return clock, [m["seconds"] for m in markers], sum(m["cpu_seconds"] for m in markers)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -309,12 +307,14 @@ def report(args, duration: float | None, root: Path, cache: Path) -> None:
         print(f"3. the chunks one after the other, one process: {seq.wall:.1f} s wall, "
               f"{seq.cpu:.1f} s CPU, {n / seq.wall:.1f} members/s")  # fmt: skip
     for count in [workers] if args.quick or workers == 1 else [1, workers]:
-        clock, seconds = sweep(plan, count, root)
+        clock, seconds, chunks_cpu = sweep(plan, count, root)
         print(f"4. sweep, {count} worker{'s' if count > 1 else ''}: {clock.wall:.1f} s wall, "
               f"{clock.cpu:.1f} s CPU, {n / clock.wall:.1f} members/s, "
               f"{clock.wall / hand['wall']:.2f}x the hand runs' whole, "
-              f"{clock.wall / hand['runs_wall']:.2f}x their runs; chunks took "
-              f"{min(seconds):.2f} to {max(seconds):.2f} s in the workers")  # fmt: skip
+              f"{clock.wall / hand['runs_wall']:.2f}x their runs, "
+              f"{clock.cpu / hand['cpu']:.2f}x their CPU; the chunks took "
+              f"{min(seconds):.2f} to {max(seconds):.2f} s wall in the workers, "
+              f"{chunks_cpu:.1f} s CPU in all")  # fmt: skip
     print(f"load average now {os.getloadavg()[0]:.1f}")
 
 

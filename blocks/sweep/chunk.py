@@ -71,8 +71,9 @@ class ChunkResult:
     ``errors[i]`` is None for a member that ran to the end, else its error's
     text (``t = 1.2 s (tick 1200): block 'arm' output x[0] of member 17 = nan
     is not finite ...``; members are numbered over the whole sweep). ``seconds``
-    is the wall time of the chunk, ``engine`` the engine of its first members
-    run, ``runs`` how many members runs it took (1 when no member failed).
+    is the wall time of the chunk, ``cpu_seconds`` the CPU time of the process
+    that ran it meanwhile, ``engine`` the engine of its first members run,
+    ``runs`` how many members runs it took (1 when no member failed).
     """
 
     index: int
@@ -82,6 +83,7 @@ class ChunkResult:
     signals: dict[str, np.ndarray]
     errors: list[str | None]
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
     engine: str = ""
     runs: int = 0
     #: Why the chunk's task raised (no member's fault), or None: such a chunk is computed
@@ -127,7 +129,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     not the one planned) and ``KeyboardInterrupt`` (the run was interrupted:
     the chunk is not done).
     """
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     found = file_digests(task.files)
     changed = [
         f"{path}: {'changed' if found[path].startswith('sha256:') else found[path]} "
@@ -145,6 +147,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     needed = sorted(set(task.keep).union(*(signal_names(e) for e in metrics.values())))
     _Runner(task, metrics, needed, result).run(np.arange(task.members), exclude=True)
     result.seconds = time.perf_counter() - started
+    result.cpu_seconds = time.process_time() - cpu
     return result
 
 

@@ -284,6 +284,7 @@ class SweepStore:
             "stop": stop,
             "errors": {str(start + i): e for i, e in enumerate(result.errors) if e},
             "seconds": result.seconds,
+            "cpu_seconds": result.cpu_seconds,
             "engine": result.engine,
             "runs": result.runs,
             "chunk_error": getattr(result, "chunk_error", None),

@@ -26,6 +26,8 @@ from blocks.sweep.chunk_rows import ChunkRows, metric_paths
 from blocks.sweep.metrics import evaluate_metric, evaluate_metrics, parse_metric, signal_names
 from blocks.sweep.plan import plan_sweep
 
+from .helpers import lag
+
 DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 ROBUSTNESS = DIAGRAMS / "figure1_robustness.yaml"
 
@@ -287,3 +289,12 @@ def test_a_chunks_memory_does_not_grow_with_the_duration(monkeypatch):
     monkeypatch.setattr(chunk_module, "BLOCK_BYTES", 2**16)
     short, long = chunk_peak(1.0), chunk_peak(4.0)
     assert long < short + 300_000, (short, long)
+
+
+def test_a_chunk_whose_metrics_read_no_signal_records_nothing_and_measures_them(tmp_path):
+    path = tmp_path / "lag.yaml"
+    path.write_text(lag(0.01, 0.1, "sweep:\n  metrics:\n    k_twice: 2 * k\n"))
+    plan = plan_sweep(path, sets=["k={linspace: [1, 4, 4]}"], engine="interpreted")
+    result = run_chunk(plan.tasks[0])
+    assert result.errors == [None] * 4
+    np.testing.assert_array_equal(result.metrics["k_twice"], [2.0, 4.0, 6.0, 8.0])
