@@ -28,7 +28,7 @@ only, within 1e-13 times the sum of the terms' magnitudes
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -44,7 +44,7 @@ _WHOLE_SIGNAL = {
 }
 
 
-def is_reduction(node: Node) -> bool:
+def is_reduction(node: Node) -> TypeGuard[Call]:
     """Whether ``node`` reduces over time (``max(x)``, not the elementwise ``max(a, b)``)."""
     return (
         isinstance(node, Call)
@@ -66,7 +66,7 @@ def stored_reason(expression: Expression) -> str | None:
 def _reductions_in(node: Node) -> list[Call]:
     """The outermost reductions in ``node``."""
     if is_reduction(node):
-        return [node]  # type: ignore[list-item]
+        return [node]
     return [found for child in children(node) for found in _reductions_in(child)]
 
 
@@ -99,7 +99,7 @@ class OnlineMetric:
     def _replace(self, node: Node) -> Node:
         """``node`` with each reduction made a reducer and replaced by its value's name."""
         if is_reduction(node):
-            self._reducers.append(self._reducer(node))  # type: ignore[arg-type]
+            self._reducers.append(self._reducer(node))
             return Var(f"reduced#{len(self._reducers) - 1}")
         return with_children(node, tuple(self._replace(child) for child in children(node)))
 
@@ -115,7 +115,9 @@ class OnlineMetric:
 
     def _fixed(self, node: Node) -> Any:
         """A window bound (s): a number, or a column of one per member."""
-        value = Expression(node).evaluate(self._parameters, functions=ELEMENTWISE)
+        value = Expression(node).evaluate(
+            self._parameters, functions=ELEMENTWISE, numpy_errors="ignore"
+        )
         array = np.asarray(value, dtype=float)
         return float(array) if array.ndim == 0 else array.reshape(-1, 1)
 
@@ -332,6 +334,8 @@ class _Window(_Reducer):
         self.t0 = np.zeros(members)
         self.initial = self.nan()
         self.final = self.nan()
+        #: The members with rows in the window in the last block, and the index of their last.
+        self.last_index: tuple[np.ndarray, np.ndarray] = (np.zeros(0, int), np.zeros(0, int))
 
     def take(self, t: np.ndarray, inside: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Note the block's first and last rows in the window; y − y0 for every row."""
