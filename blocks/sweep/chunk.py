@@ -4,7 +4,10 @@ The chunk's members are loaded as one diagram whose swept parameters are
 ``Members`` (the structural ones at the chunk's shared value), with a single
 recorder at the base step that records only the signals the metrics and
 ``keep`` read (the file's ``record`` and ``plots`` are dropped), and run with
-the default engine: the compiled one where it applies and pays.
+the default engine: the compiled one where it applies and pays. The recorder's
+rows are handed, a block of ticks at a time, to :class:`~.chunk_rows.ChunkRows`,
+which reduces the metrics as they come (or keeps the signals of those that need
+them whole) and keeps the ``keep`` rows: the run itself keeps no rows.
 
 A member that fails does not fail the chunk. A members run stops at the first
 faulty tick of any member; the member it names (a non-finite value names its
@@ -42,11 +45,15 @@ from blocks.errors import (
     NothingRecordedWarning,
     SimulationError,
 )
-from blocks.sweep.metrics import evaluate_metrics, parse_metric, signal_names
+from blocks.sweep.chunk_rows import ChunkRows
+from blocks.sweep.metrics import parse_metric, signal_names
 from blocks.sweep.plan import ChunkTask
 
 #: The recorder a chunk's run adds (the file's own is dropped).
 RECORDER = "sweep_recorder"
+#: Bytes of recorded rows a chunk's run fills before it hands them on (the compiled engine's
+#: buffer): 256 Figure 1 members x 8 components take 256 ticks at a time.
+BLOCK_BYTES = 4 * 2**20
 _MEMBER = re.compile(r"of member (\d+)")
 
 
@@ -63,8 +70,9 @@ class ChunkResult:
     ``errors[i]`` is None for a member that ran to the end, else its error's
     text (``t = 1.2 s (tick 1200): block 'arm' output x[0] of member 17 = nan
     is not finite ...``; members are numbered over the whole sweep). ``seconds``
-    is the wall time of the chunk, ``engine`` the engine of its first members
-    run, ``runs`` how many members runs it took (1 when no member failed).
+    is the wall time of the chunk, ``cpu_seconds`` the CPU time of the process
+    that ran it meanwhile, ``engine`` the engine of its first members run,
+    ``runs`` how many members runs it took (1 when no member failed).
     """
 
     index: int
@@ -74,6 +82,7 @@ class ChunkResult:
     signals: dict[str, np.ndarray]
     errors: list[str | None]
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
     engine: str = ""
     runs: int = 0
     #: Why the chunk's task raised (no member's fault), or None: such a chunk is computed
@@ -119,7 +128,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     not the one planned) and ``KeyboardInterrupt`` (the run was interrupted:
     the chunk is not done).
     """
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     found = file_digests(task.files)
     changed = [
         f"{path}: {'changed' if found[path].startswith('sha256:') else found[path]} "
@@ -137,6 +146,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     needed = sorted(set(task.keep).union(*(signal_names(e) for e in metrics.values())))
     _Runner(task, metrics, needed, result).run(np.arange(task.members), exclude=True)
     result.seconds = time.perf_counter() - started
+    result.cpu_seconds = time.process_time() - cpu
     return result
 
 
@@ -196,40 +206,45 @@ class _Runner:
                 threads=task.threads,
                 solver=file.solver,
                 members=None if single else len(members),
+                record_block_bytes=BLOCK_BYTES,
             )
         except EngineError:
             raise
         except DiagramError as exc:
             return str(exc), None
+        recorder = diagram.blocks.get(RECORDER)
+        rows = ChunkRows(
+            list(zip(self.needed, recorder.widths, strict=True)) if recorder else [],
+            self.metrics,
+            file.parameters,
+            len(members),
+            keep=task.keep,
+            decimate=task.decimate,
+        )
         self.result.runs += 1
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", NothingRecordedWarning)
-                results = sim.run(task.duration)
+                results = sim.run(task.duration, consumers={RECORDER: rows} if recorder else None)
         except SimulationError as exc:
             found = _MEMBER.search(exc.message) if isinstance(exc, NonFiniteError) else None
             return exc.message, int(found.group(1)) if found else None
         self.result.engine = self.result.engine or sim.engine.name
         if results.status == "interrupted":
             raise KeyboardInterrupt
-        self.keep(members, file, results)
+        self.keep(members, rows)
         return None
 
-    def keep(self, members: np.ndarray, file: DiagramFile, results: Any) -> None:
+    def keep(self, members: np.ndarray, taken: ChunkRows) -> None:
         """Store the metrics and kept rows of a members run of ``members``."""
         task, out = self.task, self.result
-        signals = {name: results[name] for name in self.needed}
-        if results.members is None:  # a single run: member 0 of 1
-            signals = {name: rows[None] for name, rows in signals.items()}
-        n = len(members)
-        values, failed = evaluate_metrics(self.metrics, signals, results.t, file.parameters, n)
+        values, failed = taken.metrics()
         for name, v in values.items():
             out.metrics[name][members] = v
         for name, message in failed.items():
             for i in members:
                 self.fail(i, f"metric {name!r}: {message}", erase=False)
-        for name in task.keep:
-            rows = np.asarray(signals[name])[:, :: task.decimate, :]
+        for name, rows in taken.kept().items():
             if rows.shape[1:] != (task.rows, task.widths[name]):
                 for i in members:
                     self.fail(
