@@ -283,27 +283,39 @@ class _Prepared:
 
     def compiled_loop(self) -> Any:
         """The compiled loop, with the constants of the trace it is at."""
-        from blocks.engine.trace.lines import ConstantTable
         from blocks.engine.trace.numba_source import build_compiled_loop
 
         if self.loop is None:
             self.loop = build_compiled_loop(self.extended)
-            self.table = ConstantTable.of(self.extended)
         if self.probed is None:
             return self.loop
-        return replace(self.loop, shared=self._shared(self.probed))
+        return replace(self.loop, **self._constants(self.probed))
 
-    def _shared(self, probed: Probed) -> np.ndarray:
-        """The packed constant table of the program at ``probed``'s constants."""
-        table = self.table
+    def _constants(self, probed: Probed) -> dict[str, np.ndarray]:
+        """The compiled loop's constant tables (its frame's shared and per-member parts, and
+        ``C``) at ``probed``'s constants."""
+        table = self.loop.cut.constants
         shared = list(table.shared)
+        member = [np.asarray(c) for c in table.member]
         for (k, node), name in table.names.items():
-            shared[int(name[1:])] = float(self._value(k, node, probed))
+            value = self._value(k, node, probed)
+            if name.startswith("c"):
+                shared[int(name[1:])] = float(value)
+            else:
+                member[int(name[1:])] = np.asarray(value, dtype=float)
         arrays = list(table.arrays)
+        member_arrays = list(table.member_arrays)
         for (k, node), (name, j) in table.array_names.items():
+            value = np.asarray(self._value(k, node, probed), dtype=float)
             if name.startswith("ca"):
-                arrays[j] = np.asarray(self._value(k, node, probed), dtype=float).reshape(-1)
-        return np.concatenate([np.asarray(shared, dtype=np.float64), *arrays])
+                arrays[j] = value.reshape(-1)
+            else:
+                member_arrays[j] = value.reshape(value.shape[0], -1)
+        at = replace(table, shared=shared, member=member, arrays=arrays,
+                     member_arrays=member_arrays)  # fmt: skip
+        cut = replace(self.loop.cut, constants=at)
+        return {"shared": cut.shared(), "member": cut.member(self.loop.member.shape[0]),
+                "arrays": cut.arrays()}  # fmt: skip
 
     def _value(self, k: int, node: int, probed: Probed) -> Any:
         origin = self.programs[k].origins[node]
@@ -402,16 +414,14 @@ def _run_compiled(
     loop = prepared.compiled_loop()
     plan = prepared.extended.plan
     names = list(plan.diagram.blocks)
-    p = len(owner.parameters)
     X0, V0 = _initial(probed)
     X, V = X0[None, :].copy(), V0[None, :].copy()
-    widths = [sum(plan.diagram.blocks[names[r]].widths) * (1 + p) for r in loop.recorders]
     kept: dict[str, list] = {names[r]: [] for r in loop.recorders}
     k, stopped = 0, None
     while k < n_ticks:
         k1 = min(n_ticks, k + _CHUNK)
         hits = [recorder_ticks(plan, names[r], k, k1) for r in loop.recorders]
-        records = [np.empty((1, len(h), w)) for h, w in zip(hits, widths, strict=True)]
+        records = loop.record_buffers(1, [len(h) for h in hits])
         counts = np.zeros((1, len(loop.recorders)), dtype=np.int64)
         stop = np.zeros((1, 2), dtype=np.int64)
         N = np.zeros_like(X)

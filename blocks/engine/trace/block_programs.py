@@ -201,11 +201,15 @@ def cut_trace(trace: DiagramTrace, dialect: Dialect) -> CutTrace:
     layout = Layout.of(trace.plan)
     names = list(trace.plan.diagram.blocks)
     records = []
-    for tick in trace.programs:
+    for cut, tick in zip(cuts, trace.programs, strict=True):
         logged = []
-        for r, _nodes in tick.records:
+        for r, nodes in tick.records:
             comps = [j for port in layout.input_components(names[r]) for j in port]
-            logged.append((recorders.index(r), [frame.values_at + j for j in comps]))
+            at = [frame.values_at + j for j in comps]
+            # An extended program's recorder logs more than its inputs (a tangent program's
+            # derivatives): where those nodes are once the outputs are written.
+            at += [cut.logged_place(n) for n in nodes[len(comps) :]]
+            logged.append((recorders.index(r), at))
         records.append(logged)
     return CutTrace(cuts, records, frame, constants, recorders)
 
@@ -293,6 +297,7 @@ class TickCut:
                     self.written_at[at - frame.values_at] = self.rank[id(g)]
                     if self.owner.get(n) is g:
                         self.output_at.setdefault(n, at)
+        self._written_to: dict[int, int] | None = None  # node -> a held value written with it
         self.scratch_count = 0
         self.snapshot_of: dict[int, int] = {}
         self.snapshot_list: list[tuple[int, int]] = []
@@ -300,6 +305,22 @@ class TickCut:
         for g in self.groups:
             for n in self._reads(g):
                 self.home[(self.rank[id(g)], n)] = self._place(g, n)
+
+    def logged_place(self, n: int) -> int:
+        """The frame position holding scalar node ``n`` once the tick's outputs are written:
+        a held value it is written to or was held in, or its constant's place."""
+        node, frame = self.nodes[n], self.frame
+        if self._written_to is None:
+            self._written_to = {}
+            for j, m in self.tick.writes:
+                self._written_to.setdefault(m, j)
+        if n in self._written_to:
+            return frame.values_at + self._written_to[n]
+        if node.op == "held" and node.attr not in self.written_at:
+            return frame.values_at + node.attr
+        if node.op == "const" and not node.shape:
+            return _constant_place(self.constants, frame, self.p, n, False)[1]
+        raise ValueError(f"node {n} is recorded but held in no place of the frame")
 
     @property
     def snapshots(self) -> list[tuple[int, int]]:
