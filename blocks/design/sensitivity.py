@@ -372,21 +372,12 @@ def sensitivities(
 def _compiling_pays(extended: DiagramTrace, n_ticks: int) -> bool:
     """The engine's cost model: compile when getting the program costs less than it saves over
     ``n_ticks`` (of all the runs expected)."""
-    from blocks.engine.engines import COSTS, numba_running
-    from blocks.engine.trace.numba_source import is_cached
+    from blocks.engine.engines import COSTS, estimate
 
     nodes = sum(len(p.program.nodes) for p in extended.programs) / max(1, len(extended.programs))
-    saving = (COSTS.python_node_tick - COSTS.compiled_node_tick) * nodes * n_ticks
-    if saving < COSTS.load_cached:
-        return False
-    cost = (
-        COSTS.load_cached
-        if is_cached(extended)
-        else (COSTS.compile_fixed + COSTS.compile_node * nodes * len(extended.programs))
-    )
-    if not numba_running():
-        cost += COSTS.numba_start
-    return cost < saving
+    if (COSTS.python_node_tick - COSTS.compiled_node_tick) * nodes * n_ticks < COSTS.load_cached:
+        return False  # not even loading it pays: no need to write its sources
+    return estimate(extended, n_ticks).pays
 
 
 def _initial(probed: Probed) -> tuple[np.ndarray, np.ndarray]:

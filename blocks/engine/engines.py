@@ -206,18 +206,24 @@ def _estimate(
     n_ticks: int | None,
     can_compile: bool = True,
 ) -> AutoEstimate | None:
-    """``auto``'s estimates for a run of ``n_ticks`` (None for a run of unknown length).
+    """``auto``'s estimates for a run of ``n_ticks`` (None for a run of unknown length)."""
+    if n_ticks is None:
+        return None
+    return estimate(trace, n_ticks, sim.backend.members or 1, can_compile)
+
+
+def estimate(
+    trace: DiagramTrace, n_ticks: int, members: int = 1, can_compile: bool = True
+) -> AutoEstimate:
+    """``auto``'s estimates for ``n_ticks`` of ``trace`` (of each of ``members``).
 
     The cache is looked at only when the diagram ``can_compile`` (numba installed, every
     block traced); looking imports no numba.
     """
-    if n_ticks is None:
-        return None
     from blocks.engine.trace.numba_source import compile_work, is_cached
 
     costs = COSTS
     nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
-    members = sim.backend.members or 1
     per_node_tick = costs.python_node_tick * (costs.members_interpreted if members > 1 else 1)
     node_ticks = nodes * n_ticks * members
     saving = (per_node_tick - costs.compiled_node_tick) * node_ticks

@@ -58,6 +58,17 @@ def test_compiled_and_python_tangent_programs_agree_bit_for_bit_at_every_point()
     assert len(compiled._kept) == 1  # one structure, one program
 
 
+def test_auto_compiles_the_tangent_program_when_the_study_expects_enough_runs():
+    pytest.importorskip("numba", reason="the compiled engine needs numba")
+    parameters = ["gain.K", "delay.initial"]
+    short = Sensitivities(geometric(), parameters, engine="auto").run(1.0)
+    assert short.metadata["engine"] == "python"  # 10 ticks: loading a program costs more
+    # 10 ticks in each of 10**8 runs: compiling pays, by the engine's own cost model.
+    long = Sensitivities(geometric(), parameters, engine="auto", expected_runs=10**8).run(1.0)
+    assert long.metadata["engine"] == "compiled"
+    np.testing.assert_array_equal(long.derivatives["delay.y"], short.derivatives["delay.y"])
+
+
 def test_the_values_are_a_plain_runs_bit_for_bit():
     loaded = load_diagram(FIGURE1, duration=0.5)
     run = Sensitivities(loaded.diagram, ["arm.ke"], engine="python").run(0.5)
