@@ -41,10 +41,10 @@ def cpu(fn, rounds: int) -> float:
     return best
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tiny", action="store_true", help="0.5 s simulated, one round")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     from blocks.design import Sensitivities
     from blocks.design.parameters import with_values
     from blocks.design.probes import probe
