@@ -195,7 +195,9 @@ def local_cluster(stack: contextlib.ExitStack, workers: int) -> tuple[Any, Any]:
             security=security,
             dashboard_address="127.0.0.1:0",  # the health route only, on a free port
             scheduler_kwargs={"dashboard": False, "local_directory": folder},
-            silence_logs=logging.ERROR,
+            # Dask's own errors as a cluster stops (a worker's heartbeat to a scheduler that
+            # is going, after Ctrl-C) are not the user's: the sweep reports what it lost.
+            silence_logs=logging.CRITICAL,
             preload=[__name__],  # dask_setup below: Ctrl-C is the client's
             local_directory=folder,
         )
