@@ -26,6 +26,10 @@ The components after the continuous ones are discrete (modes): they change only
 in ``update`` (at ticks) and ``on_crossing`` (at events), so the right-hand side
 is smooth between events and the solver never steps across a switch.
 
+A source whose outputs jump at times known in advance (a step, a pulse's edges)
+declares them (``has_time_events``, ``next_time_event(t)``): the solver ends a
+step exactly at each, and the continuous blocks it feeds see it constant in between.
+
 ``inputs`` is a sequence with one entry per input port, in declaration order,
 each a sequence of ``width`` components. A component is a Python float in a
 single run, or a 1-D numpy array with one entry per member in a members run
@@ -349,6 +353,24 @@ class Block:
     ) -> State:
         """The state just after the event at ``t``; ``crossed[i]`` is +1, -1 or 0 (see above)."""
         return state
+
+    # -- time events --------------------------------------------------------------------------
+
+    @property
+    def has_time_events(self) -> bool:
+        """Whether this source's outputs switch only at the times :meth:`next_time_event` gives.
+
+        A block that says so (a step, a pulse, a table held between its samples) has no
+        inputs, no state and no sample time, and its outputs are constant from one of those
+        times up to the next, ``output`` at a switching time giving the value after it. The
+        solver then ends a step exactly at each switch and holds the outputs in between,
+        instead of evaluating the block at every stage and stepping across the jump.
+        """
+        return False
+
+    def next_time_event(self, t: float) -> float:
+        """The first switching time after ``t`` (s); ``math.inf`` when none is left."""
+        return math.inf
 
     # -- helpers ------------------------------------------------------------------------------
 

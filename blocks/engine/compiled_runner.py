@@ -70,7 +70,7 @@ class CompiledRunner:
     def _collect_events(self) -> None:
         if not self._solver:
             return
-        _H, _S, EV, EVC, _EM, _SO, _SI = self._solver
+        EV, EVC = self._solver[2], self._solver[3]
         for member in range(EV.shape[0]):
             n = int(EVC[member, 0])
             self._event_count += n
@@ -100,12 +100,37 @@ class CompiledRunner:
     def source(self) -> str:
         return self.loop.source
 
+    def _time_events(self, k0: int, k1: int) -> int:
+        """Put the time events of ticks k0..k1 into the solver's table; the chunk's end.
+
+        A chunk whose table would hold more than ``MAX_TIME_EVENTS`` switches is cut
+        short (to one tick at the least).
+        """
+        if not self._solver or not self.trace.continuous.part.sources:
+            return k1
+        from blocks.engine.continuous.time_events import time_event_table
+
+        dt = self.sim.plan.base_step
+        blocks = self.sim.diagram.blocks
+        sources = [(s.name, blocks[s.name]) for s in self.trace.continuous.part.sources]
+        table, reached = time_event_table(
+            sources, k0 * dt, k1 * dt, complete_to=(k0 + 1) * dt, limit=MAX_TIME_EVENTS
+        )
+        self._solver = (*self._solver[:9], table)
+        if reached >= k1 * dt:
+            return k1
+        k = int(reached // dt)
+        while k * dt > reached:
+            k -= 1
+        return max(k0 + 1, k)
+
     def advance(self, state: RunState, k_end: int, logs: dict | None) -> None:
         sim = self.sim
         m = self.members or 1
         dt = sim.plan.base_step
         while state.k < k_end:
-            k0, k1 = state.k, min(k_end, state.k + self.chunk)
+            k0 = state.k
+            k1 = self._time_events(k0, min(k_end, state.k + self.chunk))
             X0 = as_array(state.states, m, self.trace.state_count)
             V0 = as_array(state.values, m, self.trace.value_count)
             X, V, N = X0.copy(), V0.copy(), np.zeros_like(X0)
@@ -127,11 +152,11 @@ class CompiledRunner:
             self._keep(state, X, V, hits, records, logs, first)
             state.k = first
             if first < k1:
-                self._hand_to_replay(stop, first)
+                self._hand_to_replay(stop, first, state)
                 sim.replay_tick(state, logs)  # raises the fault, or carries on past a false alarm
                 self._take_from_replay()
 
-    def _hand_to_replay(self, stop: np.ndarray, k: int) -> None:
+    def _hand_to_replay(self, stop: np.ndarray, k: int, state: RunState) -> None:
         """The interpreted replay of tick k starts its interval as the compiled one began.
 
         With the compiled step size (of the first member that stopped) and every
@@ -144,6 +169,14 @@ class CompiledRunner:
         interval.h = float(self._solver[0][member])
         EM = self._solver[4]  # (members, rows, surfaces); interpreted: surface-major columns
         interval.event_memory[:] = EM.transpose(1, 2, 0).reshape(interval.event_memory.shape)
+        # A single run's carry has the interpreted layout; members integrate as one system
+        # there, so their replay starts afresh.
+        if self.members is None:
+            interval.carry[:] = self._solver[7][0]
+            interval.left = [state.states[b.index] for b in interval.part.blocks]
+        else:
+            interval.carry[:] = 0.0
+            interval.left = None
 
     def _take_from_replay(self) -> None:
         """After a replayed tick that passed, the compiled loop goes on with its event memory."""
@@ -153,6 +186,11 @@ class CompiledRunner:
         EM = self._solver[4]
         members, rows, surfaces = EM.shape
         EM[:] = interval.event_memory.reshape(rows, surfaces, members).transpose(2, 0, 1)
+        if self.members is None:
+            self._solver[0][0] = interval.h
+            self._solver[7][0] = interval.carry
+        else:
+            self._solver[7][:] = 0.0  # each member's solver starts afresh
 
     def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, list, np.ndarray, np.ndarray]:
         """Each recorder's hits in [k0, k1) and its row buffer; the row counts and stop table."""
@@ -191,8 +229,11 @@ class CompiledRunner:
 
 
 #: The solver arrays a compiled call carries on from one tick to the next, restored
-#: when its members run again: step sizes, counts, event memory.
-_CARRIED = (0, 1, 4)
+#: when its members run again: step sizes, counts, event memory, carries.
+_CARRIED = (0, 1, 4, 7)
+
+#: Time events a compiled chunk's table may hold (a longer chunk is cut short).
+MAX_TIME_EVENTS = 100_000
 
 
 def _hits(plan: Any, name: str, k0: int, k1: int) -> np.ndarray:

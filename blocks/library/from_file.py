@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import os
 import stat
 from collections.abc import Sequence
@@ -169,6 +170,29 @@ class FromFile(Block):
         if self.extrapolation == "zero":
             y = [ops.where(outside, 0.0, v) for v in y]
         return (tuple(y),)
+
+    @property
+    def has_time_events(self) -> bool:
+        """Held between its samples, the table switches at its sample times (time events)."""
+        return self.interpolation == "hold"
+
+    def next_time_event(self, t: float) -> float:
+        """The first sample time after ``t`` (s) at which the held value changes.
+
+        With ``zero`` extrapolation also t_0 (from 0 to y_0) and the float just after
+        the last sample (from it to 0).
+        """
+        switches = self._switches
+        i = int(np.searchsorted(switches, t, side="right"))
+        return float(switches[i]) if i < switches.size else math.inf
+
+    @functools.cached_property
+    def _switches(self) -> np.ndarray:
+        """The times (s) at which the held output changes, increasing."""
+        if self.extrapolation == "zero":
+            after = np.nextafter(self.times[-1], np.inf)
+            return np.concatenate([self.times, [after]])
+        return self.times[1:]
 
     @functools.cached_property
     def _tables(self) -> tuple[LookupTable, ...]:

@@ -28,6 +28,21 @@ def _high(cycles, duty: float):
     return fraction < duty - EDGE_TOLERANCE
 
 
+def next_edge(t: float, start: float, period: float, duty: float, lowest: float) -> float:
+    """The first edge after ``t`` (s) of a wave rising at start + n·period and falling
+    duty·period later, for the whole numbers n >= ``lowest`` (math.inf: none left)."""
+    n = max(math.floor((t - start) / period), lowest - 1)
+    best = math.inf
+    for m in (n - 1, n, n + 1, n + 2):  # the edges about t, whatever the rounding of n
+        if m < lowest:
+            continue
+        rise = start + m * period
+        for edge in (rise, rise + duty * period):
+            if t < edge < best:
+                best = edge
+    return best
+
+
 @register("pulse")
 class Pulse(Block):
     """A pulse train (Simulink's Pulse Generator, time based): amplitude for duty·period, then 0.
@@ -79,6 +94,14 @@ class Pulse(Block):
         cycles = (t - self.delay) / self.period
         on = (cycles >= -EDGE_TOLERANCE) & _high(cycles, self.duty)
         return ((ops.where(on, self.amplitude, 0.0),) * self.width,)
+
+    @property
+    def has_time_events(self) -> bool:
+        return True
+
+    def next_time_event(self, t: float) -> float:
+        """The next edge after ``t`` (s): a pulse's start or end."""
+        return next_edge(t, self.delay, self.period, self.duty, 0)
 
 
 @register("square")
@@ -137,3 +160,12 @@ class Square(Block):
             _high(cycles, self.duty), self.bias + self.amplitude, self.bias - self.amplitude
         )
         return ((value,) * self.width,)
+
+    @property
+    def has_time_events(self) -> bool:
+        return True
+
+    def next_time_event(self, t: float) -> float:
+        """The next edge after ``t`` (s): where the wave turns high or low."""
+        start = -self.phase / (2.0 * math.pi) / self.frequency
+        return next_edge(t, start, 1.0 / self.frequency, self.duty, -math.inf)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from blocks.engine import ops
@@ -24,6 +25,11 @@ class Step(Block):
         Value from the step on (scalar or vector).
     width
         Port width; scalars broadcast to it.
+
+    At ticks a step time within a nanosecond after a tick lands on that tick (the tick's
+    time k·base_step may round below a step time meant to be on it). For continuous
+    blocks it feeds, the step is a time event: the solver ends a step exactly at
+    ``step_time`` and sees ``initial`` before it, ``final`` from it on.
     """
 
     def __init__(
@@ -43,3 +49,11 @@ class Step(Block):
         return (
             tuple(ops.where(after, a, b) for a, b in zip(self._after, self._before, strict=True)),
         )
+
+    @property
+    def has_time_events(self) -> bool:
+        return True
+
+    def next_time_event(self, t: float) -> float:
+        """``step_time`` while it is ahead of ``t`` (s), then none."""
+        return float(self.step_time) if self.step_time > t else math.inf

@@ -34,6 +34,10 @@ class InterpretedFunctions:
             if blocks[slot.name].output_ports
         ]
         self._continuous = [(b, blocks[b.name], plan.slots[b.name].inputs) for b in part.blocks]
+        self._sources = [
+            (slot.index, blocks[slot.name], slot.outputs.start, slot.outputs.stop)
+            for slot in part.sources
+        ]
 
     # -- the state vector y ------------------------------------------------------------------
 
@@ -71,6 +75,13 @@ class InterpretedFunctions:
             self.current = (index, "output")
             values[lo:hi] = block.output(t, states[index], [values[i] for i in inputs])
         return states, values
+
+    def time_sources(self, t: float, y: np.ndarray, args: tuple) -> None:
+        """The held sources' outputs at time ``t`` into the values of ``args`` (in place)."""
+        states, values = args
+        for index, block, lo, hi in self._sources:
+            self.current = (index, "output")
+            values[lo:hi] = block.output(t, states[index], [])
 
     def rhs(self, t: float, y: np.ndarray, args: tuple, out: np.ndarray) -> None:
         """dy/dt at time ``t`` into ``out``."""

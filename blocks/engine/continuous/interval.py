@@ -135,62 +135,141 @@ def first_step_cap(crossed: np.ndarray, memory: np.ndarray) -> float:
     return cap
 
 
-def integrate_interval(method, t0, t1, y, h, args, rtol, atol, max_step, g, crossed,
-                       stats, max_steps, events, counts, memory):  # fmt: skip
-    """Integrate ``y`` in place over [t0, t1]; returns (status, t reached, next step)."""
+def apply_event(method, t, y, h, args, g, crossed, band, stats, events, counts,
+                memory):  # fmt: skip
+    """The event located at ``t``, in the module docstring's order; returns (status, h).
+
+    ZENO (nothing applied) when a surface that crossed is chattering, else REACHED with
+    ``y`` and the modes in ``args`` the blocks' new state, ``g`` the references there
+    and ``h`` the step to take next (0 or -cap: chosen afresh, after a jump of ``y``).
+    """
+    log_events(t, crossed, events, counts)
+    short = ZENO_GAP * max(1.0, abs(t))
+    if method == RK4:
+        short = max(short, h)
+    if note_events(t, crossed, memory, short):
+        return ZENO, h
+    before = np.empty(y.shape[0])  # (allocated at events only: they are rare)
+    copy_rows(before, y)
+    apply_events(t, y, args, crossed)  # noqa: F821 - bound where the source runs
+    if method != RK4 and not rows_equal(before, y):
+        cap = first_step_cap(crossed, memory)
+        h = -cap if cap < np.inf else 0.0  # chosen afresh, no longer than cap
+    crossings(t, y, args, g)  # noqa: F821
+    stats[3] += 1
+    take_references(g, band)
+    return REACHED, h
+
+
+def fixed_steps_interval(method, t0, t1, y, h, args, max_step, stats, max_steps, events,
+                         counts, memory, carry, times):  # fmt: skip
+    """rk4 over [t0, t1]: every tick and every time event ends a step (equal steps between)."""
+    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * y.shape[0]) // 3  # noqa: F821
+    g = carry[C_SCALARS : C_SCALARS + nz]  # noqa: F821
+    crossed = carry[C_SCALARS + nz : C_SCALARS + 2 * nz]  # noqa: F821
     band = memory[M_BAND]
-    if g.shape[0] > 0:
-        crossings(t0, y, args, g)  # noqa: F821 - bound where the source runs
+    sourced = times.shape[0] > 0
+    if sourced:
+        time_sources(t0, y, args)  # noqa: F821
+    if nz > 0:
+        crossings(t0, y, args, g)  # noqa: F821
         stats[3] += 1
         take_references(g, band)
     budget = max_steps  # of the whole interval, events or not
     t = t0
     while True:
+        stop = min(t1, next_time(times, t)) if sourced else t1  # noqa: F821
         taken = stats[0] + stats[1]
         status, t, h = advance(  # noqa: F821
-            method, t, t1, y, h, args, rtol, atol, max_step, g, crossed, stats, budget, band
+            method, t, stop, y, h, args, 0.0, 0.0, max_step, g, crossed, stats, budget, band
         )
         budget -= stats[0] + stats[1] - taken
-        if status != CROSSED:
+        if status == CROSSED:
+            status, h = apply_event(method, t, y, h, args, g, crossed, band, stats, events,
+                                    counts, memory)  # fmt: skip
+            if status != REACHED:
+                return status, t, h
+        elif status != REACHED:
             return status, t, h
-        log_events(t, crossed, events, counts)
-        short = ZENO_GAP * max(1.0, abs(t))
-        if method == RK4:
-            short = max(short, h)
-        if note_events(t, crossed, memory, short):
-            return ZENO, t, h
-        before = np.empty(y.shape[0])  # (allocated at events only: they are rare)
-        copy_rows(before, y)
-        apply_events(t, y, args, crossed)  # noqa: F821
-        if method != RK4 and not rows_equal(before, y):
-            cap = first_step_cap(crossed, memory)
-            h = -cap if cap < np.inf else 0.0  # chosen afresh, no longer than cap
-        crossings(t, y, args, g)  # noqa: F821
-        stats[3] += 1
-        take_references(g, band)
+        elif t < t1:  # a time event: the held sources switch
+            time_sources(t, y, args)  # noqa: F821
         if t >= t1:
             return REACHED, t, h
 
 
-#: The functions of this module in the interval source, in order.
-INTERVAL_FUNCTIONS = (log_events, note_events, first_step_cap, integrate_interval)
+def integrate_interval(method, t0, t1, y, h, args, rtol, atol, max_step, stats, max_steps,
+                       events, counts, memory, carry, restart, t_stop, times):  # fmt: skip
+    """Advance the continuous states from the tick ``t0`` to ``t1``; returns (status, t, h).
+
+    ``y``: the run's continuous state at t0 on entry, at t1 (or where the solver
+    stopped) on return. ``carry``: what the solver keeps between calls
+    (:mod:`.carry`). ``restart``: whether the run's inputs or state changed at t0
+    (the step starts there afresh); ``t_stop`` (s): the next tick at which a step must
+    end (inf: none); ``times``: the held sources' time events ahead, increasing, ending
+    with inf (empty: none). rk4 ends a step at every tick.
+    """
+    if method == RK4:
+        return fixed_steps_interval(method, t0, t1, y, h, args, max_step, stats, max_steps,
+                                    events, counts, memory, carry, times)  # fmt: skip
+    return integrate_carried(  # noqa: F821
+        method, t0, t1, y, h, args, rtol, atol, max_step, stats, max_steps, events, counts,
+        memory, carry, restart, t_stop, times,
+    )  # fmt: skip
+
+
+def interval_functions() -> tuple:
+    """The functions of the interval source, in order (this module's and :mod:`.carry`'s)."""
+    from blocks.engine.continuous import carry
+
+    return (
+        log_events,
+        note_events,
+        first_step_cap,
+        apply_event,
+        carry.carry_size,
+        carry.next_end_tick,
+        carry.next_time,
+        carry.integrate_carried,
+        fixed_steps_interval,
+        integrate_interval,
+    )
+
+
+def _interval_constants() -> str:
+    """The memory rows and the carry layout, as literal assignments."""
+    from blocks.engine.continuous import carry
+
+    rows = ("M_BAND", "M_LAST", "M_GAP", "M_SHRINKS", "M_SHORTS", "M_NEXT")
+    lines = [f"{name} = {globals()[name]}" for name in rows]
+    lines += [f"{name} = {getattr(carry, name)}" for name in CARRY_CONSTANTS]
+    return "\n".join(lines) + "\n"
+
+
+#: The carry's constants that the interval source uses (:mod:`.carry`).
+CARRY_CONSTANTS = (
+    "C_LIVE", "C_T", "C_TA", "C_TB", "C_HS", "C_OUT", "C_FRESH", "C_EVENT", "C_DENSE",
+    "C_LANDED", "C_SCALARS", "R_Y0", "R_YT", "CARRY_ROWS",
+)  # fmt: skip
 
 
 def interval_source(decorator: str = "") -> str:
-    """The solver's source and this module's functions, each function under ``decorator``."""
+    """The solver's source and the interval functions, each function under ``decorator``."""
     own = []
-    for function in INTERVAL_FUNCTIONS:
+    for function in interval_functions():
         text = inspect.getsource(function)
         own.append(decorator + "\n" + text if decorator else text)
-    rows = ("M_BAND", "M_LAST", "M_GAP", "M_SHRINKS", "M_SHORTS", "M_NEXT")
-    constants = "".join(f"{name} = {globals()[name]}\n" for name in rows)
-    return solver_source(decorator) + "\n\n" + constants + "\n\n" + "\n\n".join(own)
+    return solver_source(decorator) + "\n\n" + _interval_constants() + "\n\n" + "\n\n".join(own)
 
 
-def bind_interval(rhs, crossings, apply_events) -> object:
-    """:func:`integrate_interval` running as Python with these three functions."""
+def _no_sources(t: float, y: np.ndarray, args: object) -> None:
+    """The held sources of a part that has none."""
+
+
+def bind_interval(rhs, crossings, apply_events, time_sources=_no_sources) -> object:
+    """:func:`integrate_interval` running as Python with these functions."""
     namespace = {"np": np, "math": math, "rhs": rhs, "crossings": crossings}
     namespace["apply_events"] = apply_events
+    namespace["time_sources"] = time_sources
     # Our own source text, never a diagram's: the one copy of the solver, run as Python.
     exec(compile(interval_source(""), "<blocks solver>", "exec"), namespace)
     return namespace["integrate_interval"]

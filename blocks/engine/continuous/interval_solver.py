@@ -4,17 +4,26 @@ Between tick k and k + 1 the solver integrates the run's continuous states with
 the blocks' own functions (:mod:`.interpreted`), stops at every located event,
 applies the blocks' ``on_crossing`` there and goes on. The run state is changed
 in place, as a tick changes it.
+
+The solver's steps end at a tick only where the part's inputs or state may
+change (:mod:`.carry`): where the plan's schedule says so (:mod:`.step_ends`),
+or where the tick's updates changed a continuous block's state (a reset), which
+this class sees by comparing the states with those it left.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from blocks.engine.continuous.carry import carry_size, next_end_tick
 from blocks.engine.continuous.interpreted import InterpretedFunctions
 from blocks.engine.continuous.interval import bind_interval, fresh_memory
 from blocks.engine.continuous.options import SolverOptions
 from blocks.engine.continuous.part import ContinuousPart
 from blocks.engine.continuous.solver_faults import solver_failure
+from blocks.engine.continuous.time_events import NO_TIME_EVENTS, time_event_table
 from blocks.engine.faults import block_failure
 from blocks.engine.flat_state import flat
 from blocks.engine.schedule import ExecutionPlan
@@ -41,12 +50,13 @@ class IntervalSolver:
         self.part = part
         self.options = options
         self.functions = InterpretedFunctions(plan, part, members)
-        width = part.surfaces * (members or 1)
-        self._g = np.zeros(width)
-        self._crossed = np.zeros(width)
+        m = members or 1
         if options.in_engine:
             self._integrate = bind_interval(
-                self.functions.rhs, self.functions.crossings, self._apply_events
+                self.functions.rhs,
+                self.functions.crossings,
+                self._apply_events,
+                self.functions.time_sources,
             )
         else:
             from blocks.engine.continuous.scipy_interval import scipy_interval
@@ -58,8 +68,16 @@ class IntervalSolver:
         self.event_count = np.zeros(1, dtype=np.int64)
         #: Per surface: its band, its last event's time, its short gaps in a row
         #: (:mod:`.interval`), carried from one tick interval to the next.
-        self.event_memory = fresh_memory(width)
+        self.event_memory = fresh_memory(part.surfaces * m)
+        #: What the solver keeps from one tick to the next (:mod:`.carry`).
+        self.carry = np.zeros(carry_size(part.size * m, part.surfaces * m))
         self.h = 0.0
+        self._ends = part.ends.table()
+        self._n_startup, self._n_phases = len(part.ends.startup), len(part.ends.phases)
+        blocks = plan.diagram.blocks
+        self._sources = [(slot.name, blocks[slot.name]) for slot in part.sources]
+        #: The continuous blocks' states as the last interval left them (None: a run starts).
+        self.left: list[tuple] | None = None
 
     def use_generated(self, programs) -> None:
         """Integrate with the traced part generated as Python (the python engine), not block calls.
@@ -79,6 +97,8 @@ class IntervalSolver:
         self.stats[:] = 0
         self.event_count[:] = 0
         self.event_memory[:] = fresh_memory(self.event_memory.shape[1])
+        self.carry[:] = 0.0
+        self.left = None
 
     def _apply_events(self, t: float, y: np.ndarray, args: tuple, crossed: np.ndarray) -> None:
         states = self.functions.on_crossing(t, y, args, crossed)
@@ -87,18 +107,43 @@ class IntervalSolver:
 
     def advance(self, k: int, states: list, values: list, dt: float) -> None:
         """Integrate from tick ``k`` to tick ``k + 1`` (``states`` changed in place)."""
-        if self._generated is not None and self._advance_generated(k, states, values, dt):
-            return
+        t0, t1 = k * dt, (k + 1) * dt
+        restart = self._changed(k, states)
+        following = next_end_tick(k + 1, self._ends, self._n_startup, self._n_phases)
+        t_stop = following * dt if following >= 0 else math.inf
+        times = time_event_table(self._sources, t0, t1)[0] if self._sources else NO_TIME_EVENTS
+        crossing = (restart, t_stop, times)
+        if self._generated is None or not self._advance_generated(k, states, values, dt, crossing):
+            self._advance_blocks(k, states, values, dt, crossing)
+        self.left = [states[b.index] for b in self.part.blocks]
+
+    def _changed(self, k: int, states: list) -> bool:
+        """Whether the continuous part must start afresh at tick ``k``: a run starts, a block
+        whose held outputs it reads hits there, or the tick changed a continuous block's state."""
+        if self.left is None:
+            return True
+        if next_end_tick(k, self._ends, self._n_startup, self._n_phases) == k:
+            return True
+        now = [states[b.index] for b in self.part.blocks]
+        if self.functions.members is None:
+            return now != self.left
+        return not all(
+            len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+            for a, b in zip(now, self.left, strict=True)
+        )
+
+    def _advance_blocks(self, k: int, states: list, values: list, dt: float, crossing) -> None:
+        """The interval on the blocks' own functions."""
         o = self.options
         t0, t1 = k * dt, (k + 1) * dt
         y = self.functions.gather(states)
-        args = (states, values)
+        args = (states, list(values) if self._sources else values)
         h = (o.step or dt) if o.method == "rk4" else self.h
         try:
             status, t, h = self._integrate(
                 METHODS.get(o.method, -1), t0, t1, y, h, args, o.rtol, o.atol, o.max_step,
-                self._g, self._crossed, self.stats, o.max_steps, self.events, self.event_count,
-                self.event_memory,
+                self.stats, o.max_steps, self.events, self.event_count, self.event_memory,
+                self.carry, *crossing,
             )  # fmt: skip
         except SimulationError:
             raise
@@ -112,7 +157,7 @@ class IntervalSolver:
         if status != 0:
             raise solver_failure(self, status, t, y, args)
 
-    def _advance_generated(self, k: int, states: list, values: list, dt: float) -> bool:
+    def _advance_generated(self, k: int, states: list, values: list, dt: float, crossing) -> bool:
         """The interval on the generated functions; False (nothing changed) where it failed."""
         o, part, gen = self.options, self.part, self._generated
         try:
@@ -121,20 +166,25 @@ class IntervalSolver:
         except (TypeError, ValueError):  # a state that is not numbers (an opaque block's)
             return False
         y = X[self._y_index]
-        saved = (self.stats.copy(), int(self.event_count[0]), self.event_memory.copy())
+        saved = (
+            self.stats.copy(),
+            int(self.event_count[0]),
+            self.event_memory.copy(),
+            self.carry.copy(),
+        )
         h = (o.step or dt) if o.method == "rk4" else self.h
         fault = np.zeros(1)
         args = (X, V, gen.shared, _NO_MEMBER, fault)
         try:
             status, _t, h = gen.integrate_interval(
                 METHODS[o.method], k * dt, (k + 1) * dt, y, h, args,
-                o.rtol, o.atol, o.max_step, self._g, self._crossed, self.stats, o.max_steps,
-                self.events, self.event_count, self.event_memory,
+                o.rtol, o.atol, o.max_step, self.stats, o.max_steps,
+                self.events, self.event_count, self.event_memory, self.carry, *crossing,
             )  # fmt: skip
         except Exception:  # integrated again below, where the failing block is named
             status = -100
         if status != 0 or fault[0]:  # again with the blocks' own functions: they name it
-            self.stats[:], self.event_count[0], self.event_memory[:] = saved
+            self.stats[:], self.event_count[0], self.event_memory[:], self.carry[:] = saved
             return False
         if o.method != "rk4":
             self.h = h

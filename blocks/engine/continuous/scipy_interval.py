@@ -1,13 +1,19 @@
-"""Stiff continuous parts: one tick interval integrated by scipy's implicit methods.
+"""Stiff continuous parts: the tick intervals integrated by scipy's implicit methods.
 
 ``radau`` and ``bdf`` step :class:`scipy.integrate.Radau` / :class:`~scipy.integrate.BDF`
-(interpreted runs only: each stage is a Python call). Events follow the engine's
-rules (:mod:`blocks.engine.solver`, :mod:`.interval`): after each step the
-surfaces are evaluated; where one changed sign the earliest crossing is
-bracketed on the step's dense output to 1e-12 s and the state is taken at the
-bracket's right end, where the surface already has its new sign; the crossed
-surfaces are masked within their bands, Zeno is tested, the event applies and
-the implicit method starts afresh from there (it does after every event).
+(interpreted runs only: each stage is a Python call). One solver object steps
+across the ticks, keeping its state, step size and (BDF) order, for as long as
+nothing the continuous part reads changes: the rules of the engine's own
+solver (:mod:`.carry`), with the same ``restart``, ``t_stop`` and time events.
+A tick inside a step gets the state from the step's dense output. Events
+follow the engine's rules (:mod:`blocks.engine.solver`, :mod:`.interval`):
+after each step the surfaces are evaluated; where one changed sign the earliest
+crossing is bracketed on the step's dense output to 1e-12 s and the state is
+taken at the bracket's right end, where the surface already has its new sign;
+the crossed surfaces are masked within their bands, Zeno is tested, the event
+applies (when the run passes it: a crossing after the tick asked for waits) and
+the implicit method starts afresh from there, as at a time event or a tick
+whose inputs changed.
 """
 
 from __future__ import annotations
@@ -17,10 +23,33 @@ from typing import Any
 
 import numpy as np
 
+from blocks.engine.continuous.carry import C_LIVE, C_OUT, C_SCALARS, CARRY_ROWS, next_time
 from blocks.engine.continuous.interval import M_BAND, first_step_cap, log_events, note_events
 from blocks.engine.continuous.options import SCIPY_METHODS, SolverOptions
-from blocks.engine.solver.constants import ROOT_TOL, ZENO, ZENO_GAP
+from blocks.engine.solver.constants import (
+    NOT_FINITE,
+    REACHED,
+    ROOT_TOL,
+    STEP_TOO_SMALL,
+    TOO_MANY_STEPS,
+    ZENO,
+    ZENO_GAP,
+)
 from blocks.engine.solver.events import set_bands, take_references
+
+
+class _Carried:
+    """What the scipy solver keeps from one tick to the next (the carry's flags say if live)."""
+
+    def __init__(self) -> None:
+        self.solver: Any = None  # the scipy solver object stepping on, or None (start afresh)
+        self.t = 0.0  # the solver's time, s
+        self.y = np.zeros(0)  # the state there
+        self.dense: Any = None  # the last step's dense output (for ticks inside it)
+        self.t_old = 0.0  # the last step's start, s
+        self.first: float | None = None  # the first step after an event: at most this
+        self.waiting: tuple | None = None  # a located crossing: (t*, y*, crossed, bands)
+        self.args: Any = None  # the current call's args (the right-hand side reads them)
 
 
 def scipy_interval(functions: Any, apply_events: Callable, options: SolverOptions) -> Callable:
@@ -28,77 +57,129 @@ def scipy_interval(functions: Any, apply_events: Callable, options: SolverOption
     import scipy.integrate
 
     solver_class = getattr(scipy.integrate, SCIPY_METHODS[options.method])
+    kept = _Carried()
 
-    def integrate(method, t0, t1, y, h, args, rtol, atol, max_step, g, crossed, stats,
-                  max_steps, events, counts, memory):  # fmt: skip
+    def integrate(method, t0, t1, y, h, args, rtol, atol, max_step, stats, max_steps, events,
+                  counts, memory, carry, restart, t_stop, times):  # fmt: skip
         del method, h
         band = memory[M_BAND]
+        g = kept_g(carry, y.shape[0])
+        kept.args = args
 
-        def surfaces(t: float, y: np.ndarray, args: tuple, stats: np.ndarray) -> np.ndarray:
+        def surfaces(t: float, state: np.ndarray) -> np.ndarray:
             values = np.zeros_like(g)
-            functions.crossings(t, y, args, values)
+            functions.crossings(t, state, kept.args, values)
             stats[3] += 1
             return values
 
-        if g.shape[0]:
-            g[:] = surfaces(t0, y, args, stats)
-            take_references(g, band)
-        t = t0
-        steps = 0
-
         def fun(tt: float, yy: np.ndarray) -> np.ndarray:
             out = np.zeros_like(yy)
-            functions.rhs(tt, yy, args, out)
+            functions.rhs(tt, yy, kept.args, out)
             stats[2] += 1
             return out
 
-        first = None  # the first step after an event: at most first_step_cap's
-        while t < t1:
-            solver = solver_class(
-                fun, t, y.copy(), t1, rtol=rtol, atol=atol, max_step=max_step, first_step=first
-            )
-            while solver.status == "running":
-                message = solver.step()
-                steps += 1
-                if message is not None or solver.status == "failed":
-                    return -1, solver.t, 0.0
-                if steps > max_steps:
-                    return -4, solver.t, 0.0
-                if not np.all(np.isfinite(solver.y)):
-                    return -3, solver.t, 0.0
-                stats[0] += 1
-                ta, tb = solver.t_old, solver.t
-                if not g.shape[0]:
-                    continue
-                g_new = surfaces(tb, solver.y, args, stats)
-                changed = _changed(g, g_new)
-                if not np.any(changed):
-                    g[:] = g_new
-                    take_references(g, band)
-                    continue
-                dense = solver.dense_output()
-                t_star, g_star, g_lo, width = _earliest(
-                    dense, ta, tb, g, changed, args, surfaces, stats
-                )
-                y[:] = dense(t_star)
-                crossed[:] = np.where(changed & _changed(g, g_star), np.sign(g_star - g), 0.0)
-                set_bands(crossed, g_lo, g_star, width, ROOT_TOL * max(1.0, abs(t_star)), band)
-                log_events(t_star, crossed, events, counts)
-                if note_events(t_star, crossed, memory, ZENO_GAP * max(1.0, abs(t_star))):
-                    return ZENO, t_star, 0.0
-                apply_events(t_star, y, args, crossed)
-                cap = first_step_cap(crossed, memory)
-                first = min(cap, t1 - t_star) if cap < np.inf and t_star < t1 else None
-                g[:] = surfaces(t_star, y, args, stats)
+        sourced = times.shape[0] > 0
+        if restart or carry[C_LIVE] == 0.0 or carry[C_OUT] != t0:
+            carry[C_LIVE] = 1.0
+            kept.solver, kept.dense, kept.waiting, kept.first = None, None, None, None
+            kept.t, kept.y, kept.t_old = t0, y.copy(), t0
+            if sourced:
+                functions.time_sources(t0, kept.y, args)
+            if g.shape[0]:
+                g[:] = surfaces(t0, kept.y)
                 take_references(g, band)
-                t = t_star
-                break
-            else:
-                y[:] = solver.y
-                t = t1
-        return 0, t1, 0.0
+        elif sourced:
+            functions.time_sources(kept.t, kept.y, args)
+        steps = 0
+        while True:
+            if kept.waiting is not None and kept.waiting[0] <= t1:
+                status = _apply_waiting(kept, g, band, events, counts, memory, apply_events)
+                if status != REACHED:
+                    y[:] = kept.y
+                    return status, kept.t, 0.0
+                if g.shape[0]:
+                    g[:] = surfaces(kept.t, kept.y)
+                    take_references(g, band)
+            if kept.t >= t1:
+                y[:] = kept.y if kept.t == t1 else kept.dense(t1)
+                carry[C_OUT] = t1
+                return REACHED, t1, 0.0
+            te = next_time(times, kept.t) if sourced else np.inf
+            stop = min(t_stop, te)
+            if kept.solver is None:
+                first = kept.first
+                if first is not None:
+                    first = min(first, stop - kept.t)
+                kept.solver = solver_class(
+                    fun, kept.t, kept.y.copy(), stop, rtol=rtol, atol=atol, max_step=max_step,
+                    first_step=first,
+                )  # fmt: skip
+                kept.first = None
+            solver = kept.solver
+            message = solver.step()
+            steps += 1
+            if message is not None or solver.status == "failed":
+                y[:] = kept.y
+                return STEP_TOO_SMALL, kept.t, 0.0
+            if steps > max_steps:
+                y[:] = kept.y
+                return TOO_MANY_STEPS, kept.t, 0.0
+            if not np.all(np.isfinite(solver.y)):
+                y[:] = kept.y
+                return NOT_FINITE, kept.t, 0.0
+            stats[0] += 1
+            kept.t_old, kept.dense = solver.t_old, None
+            if g.shape[0]:
+                g_new = surfaces(solver.t, solver.y)
+                changed = _changed(g, g_new)
+                if np.any(changed):
+                    kept.dense = solver.dense_output()
+                    kept.solver = None  # the implicit method starts afresh after the event
+                    _locate(kept, solver.t_old, solver.t, g, changed, band, surfaces)
+                    continue
+                g[:] = g_new
+                take_references(g, band)
+            kept.t, kept.y = solver.t, solver.y.copy()
+            if kept.t >= t1 or solver.status == "finished":
+                kept.dense = solver.dense_output()
+            if solver.status == "finished":  # on a stop: a tick that ends a step, a time event
+                kept.solver = None
+                if sourced and kept.t == te:
+                    functions.time_sources(kept.t, kept.y, args)
 
     return integrate
+
+
+def kept_g(carry: np.ndarray, ny: int) -> np.ndarray:
+    """The surface references in the carry (:mod:`.carry`'s layout)."""
+    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * ny) // 3
+    return carry[C_SCALARS : C_SCALARS + nz]
+
+
+def _locate(kept: _Carried, ta: float, tb: float, g, changed, band, surfaces) -> None:
+    """The earliest crossing in the last step, bracketed; it waits in ``kept``."""
+    dense = kept.dense
+    t_star, g_star, g_lo, width = _earliest(dense, ta, tb, g, changed, surfaces)
+    crossed = np.where(changed & _changed(g, g_star), np.sign(g_star - g), 0.0)
+    bands = band.copy()
+    set_bands(crossed, g_lo, g_star, width, ROOT_TOL * max(1.0, abs(t_star)), bands)
+    kept.waiting = (t_star, dense(t_star), crossed, bands)
+    kept.t, kept.y = t_star, dense(t_star)
+
+
+def _apply_waiting(kept: _Carried, g, band, events, counts, memory, apply_events) -> int:
+    """Apply the crossing that waits in ``kept``: log, Zeno, the blocks' on_crossing."""
+    t_star, _y_star, crossed, bands = kept.waiting
+    kept.waiting = None
+    band[:] = bands
+    log_events(t_star, crossed, events, counts)
+    if note_events(t_star, crossed, memory, ZENO_GAP * max(1.0, abs(t_star))):
+        return ZENO
+    apply_events(t_star, kept.y, kept.args, crossed)
+    cap = first_step_cap(crossed, memory)
+    kept.first = cap if cap < np.inf else None
+    kept.solver = None
+    return REACHED
 
 
 def _changed(g_old: np.ndarray, g_new: np.ndarray) -> np.ndarray:
@@ -106,17 +187,17 @@ def _changed(g_old: np.ndarray, g_new: np.ndarray) -> np.ndarray:
     return ((g_old < 0) & (g_new >= 0)) | ((g_old > 0) & (g_new <= 0))
 
 
-def _earliest(dense, ta, tb, g_old, changed, args, surfaces, stats) -> tuple:
+def _earliest(dense, ta, tb, g_old, changed, surfaces) -> tuple:
     """The earliest time in (ta, tb] where a changed surface has its new sign, bracketed.
 
     Returns the bracket's right end, the surfaces there and at its left end, and its width (s).
     """
     lo, hi = ta, tb
-    g_hi = surfaces(hi, dense(hi), args, stats)
+    g_hi = surfaces(hi, dense(hi))
     g_lo = g_old.copy()
     while hi - lo > ROOT_TOL * max(1.0, abs(hi)):
         mid = 0.5 * (lo + hi)
-        g_mid = surfaces(mid, dense(mid), args, stats)
+        g_mid = surfaces(mid, dense(mid))
         if np.any(changed & _changed(g_old, g_mid)):
             hi, g_hi = mid, g_mid
         else:

@@ -106,6 +106,117 @@ def _dop853_trial(
     return abs(h) * e5 / math.sqrt(y.size * (e5 + 0.01 * e3))
 
 
+def step_controls(method: int) -> tuple[float, float, float, float, int, int]:
+    """(exponent, fac_min, fac_max, stiffness bound, k_end, k_last) of an embedded method.
+
+    k_end: the row of f at the new state (the next step's k1); k_last: the last stage
+    at t + h, which the stiffness test compares with it.
+    """
+    if method == DOPRI5:
+        return DP5_EXPONENT, DP5_FAC_MIN, DP5_FAC_MAX, DP5_STIFF_BOUND, 6, 5
+    return D853_EXPONENT, D853_FAC_MIN, D853_FAC_MAX, D853_STIFF_BOUND, 12, 11
+
+
+def first_step(
+    method: int,
+    t: float,
+    stop: float,
+    y: np.ndarray,
+    W: np.ndarray,
+    h: float,
+    args: object,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    stats: np.ndarray,
+) -> float:
+    """The first step from (t, y), f(t, y) = W[0], toward ``stop`` (s): ``h`` if positive,
+    else chosen (at most -h when negative); within max_step and at least the minimum step."""
+    h_max = min(max_step, stop - t)
+    if not h > 0.0:
+        if h < 0.0:  # chosen, but at most -h
+            h_max = min(h_max, -h)
+        exponent = DP5_EXPONENT if method == DOPRI5 else D853_EXPONENT
+        h = initial_step(t, y, W, args, rtol, atol, h_max, exponent, stats)
+    return max(min(h, max_step), MIN_STEP_EPS * EPS * max(1.0, abs(t)))
+
+
+def accepted_step(method, t, stop, y, W, h, args, rtol, atol, max_step, stats, budget,
+                  counters, persist):  # fmt: skip
+    """Trial steps from (t, y), k1 = W[0], toward ``stop`` until one is accepted.
+
+    Returns (status, tb, hs, h_new, last, trials): REACHED with the accepted step's end
+    tb, its size hs, the step proposed after it, whether it was cut to land on ``stop``
+    (then tb = stop exactly) and the trials it took; or a failing status (STEP_TOO_SMALL,
+    NOT_FINITE, TOO_MANY_STEPS once ``budget`` trials are spent) with t and the last
+    proposed step. The accepted step leaves its stages in W[0..k_end] (DOP853: f at the
+    new state, W[12], only when not ``last``), the new state in W[W_YNEW] and ``y``
+    untouched. ``counters`` are the stiffness test's (stiff, non-stiff in a row),
+    written to stats[4] and stats[5] when ``persist``.
+    """
+    exponent, fac_min, fac_max, stiff_bound, k_end, k_last = step_controls(method)
+    ynew = W[W_YNEW]
+    trials = 0
+    rejected = False
+    nonfinite = False
+    while True:
+        if not h >= MIN_STEP_EPS * EPS * max(1.0, abs(t)):  # (a NaN step too)
+            return (NOT_FINITE if nonfinite else STEP_TOO_SMALL), t, 0.0, h, False, trials
+        if trials >= budget:
+            return TOO_MANY_STEPS, t, 0.0, h, False, trials
+        remaining = stop - t
+        last = remaining <= STRETCH * h and remaining <= max_step
+        if last:
+            hs = remaining
+            tb = stop
+        else:
+            hs = h
+            tb = t + h
+        trials += 1
+        if method == DOPRI5:
+            err = _dopri5_trial(t, tb, hs, y, W, args, rtol, atol, stats)
+        else:
+            err = _dop853_trial(t, tb, hs, y, W, args, rtol, atol, stats)
+        ok = math.isfinite(err) and all_finite(ynew)
+        if ok and err <= 1.0 and method == DOP853 and not last:
+            rhs(tb, ynew, args, W[12])
+            stats[2] += 1
+            ok = all_finite(W[12])
+        if not ok:
+            stats[1] += 1
+            rejected = True
+            nonfinite = True
+            h = hs * NONFINITE_SHRINK
+            continue
+        nonfinite = False
+        if err > 1.0:
+            stats[1] += 1
+            rejected = True
+            h = hs * max(fac_min, SAFETY * err**-exponent)
+            continue
+        stats[0] += 1
+        fac = fac_max if err == 0.0 else min(fac_max, max(fac_min, SAFETY * err**-exponent))
+        if rejected:
+            fac = min(1.0, fac)
+        h_new = hs * fac
+        if last and fac >= 1.0 and h > h_new:
+            # The step was cut to land on stop: keep proposing the uncut step.
+            h_new = h
+        if method == DOPRI5 or not last:
+            rho = distance_ratio(W[k_end], W[k_last], ynew, W[W_STAGE])
+            if hs * rho > stiff_bound:
+                counters[1] = 0
+                counters[0] += 1
+            elif rho >= 0.0:
+                counters[1] += 1
+                if counters[1] == NONSTIFF_RESET:
+                    counters[0] = 0
+            if persist:
+                stats[4] = counters[0]
+                stats[5] = counters[1]
+        return REACHED, tb, hs, h_new, last, trials
+
+
 def advance_embedded(
     method: int,
     t0: float,
@@ -134,102 +245,31 @@ def advance_embedded(
         return NOT_FINITE, t, h
     if not t1 > t0:
         return REACHED, t, h
-    if method == DOPRI5:
-        exponent = DP5_EXPONENT
-        fac_min = DP5_FAC_MIN
-        fac_max = DP5_FAC_MAX
-        stiff_bound = DP5_STIFF_BOUND
-        k_end = 6
-        k_last = 5
-    else:
-        exponent = D853_EXPONENT
-        fac_min = D853_FAC_MIN
-        fac_max = D853_FAC_MAX
-        stiff_bound = D853_STIFF_BOUND
-        k_end = 12
-        k_last = 11
-    h_max = min(max_step, t1 - t0)
-    if not h > 0.0:
-        if h < 0.0:  # chosen, but at most -h
-            h_max = min(h_max, -h)
-        h = initial_step(t, y, W, args, rtol, atol, h_max, exponent, stats)
-    h = max(min(h, max_step), MIN_STEP_EPS * EPS * max(1.0, abs(t)))
-    steps = 0
-    rejected = False
-    nonfinite = False
+    k_end = step_controls(method)[4]
+    h = first_step(method, t, t1, y, W, h, args, rtol, atol, max_step, stats)
     # The stiffness counters run on across calls (tick intervals) when stats has room for
     # them (entries 4 and 5): a stiff run may take fewer steps than STIFF_STEPS per call.
     persist = stats.shape[0] >= 6
-    stiff_count = stats[4] if persist else 0
-    nonstiff_count = stats[5] if persist else 0
+    counters = np.zeros(2, dtype=np.int64)
+    if persist:
+        counters[0] = stats[4]
+        counters[1] = stats[5]
+    budget = max_steps
     while True:
-        if not h >= MIN_STEP_EPS * EPS * max(1.0, abs(t)):  # (a NaN step too)
-            return (NOT_FINITE if nonfinite else STEP_TOO_SMALL), t, h
-        if steps >= max_steps:
-            return TOO_MANY_STEPS, t, h
-        remaining = t1 - t
-        last = remaining <= STRETCH * h and remaining <= max_step
-        if last:
-            hs = remaining
-            tb = t1
-        else:
-            hs = h
-            tb = t + h
-        steps += 1
-        if method == DOPRI5:
-            err = _dopri5_trial(t, tb, hs, y, W, args, rtol, atol, stats)
-        else:
-            err = _dop853_trial(t, tb, hs, y, W, args, rtol, atol, stats)
-        ok = math.isfinite(err) and all_finite(ynew)
-        if ok and err <= 1.0 and method == DOP853 and not last:
-            rhs(tb, ynew, args, W[12])
-            stats[2] += 1
-            ok = all_finite(W[12])
-        if not ok:
-            stats[1] += 1
-            rejected = True
-            nonfinite = True
-            h = hs * NONFINITE_SHRINK
-            continue
-        nonfinite = False
-        if err > 1.0:
-            stats[1] += 1
-            rejected = True
-            h = hs * max(fac_min, SAFETY * err**-exponent)
-            continue
-        stats[0] += 1
-        fac = fac_max if err == 0.0 else min(fac_max, max(fac_min, SAFETY * err**-exponent))
-        if rejected:
-            fac = min(1.0, fac)
-        rejected = False
-        h_new = hs * fac
-        if last and fac >= 1.0 and h > h_new:
-            # The step was cut to land on t1: keep proposing the uncut step.
-            h_new = h
-        if method == DOPRI5 or not last:
-            rho = distance_ratio(W[k_end], W[k_last], ynew, W[W_STAGE])
-            if hs * rho > stiff_bound:
-                nonstiff_count = 0
-                stiff_count += 1
-            elif rho >= 0.0:
-                nonstiff_count += 1
-                if nonstiff_count == NONSTIFF_RESET:
-                    stiff_count = 0
-            if persist:
-                stats[4] = stiff_count
-                stats[5] = nonstiff_count
+        status, tb, hs, h_new, last, trials = accepted_step(
+            method, t, t1, y, W, h, args, rtol, atol, max_step, stats, budget, counters, persist
+        )
+        budget -= trials
+        if status != REACHED:
+            return status, t, h_new
         if nz > 0:
             crossings(tb, ynew, args, G[0])
             stats[3] += 1
             if any_crossed(g, G[0]):
-                if method == DOP853:
-                    if last:
-                        rhs(tb, ynew, args, W[12])
-                        stats[2] += 1
-                        if not all_finite(W[12]):
-                            return NOT_FINITE, t, h_new
-                    prepare_dop853_dense(t, hs, y, W, args, stats)
-                t_star = settle_crossing(method, t, tb, hs, y, W, args, g, G, crossed, stats, band)
+                if not dense_ready(method, last, tb, hs, t, y, W, args, stats):
+                    return NOT_FINITE, t, h_new
+                t_star = settle_crossing(method, t, tb, hs, y, W, args, g, G, crossed, stats,
+                                         band, y)  # fmt: skip
                 return CROSSED, t_star, h_new
             copy_rows(g, G[0])
             take_references(g, band)
@@ -237,8 +277,25 @@ def advance_embedded(
             y[i] = ynew[i]
             W[0, i] = W[k_end, i]
         t = tb
-        if stiff_count >= STIFF_STEPS:
+        if counters[0] >= STIFF_STEPS:
             return STIFF, t, h_new
         if last:
             return REACHED, t, h_new
         h = min(h_new, max_step)
+
+
+def dense_ready(method, last, tb, hs, ta, y0, W, args, stats) -> bool:  # fmt: skip
+    """Make the accepted step (ta, y0) -> (tb, W[W_YNEW]) ready for ``dense_state``.
+
+    DOPRI5 needs nothing; DOP853 its 3 extra stages, and f at the new state first when
+    the step was ``last`` (landed, so not evaluated). False if that f is not finite.
+    """
+    if method != DOP853:
+        return True
+    if last:
+        rhs(tb, W[W_YNEW], args, W[12])
+        stats[2] += 1
+        if not all_finite(W[12]):
+            return False
+    prepare_dop853_dense(ta, hs, y0, W, args, stats)
+    return True

@@ -104,12 +104,13 @@ def settle_crossing(
     crossed: np.ndarray,
     stats: np.ndarray,
     band: np.ndarray,
+    out: np.ndarray,
 ) -> float:
     """Locate the earliest crossing in the step (ta, y) -> (tb, W[W_YNEW]) and stop there.
 
     On entry ``g`` holds the reference values at ta and ``G[0]`` the values at tb
-    (some crossed). On return ``y`` is the dense-output state at the crossing
-    time t*, ``crossed[i]`` +1.0 / -1.0 for a surface that went up / down through
+    (some crossed). On return ``out`` (which may be ``y``) is the dense-output state
+    at the crossing time t*, ``crossed[i]`` +1.0 / -1.0 for a surface that went up / down through
     zero by t*, else 0.0, ``band[i]`` the band of each crossed surface and ``g``
     the references at t* (``take_references``: 0.0 for a masked surface); returns
     t* (s). The dense output must be ready (DOP853: ``prepare_dop853_dense``).
@@ -184,10 +185,10 @@ def settle_crossing(
             crossed[i] = 0.0
     set_bands(crossed, glo, ghi, thi - tlo, ROOT_TOL * max(1.0, abs(thi)), band)
     if thi == tb:
-        copy_rows(y, y1)
+        copy_rows(out, y1)
     else:
         dense_state(method, (thi - ta) / h, h, y, y1, W, ym)
-        copy_rows(y, ym)
+        copy_rows(out, ym)
     copy_rows(g, ghi)
     take_references(g, band)
     return thi

@@ -1,11 +1,12 @@
 """The continuous part as numba source: right-hand side, surfaces, event handler and solver.
 
-The generated module holds, beside the tick loop, three functions generated
+The generated module holds, beside the tick loop, four functions generated
 from :mod:`.continuous_trace` with the solver's signatures
 (``rhs(t, y, args, out)``, ``crossings(t, y, args, out)``,
-``apply_events(t, y, args, crossed)``; ``args`` is ``(X, V, C, P)``: the flat
-states after the tick, the held values, the shared and this member's constants
-of the continuous part), followed by the solver's own source
+``apply_events(t, y, args, crossed)``, ``time_sources(t, y, args)``, which
+writes the held sources' outputs into V; ``args`` is ``(X, V, C, P, F)``: the
+flat states after the tick, the held values, the shared and this member's
+constants of the continuous part, the fault flag), followed by the solver's own source
 (:func:`blocks.engine.continuous.interval.interval_source`), compiled with them.
 A guard of a block (or a division by zero) makes the function write a NaN, so
 the solver stops as at a non-finite value and the tick is run again interpreted,
@@ -47,6 +48,7 @@ def continuous_source(
         ("rhs", "out", programs.rhs),
         ("crossings", "out", programs.crossings),
         ("apply_events", "crossed", programs.events),
+        ("time_sources", "", programs.sources),
     ]
     parts = [
         _function(name, last, tick, i, constants, dialect, y_of, decorator)
@@ -66,7 +68,7 @@ def _function(
     y_of: dict[int, int],
     decorator: str,
 ) -> str:
-    outputs = "out" if last == "out" else "state"
+    outputs = {"out": "out", "crossed": "state", "": "values"}[last]
     src = tick_lines(tick, index, constants, dialect, _no_opaque)
     nodes = tick.program.nodes
     lines = ["X, V, C, P, F = args"]
@@ -80,6 +82,8 @@ def _function(
     for target, value in src.commits:
         if outputs == "out":
             lines.append(f"out[{target}] = {value}")
+        elif outputs == "values":
+            lines.append(f"V[{target}] = {value}")
         else:
             lines.append(f"X[{target}] = {value}")
             if target in y_of:
@@ -87,11 +91,12 @@ def _function(
     nan_target = "out[0]" if outputs == "out" else "y[0]"
     for guard in src.guards:  # a fault of the block: flagged (the run stops), and no value
         lines += [f"if {guard}:", "    F[0] = 1.0", f"    {nan_target} = np.nan"]
-    if not src.commits and outputs == "out":
+    if not src.commits and outputs != "state":
         lines.append("pass")
     body = "\n".join("    " + line for line in lines)
     head = f"{decorator}\n" if decorator else ""
-    return f"{head}def {name}(t, y, args, {last}):\n{body}\n"
+    params = f"t, y, args, {last}" if last else "t, y, args"
+    return f"{head}def {name}({params}):\n{body}\n"
 
 
 def _no_opaque(*args: Any) -> list[str]:

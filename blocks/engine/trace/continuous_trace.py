@@ -1,4 +1,4 @@
-"""Tracing the continuous part: its right-hand side, its surfaces and its event handler.
+"""Tracing the continuous part: its right-hand side, surfaces, event handler and held sources.
 
 Each is one program over the same leaves as a tick's (``time``, ``state`` by
 flat index, ``held`` by value index, constants) and, for the event handler, the
@@ -6,8 +6,9 @@ event flags (``arg`` i: crossed[i]). The blocks evaluated at minor steps compute
 their outputs in schedule order, as at a tick, then the continuous blocks give
 their derivatives, surfaces or new states. The programs are
 :class:`~.diagram_trace.TickProgram` s whose ``state_writes`` are the results:
-(y index, node) for the right-hand side, (g index, node) for the surfaces and
-(flat state index, node) for the event handler.
+(y index, node) for the right-hand side, (g index, node) for the surfaces,
+(flat state index, node) for the event handler and (flat value index, node)
+for the held sources' outputs at a time event.
 """
 
 from __future__ import annotations
@@ -29,21 +30,45 @@ class ContinuousPrograms:
     rhs: TickProgram
     crossings: TickProgram
     events: TickProgram
+    sources: TickProgram
 
     @property
     def programs(self) -> list[TickProgram]:
-        """The three programs, in the order their constants are numbered."""
-        return [self.rhs, self.crossings, self.events]
+        """The four programs, in the order their constants are numbered."""
+        return [self.rhs, self.crossings, self.events, self.sources]
 
 
 def trace_continuous(plan: ExecutionPlan, part: ContinuousPart) -> ContinuousPrograms:
-    """Trace the three functions of ``part``; TracingError names a block that does not trace."""
+    """Trace the four functions of ``part``; TracingError names a block that does not trace."""
     return ContinuousPrograms(
         part,
         _trace(plan, part, "derivatives"),
         _trace(plan, part, "zero_crossings"),
         _trace(plan, part, "on_crossing"),
+        _trace_sources(plan, part),
     )
+
+
+def _trace_sources(plan: ExecutionPlan, part: ContinuousPart) -> TickProgram:
+    """The held sources' outputs at a time: (flat value index, node) writes."""
+    layout = Layout.of(plan)
+    rec = Recording()
+    t = rec.leaf("time", None)
+    program = TickProgram(active=tuple(s.name for s in part.sources), program=rec.program)
+    results: list[tuple[int, int]] = []
+    for slot in part.sources:
+        block = plan.diagram.blocks[slot.name]
+        rec.block, rec.stage = slot.index, "output"
+        out = _call(block, slot.name, "output", t, (), ())
+        ports = layout.output_components(slot.name)
+        for port, comps, values in zip(block.output_ports, ports, out, strict=True):
+            if len(values) != port.width:
+                raise TracingError(f"block {slot.name!r}: output {port.name} has the wrong width")
+            results += [(j, node_of(rec, v)) for j, v in zip(comps, values, strict=True)]
+    program.state_writes = results
+    program.new_states = [(-1, [n for _, n in results])]
+    program.checked = [n for _, n in results]
+    return program
 
 
 def _trace(plan: ExecutionPlan, part: ContinuousPart, stage: str) -> TickProgram:
