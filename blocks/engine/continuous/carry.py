@@ -112,13 +112,12 @@ def integrate_carried(method, t0, t1, y, h, args, rtol, atol, max_step, stats, m
     (status, t, h): REACHED with t1, or the failing status with the time and state
     (in ``y``) the solver reached. See the module docstring.
     """
-    ny = y.shape[0]
-    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * ny) // 3
+    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * y.size) // 3
     S = carry[:C_SCALARS]
     g = carry[C_SCALARS : C_SCALARS + nz]
     crossed = carry[C_SCALARS + nz : C_SCALARS + 2 * nz]
     waiting = carry[C_SCALARS + 2 * nz : C_SCALARS + 3 * nz]
-    W = carry[C_SCALARS + 3 * nz :].reshape((CARRY_ROWS, ny))
+    W = carry[C_SCALARS + 3 * nz :].reshape((CARRY_ROWS, *y.shape))
     Y0 = W[R_Y0]
     YT = W[R_YT]
     ynew = W[W_YNEW]

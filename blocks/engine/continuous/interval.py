@@ -53,6 +53,7 @@ import math
 import numpy as np
 
 from blocks.engine.solver import solver_source
+from blocks.engine.solver.binding import sum_in_order
 from blocks.engine.solver.constants import (
     CROSSED,
     REACHED,
@@ -149,7 +150,7 @@ def apply_event(method, t, y, h, args, g, crossed, band, stats, events, counts,
         short = max(short, h)
     if note_events(t, crossed, memory, short):
         return ZENO, h
-    before = np.empty(y.shape[0])  # (allocated at events only: they are rare)
+    before = np.empty_like(y)  # (allocated at events only: they are rare)
     copy_rows(before, y)
     apply_events(t, y, args, crossed)  # noqa: F821 - bound where the source runs
     if method != RK4 and not rows_equal(before, y):
@@ -164,7 +165,7 @@ def apply_event(method, t, y, h, args, g, crossed, band, stats, events, counts,
 def fixed_steps_interval(method, t0, t1, y, h, args, max_step, stats, max_steps, events,
                          counts, memory, carry, times):  # fmt: skip
     """rk4 over [t0, t1]: every tick and every time event ends a step (equal steps between)."""
-    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * y.shape[0]) // 3  # noqa: F821
+    nz = (carry.shape[0] - C_SCALARS - CARRY_ROWS * y.size) // 3  # noqa: F821
     g = carry[C_SCALARS : C_SCALARS + nz]  # noqa: F821
     crossed = carry[C_SCALARS + nz : C_SCALARS + 2 * nz]  # noqa: F821
     band = memory[M_BAND]
@@ -266,10 +267,37 @@ def _no_sources(t: float, y: np.ndarray, args: object) -> None:
 
 
 def bind_interval(rhs, crossings, apply_events, time_sources=_no_sources) -> object:
-    """:func:`integrate_interval` running as Python with these functions."""
-    namespace = {"np": np, "math": math, "rhs": rhs, "crossings": crossings}
-    namespace["apply_events"] = apply_events
-    namespace["time_sources"] = time_sources
+    """:func:`integrate_interval` running as Python with these functions, on y as one row.
+
+    The source sees the state as one (1, n) row, so that each of its row expressions is
+    one numpy operation over every component (and member), its sums added in order
+    (``sum_in_order``, as the compiled source adds them); the four functions get the
+    state flat, as they take it.
+    """
+
+    def row_rhs(t, y, args, out):
+        rhs(t, y.reshape(-1), args, out.reshape(-1))
+
+    def row_crossings(t, y, args, out):
+        crossings(t, y.reshape(-1), args, out)
+
+    def row_events(t, y, args, crossed):
+        apply_events(t, y.reshape(-1), args, crossed)
+
+    def row_sources(t, y, args):
+        time_sources(t, y.reshape(-1), args)
+
+    namespace = {"np": np, "math": math, "rhs": row_rhs, "crossings": row_crossings}
+    namespace["apply_events"] = row_events
+    namespace["time_sources"] = row_sources
     # Our own source text, never a diagram's: the one copy of the solver, run as Python.
     exec(compile(interval_source(""), "<blocks solver>", "exec"), namespace)
-    return namespace["integrate_interval"]
+    namespace["row_sum"] = sum_in_order
+    integrate = namespace["integrate_interval"]
+
+    def integrate_rows(method, t0, t1, y, *arguments):
+        if not y.flags.c_contiguous:
+            raise ValueError("y must be C-contiguous (it is updated in place)")
+        return integrate(method, t0, t1, y.reshape(1, y.size), *arguments)
+
+    return integrate_rows

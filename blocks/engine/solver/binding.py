@@ -99,6 +99,7 @@ def exec_solver_source(names: dict[str, object], decorator: str = "") -> dict[st
     """Run the source in a fresh namespace holding ``np``, ``math`` and ``names``; return it.
 
     ``names`` must give ``rhs`` and ``crossings`` (and the decorator's module, if any).
+    Run as Python (no decorator), its ``row_sum`` is :func:`sum_in_order`.
     """
     missing = [name for name in ("rhs", "crossings") if name not in names]
     if missing:
@@ -106,7 +107,20 @@ def exec_solver_source(names: dict[str, object], decorator: str = "") -> dict[st
     namespace: dict[str, object] = {"np": np, "math": math, **names}
     code = compile(solver_source(decorator), "<blocks.engine.solver source>", "exec")
     exec(code, namespace)
+    if not decorator:
+        namespace["row_sum"] = sum_in_order
     return namespace
+
+
+def sum_in_order(x: object) -> float:
+    """The entries of ``x`` added one after the other from 0, as the compiled source adds them.
+
+    (numpy's np.sum of a row adds in pairs: the same numbers, another rounding.)
+    """
+    if np.ndim(x) == 0:
+        return x  # type: ignore[return-value]  # a scalar, as numba's np.sum gives it
+    flat = np.ravel(x)
+    return float(np.cumsum(flat)[-1]) + 0.0 if flat.size else 0.0
 
 
 Surface = Callable[[float, np.ndarray, object, np.ndarray], None]

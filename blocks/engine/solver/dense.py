@@ -45,12 +45,14 @@ def dense_state(
     s = theta
     s1 = 1.0 - theta
     if method == DOPRI5:
+        b = np.empty(7)  # the weights b_j(θ), the same for every component
+        for j in range(7):
+            b[j] = s * (DP_P[j, 0] + s * (DP_P[j, 1] + s * (DP_P[j, 2] + s * DP_P[j, 3])))
         for i in range(y0.shape[0]):
             acc = 0.0
             for j in range(7):
-                b = s * (DP_P[j, 0] + s * (DP_P[j, 1] + s * (DP_P[j, 2] + s * DP_P[j, 3])))
-                if b != 0.0:
-                    acc = acc + b * W[j, i]
+                if b[j] != 0.0:
+                    acc = acc + b[j] * W[j, i]
             out[i] = y0[i] + h * acc
     elif method == DOP853:
         r4 = W[W_DENSE_COEF]

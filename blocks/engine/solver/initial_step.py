@@ -24,6 +24,7 @@ from blocks.engine.solver.constants import (
     W_STAGE,
 )
 from blocks.engine.solver.hooks import rhs
+from blocks.engine.solver.rows import row_sum
 
 
 def initial_step(
@@ -52,11 +53,11 @@ def initial_step(
         scale[i] = atol + rtol * np.abs(y[i])
         r = y[i] / scale[i]
         sq[i] = r * r
-    d0 = math.sqrt(np.sum(sq) / size)
+    d0 = math.sqrt(row_sum(sq) / size)
     for i in range(y.shape[0]):
         r = f0[i] / scale[i]
         sq[i] = r * r
-    d1 = math.sqrt(np.sum(sq) / size)
+    d1 = math.sqrt(row_sum(sq) / size)
     small = d0 < INIT_SMALL_NORM or d1 < INIT_SMALL_NORM
     h0 = min(INIT_DEFAULT_STEP if small else 0.01 * d0 / d1, h_max)
     if not h0 > 0.0:  # f0 overflowed (d1 infinite) or is NaN: try the default, fail there
@@ -68,7 +69,7 @@ def initial_step(
     for i in range(y.shape[0]):
         r = (f1[i] - f0[i]) / scale[i]
         sq[i] = r * r
-    d2 = math.sqrt(np.sum(sq) / size) / h0
+    d2 = math.sqrt(row_sum(sq) / size) / h0
     if not math.isfinite(d2):
         return min(h0 * 1e-3, h_max)
     top = max(d1, d2)

@@ -5,8 +5,11 @@ Every kernel loops over the first axis of its arrays and writes ``out[i]`` from
 loop is a plain fused loop without temporaries; in Python on an (n, members)
 state, or on the (1, n) row view ``bind_python`` passes, each ``y[i]`` is a row
 and the same expressions broadcast over it. Sums over all entries add
-``np.sum(term)`` row by row (numba's np.sum of a scalar is the scalar), so they
-too take one pass and no temporary array.
+``row_sum(term)`` row by row (numba's np.sum of a scalar is the scalar), so they
+too take one pass and no temporary array. The Python bindings replace
+``row_sum`` by a sum in order (``binding.sum_in_order``): numpy's np.sum of a row
+adds in pairs, and a sum of the same numbers in another order may differ in the
+last bit, where the compiled loop adds them one after the other.
 
 ``W`` is the work array of one ``advance`` call: ``W[j]`` (j = 0..15) holds the
 stage derivative k_{j+1}; the other rows are named in ``constants``.
@@ -17,9 +20,14 @@ import math
 import numpy as np
 
 
+def row_sum(x: np.ndarray) -> float:
+    """The sum of the entries of ``x``, one after the other (numba's np.sum: a loop)."""
+    return np.sum(x)
+
+
 def all_finite(x: np.ndarray) -> bool:
     """Whether every entry of ``x`` is finite (an inf or NaN makes the sum non-finite)."""
-    return math.isfinite(np.sum(x))
+    return math.isfinite(row_sum(x))
 
 
 def copy_rows(dst: np.ndarray, src: np.ndarray) -> None:
@@ -56,7 +64,7 @@ def error_squares(
     """Σ over all entries of (Σ_j E[j] k_j / sc)², sc = atol + rtol * max(|y|, |ynew|).
 
     The error estimate of the step is h Σ_j E[j] k_j; the caller applies |h| once.
-    One pass, no temporaries (np.sum of a scalar is the scalar in numba).
+    One pass, no temporaries (row_sum of a scalar is the scalar in numba).
     """
     total = 0.0
     for i in range(y.shape[0]):
@@ -66,7 +74,7 @@ def error_squares(
             if e != 0.0:
                 acc = acc + e * W[j, i]
         r = acc / (atol + rtol * np.maximum(np.abs(y[i]), np.abs(ynew[i])))
-        total = total + np.sum(r * r)
+        total = total + row_sum(r * r)
     return total
 
 
@@ -80,8 +88,8 @@ def distance_ratio(fa: np.ndarray, fb: np.ndarray, ya: np.ndarray, yb: np.ndarra
     for i in range(ya.shape[0]):
         df = fa[i] - fb[i]
         dy = ya[i] - yb[i]
-        num = num + np.sum(df * df)
-        den = den + np.sum(dy * dy)
+        num = num + row_sum(df * df)
+        den = den + row_sum(dy * dy)
     if den <= 0.0:
         return -1.0
     return math.sqrt(num / den)

@@ -27,10 +27,15 @@ from blocks.engine.trace.numba_module import DECORATOR
 
 @dataclass
 class ContinuousSource:
-    """The functions' source and the constant table they read (``CC``, ``CP``)."""
+    """The functions' source and the constant table they read (``CC``, ``CP``).
+
+    ``functions`` is the part's four functions and the solver's source;
+    ``part_functions`` the four alone.
+    """
 
     functions: str
     constants: ConstantTable
+    part_functions: str = ""
 
 
 def continuous_source(
@@ -54,8 +59,8 @@ def continuous_source(
         _function(name, last, tick, i, constants, dialect, y_of, decorator)
         for i, (name, last, tick) in enumerate(functions)
     ]
-    parts.append(interval_source(decorator))
-    return ContinuousSource("\n\n".join(parts), constants)
+    own = "\n\n".join(parts)
+    return ContinuousSource(own + "\n\n" + interval_source(decorator), constants, own)
 
 
 def _function(

@@ -1,11 +1,12 @@
 """The continuous part as generated Python: the python engine's right-hand side.
 
-The same lines as the compiled engine's (:mod:`.continuous_source`), with the
-solver's source, run as Python: the blocks' arithmetic straight-line, with no
-block calls, as the python engine runs a tick. A division by zero or a guard
-writes a NaN (as compiled code does), so the solver stops as at a non-finite
-value and the interval is integrated again with the blocks' own functions,
-which name the fault.
+The same lines as the compiled engine's (:mod:`.continuous_source`), run as
+Python with the solver's source bound to them
+(:func:`blocks.engine.continuous.interval.bind_interval`): the blocks'
+arithmetic straight-line, with no block calls, as the python engine runs a
+tick. A division by zero or a guard writes a NaN (as compiled code does), so
+the solver stops as at a non-finite value and the interval is integrated again
+with the blocks' own functions, which name the fault.
 """
 
 from __future__ import annotations
@@ -39,12 +40,16 @@ def build_python_continuous(programs: ContinuousPrograms) -> PythonContinuous:
     generated = continuous_source(programs, dialect, decorator="")
     if generated.constants.member:
         raise ValueError("the python engine runs single runs; members run interpreted")
+    from blocks.engine.continuous.interval import bind_interval
+
     namespace = {**python_namespace(), "np": np, "math": math}
-    # Generated above from the traced programs and the solver's own source; no diagram text.
-    exec(compile(generated.functions, "<blocks continuous part>", "exec"), namespace)
-    return PythonContinuous(
-        namespace["integrate_interval"], list(generated.constants.shared), generated.functions
-    )
+    # Generated above from the traced programs; no diagram text.
+    exec(compile(generated.part_functions, "<blocks continuous part>", "exec"), namespace)
+    integrate = bind_interval(
+        namespace["rhs"], namespace["crossings"], namespace["apply_events"],
+        namespace["time_sources"],
+    )  # fmt: skip
+    return PythonContinuous(integrate, list(generated.constants.shared), generated.functions)
 
 
 def _no_records(*args: Any) -> list[str]:
