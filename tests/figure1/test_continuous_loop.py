@@ -3,12 +3,13 @@
 Every block of that diagram is continuous (dt 0): the filters, the update law and the
 arm are integrated together by the run's solver, and the wall's contact is an event it
 locates. tests/figure1/reference.py solves the same closed loop with scipy, by hand from
-model.md, stopping at every wall crossing; both are run equally tight (DOP853, rtol 1e-10),
-so they must agree to far better than the sampled loop does (1 mm, test_closed_loop.py).
+model.md, stopping at every wall crossing, here far tighter (DOP853, rtol 1e-13) than
+any run checked against it.
 
-The run records on a 10 ms grid instead of the file's 1 ms: every tick ends a solver
-step, so the 1 ms grid costs ten times the steps (10,002 steps, about 80 s on the python
-engine, against 1,055 steps and 4 s) for the same continuous solution.
+No block of the diagram is sampled, so no tick ends a solver step: the rows on the
+recording grid are the steps' dense output, as accurate as the tolerances make the
+steps. At the file's settings (dopri5, rtol 1e-8, 1 ms grid) the end effector is within
+1e-9 m of the tight solve; at rtol 1e-12 (dop853) within 1e-12 m.
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ from tests.figure1 import reference as R
 from tests.figure1.build import SCENARIO, figure1
 
 FILE = Path(__file__).parents[2] / "diagrams" / "figure1_continuous.yaml"
-SOLVER = SolverOptions(method="dop853", rtol=1e-10, atol=1e-12)
-GRID = 0.01  # s, the record grid of the run checked here (see above)
+SOLVER = SolverOptions(method="dop853", rtol=1e-12, atol=1e-14)
+GRID = 0.01  # s, the record grid of the tight run checked here
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,19 @@ def run():
 
 @pytest.fixture(scope="module")
 def reference():
-    return R.solve(rtol=1e-10, atol=1e-12)
+    return R.solve(rtol=1e-13, atol=1e-15)
+
+
+def gaps(run, reference) -> dict[str, float]:
+    """The largest distance of each state's rows from the reference solve."""
+    t = run.t
+    states = reference.state(t)
+    return {
+        "arm.x": np.abs(run["arm.x"] - reference.position(t)).max(),
+        "arm.q": np.abs(run["arm.q"] - states[:, 0:2]).max(),
+        "impedance.xa": np.abs(run["impedance.xa"] - states[:, 4:6]).max(),
+        "controller.theta_hat": np.abs(run["controller.theta_hat"] - states[:, 10:12]).max(),
+    }
 
 
 def test_the_file_is_figure1_with_every_block_continuous():
@@ -65,17 +78,23 @@ def test_the_file_is_figure1_with_every_block_continuous():
         np.testing.assert_array_equal(a[signal], b[signal], err_msg=signal)
 
 
-def test_the_loop_is_the_continuous_solution_within_a_micrometre(run, reference):
+def test_the_file_s_rows_are_within_a_nanometre_of_the_tight_solve(reference):
+    # The file as it runs: its tolerances, its 1 ms grid, far fewer steps than ticks.
+    file = load_diagram(FILE)
+    run = Simulator(file.diagram, base_step=file.base_step, solver=file.solver)
+    results = run.run(file.duration)
+    assert results.metadata["solver"]["steps"] < 1_000 < len(results.t)
+    found = gaps(results, reference)
+    assert found["arm.x"] < 1e-9, found
+    assert all(gap < 1e-8 for gap in found.values()), found
+
+
+def test_the_loop_is_the_continuous_solution_within_a_picometre(run, reference):
     t = run.t
     assert run.status == "completed" and t[-1] == pytest.approx(SCENARIO["duration"])
-    states = reference.state(t)
-    gaps = {
-        "arm.x": np.abs(run["arm.x"] - reference.position(t)).max(),
-        "arm.q": np.abs(run["arm.q"] - states[:, 0:2]).max(),
-        "impedance.xa": np.abs(run["impedance.xa"] - states[:, 4:6]).max(),
-        "controller.theta_hat": np.abs(run["controller.theta_hat"] - states[:, 10:12]).max(),
-    }
-    assert all(gap < 1e-6 for gap in gaps.values()), gaps
+    found = gaps(run, reference)
+    assert found["arm.x"] < 1e-12, found
+    assert all(gap < 1e-11 for gap in found.values()), found
     # the loop's scenario: the arm complies at the wall, θ̂ climbs towards (m1, m2)
     assert run["arm.F"][-1, 0] == pytest.approx(-3.6, abs=0.1)
     assert np.all(np.abs(run["controller.theta_hat"][-1] - (1.0, 1.0)) < 0.06)

@@ -210,6 +210,11 @@ def integrate_carried(method, t0, t1, y, h, args, rtol, atol, max_step, stats, m
                 continue
             copy_rows(g, G[0])
             take_references(g, band)
+        if tb > t1:  # ticks inside the step: its dense output now, on the inputs it had
+            if not dense_ready(method, landed, tb, hs, tc, Y0, W, args, stats):
+                copy_rows(y, YT)
+                return NOT_FINITE, tc, h
+            S[C_DENSE] = 1.0
         copy_rows(YT, ynew)
         S[C_T] = tb
         if landed:  # on a tick that ends a step, or a time event: the next starts afresh

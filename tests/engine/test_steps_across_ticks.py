@@ -1,0 +1,241 @@
+"""The solver's steps end only where the diagram needs them; rows between are its dense output.
+
+Each against independent math: closed forms (a harmonic oscillator, the integral
+of a step and of a pulse train, an integrator reset at ticks), the same run on a
+coarser grid (a grid that ends no step cannot change the steps, so the rows at
+the times both grids share are the same bits), scipy's own single call for
+radau and bdf, and the compiled engine against the generated Python one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from blocks import Block, Diagram, Simulator
+from blocks.engine.backend import SCALAR
+from blocks.engine.continuous import SolverOptions, continuous_part
+from blocks.engine.continuous.carry import next_end_tick
+from blocks.engine.schedule import compile_plan
+from blocks.errors import DiagramError
+from blocks.library import Constant, Gain, Pulse, Step, ZeroOrderHold
+from blocks.library.integrator import DiscreteIntegrator
+from tests.engine.continuous_blocks import BouncingBall, Decay, Integrate, StateSpace2, Stiff
+
+
+class Oscillator(Block):
+    """x'' = -w² x from x = 1, v = 0: x = cos(w t)."""
+
+    def __init__(self, w: float = 2.0) -> None:
+        self.w = w
+        super().__init__(outputs={"x": 1}, feedthrough=False, continuous_states=2)
+
+    def initial_state(self) -> tuple:
+        return (1.0, 0.0)
+
+    def output(self, t, state, inputs):
+        return ((state[0],),)
+
+    def derivatives(self, t, state, inputs):
+        return (state[1], -self.w * self.w * state[0])
+
+
+def oscillator(w: float = 2.0) -> Diagram:
+    d = Diagram("oscillator")
+    d.add("p", Oscillator(w))
+    d.record("p.x")
+    return d
+
+
+def run(diagram, duration, base_step, solver, engine="python"):
+    sim = Simulator(diagram, base_step=base_step, engine=engine, solver=solver)
+    return sim.run(duration)
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dop853"])
+@pytest.mark.parametrize("engine", ["interpreted", "python"])
+def test_rows_between_steps_are_the_dense_output_to_the_tolerance(method, engine):
+    rtol = 1e-8
+    results = run(oscillator(), 10.0, 0.001, SolverOptions(method, rtol, 1e-10), engine)
+    solver = results.metadata["solver"]
+    assert solver["steps"] < len(results.t) / 10  # far fewer steps than ticks
+    error = np.abs(results["p.x"][:, 0] - np.cos(2.0 * results.t)).max()
+    assert error < 100 * rtol  # a global error of the tolerance's order, over 3 periods
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dop853"])
+def test_a_grid_that_ends_no_step_does_not_change_the_solution(method):
+    opts = SolverOptions(method, 1e-8, 1e-10)
+    d = Diagram("ball and lag")
+    d.add("ball", BouncingBall())
+    d.add("lag", Decay(a=3.0))
+    d.record("ball.h", "lag.y")
+    fine = run(d, 2.5, 2.0**-10, opts)  # grids of binary fractions: shared times are equal
+    coarse = run(d, 2.5, 2.0**-7, opts)
+    shared = np.isin(fine.t, coarse.t)
+    assert shared.sum() > 100
+    for signal in ("ball.h", "lag.y"):
+        at = np.isin(coarse.t, fine.t)
+        assert np.array_equal(fine[signal][shared], coarse[signal][at]), signal
+    assert fine.metadata["solver"]["events"] == coarse.metadata["solver"]["events"]
+
+
+#: The sample time of the hybrid loop's controller (a binary fraction: 2^-4 s).
+SAMPLE = 0.0625
+
+
+def hybrid() -> Diagram:
+    """A second-order plant under a sampled integral controller."""
+    d = Diagram("hybrid")
+    d.add("plant", StateSpace2())
+    d.add("hold", ZeroOrderHold(dt=SAMPLE))
+    d.add("k", Gain(-4.0))
+    d.add("u", DiscreteIntegrator(K=1.0, dt=SAMPLE, initial=1.0))
+    d.connect("plant.y", "hold.u")
+    d.connect("hold.y", "k.u")
+    d.connect("k.y", "u.u")
+    d.connect("u.y", "plant.u")
+    d.record("plant.y")
+    return d
+
+
+def test_a_step_ends_where_a_sampled_block_feeding_the_part_hits_and_nowhere_else():
+    opts = SolverOptions("dopri5", 1e-8, 1e-10)
+    fine = run(hybrid(), 2.0, SAMPLE / 8, opts)
+    coarse = run(hybrid(), 2.0, SAMPLE, opts)  # every tick ends a step there
+    at = np.isin(fine.t, coarse.t)
+    assert at.sum() == len(coarse.t)
+    assert np.array_equal(fine["plant.y"][at], coarse["plant.y"])
+    assert fine.metadata["solver"]["steps"] <= coarse.metadata["solver"]["steps"]
+
+
+def test_the_ends_table_comes_from_the_schedule():
+    d = hybrid()
+    d.add("monitor", ZeroOrderHold(dt=SAMPLE / 4))  # samples the plant, feeds nothing back
+    d.connect("plant.y", "monitor.u")
+    plan = compile_plan(d, SCALAR, SAMPLE / 8)
+    part = continuous_part(plan)
+    table = part.ends.table()
+    ends = [k for k in range(32) if next_end_tick(k, table, 0, plan.hyperperiod) == k]
+    assert ends == [0, 8, 16, 24]  # where the controller's integrator hits, not the monitor
+    assert next_end_tick(9, table, 0, plan.hyperperiod) == 16
+
+
+def test_a_step_switches_exactly_at_its_time():
+    # x' = step(t): x = (t - ts) for t >= ts, whatever the grid and the tolerances.
+    ts = 0.123456789
+    d = Diagram("step")
+    d.add("s", Step(step_time=ts, initial=0.0, final=1.0))
+    d.add("x", Integrate())
+    d.connect("s.y", "x.u")
+    d.record("x.y", "s.y")
+    results = run(d, 1.0, 0.01, SolverOptions("dopri5", 1e-3, 1e-3))
+    exact = np.maximum(results.t - ts, 0.0)
+    assert np.abs(results["x.y"][:, 0] - exact).max() < 1e-14
+    assert results.metadata["solver"]["steps"] < 30
+
+
+def test_a_pulse_switches_exactly_at_its_edges():
+    # x' = pulse: the time spent high so far, a piecewise linear closed form.
+    period, duty, delay = 0.0937, 0.3, 0.0411
+    d = Diagram("pulse")
+    d.add("p", Pulse(amplitude=2.0, period=period, duty=duty, delay=delay))
+    d.add("x", Integrate())
+    d.connect("p.y", "x.u")
+    d.record("x.y")
+    results = run(d, 1.0, 0.01, SolverOptions("dop853", 1e-4, 1e-4))
+    cycles = np.maximum(results.t - delay, 0.0) / period
+    high = (np.floor(cycles) * duty + np.minimum(cycles - np.floor(cycles), duty)) * period
+    assert np.abs(results["x.y"][:, 0] - 2.0 * high).max() < 1e-13
+
+
+def test_a_reset_at_a_tick_restarts_the_step():
+    # The continuous integrator is reset at every tick where the pulse is high: its state
+    # changes at those ticks, so the solver starts afresh from it there.
+    d = Diagram("reset")
+    d.add("one", Constant(1.0))
+    d.add("p", Pulse(amplitude=1.0, period=0.25, duty=0.2, delay=0.1))
+    d.add("x", DiscreteIntegrator(method="continuous", reset=True))
+    d.connect("one.y", "x.u")
+    d.connect("p.y", "x.reset")
+    d.record("x.y", "p.y")
+    results = run(d, 1.0, 0.01, SolverOptions("dopri5", 1e-6, 1e-9))
+    t, high = results.t, results["p.y"][:, 0] > 0.5
+    last = np.where(high, t, -np.inf)
+    last = np.maximum.accumulate(np.concatenate([[0.0], last[:-1]]))  # last reset before
+    assert np.abs(results["x.y"][:, 0] - (t - last)).max() < 1e-12
+
+
+def test_a_source_with_time_events_may_not_have_inputs():
+    class Switched(Step):
+        def __init__(self) -> None:
+            Block.__init__(self, inputs={"u": 1}, outputs={"y": 1})
+            self.step_time, self._before, self._after = 0.5, (0.0,), (1.0,)
+
+    d = Diagram("bad")
+    d.add("c", Constant(0.0))
+    d.add("s", Switched())
+    d.add("x", Integrate())
+    d.connect("c.y", "s.u")
+    d.connect("s.y", "x.u")
+    d.record("x.y")
+    with pytest.raises(DiagramError, match=r"'s' declares time events \(has_time_events\) but"):
+        Simulator(d, base_step=0.01)
+
+
+@pytest.mark.parametrize(("method", "name"), [("radau", "Radau"), ("bdf", "BDF")])
+def test_radau_and_bdf_keep_their_solver_across_ticks(method, name):
+    # Van der Pol at mu = 1000 over 1 s ticks: one scipy solver steps across all of them,
+    # so the rows are its dense output and the work is that of a single call.
+    mu, duration, rtol, atol = 1000.0, 1000.0, 1e-6, 1e-8  # one relaxation at about 800 s
+    d = Diagram("vdp")
+    d.add("p", Stiff(mu))
+    d.record("p.y")
+    results = run(d, duration, 1.0, SolverOptions(method, rtol, atol), "interpreted")
+    calls = [0]
+
+    def f(t, y):
+        calls[0] += 1
+        return [y[1], mu * (1.0 - y[0] * y[0]) * y[1] - y[0]]
+
+    one = solve_ivp(f, (0.0, duration + 1.0), [2.0, 0.0], method=name, rtol=rtol, atol=atol,
+                    dense_output=True)  # fmt: skip
+    solver = results.metadata["solver"]
+    assert abs(solver["steps"] - (one.t.size - 1)) <= 2  # the same steps, but near the end
+    assert solver["rhs_evaluations"] <= 1.02 * calls[0]
+    grid = results.t[results.t <= one.t[-2]]  # before scipy cuts its last step at its end
+    rows = results["p.y"][: grid.size, 0]
+    np.testing.assert_allclose(rows, one.sol(grid)[0], rtol=1e-12, atol=1e-12)
+
+
+def everything() -> Diagram:
+    """Time events, a reset at ticks, a bounce, a sampled loop: one diagram, one compile."""
+    d = hybrid()
+    d.add("s", Step(step_time=0.3333, initial=0.0, final=2.0))
+    d.add("lag", Decay(a=2.0, x0=0.0, with_input=True))
+    d.connect("s.y", "lag.u")
+    d.add("one", Constant(1.0))
+    d.add("p", Pulse(amplitude=1.0, period=0.37, duty=0.25, delay=0.05))
+    d.add("x", DiscreteIntegrator(method="continuous", reset=True))
+    d.connect("one.y", "x.u")
+    d.connect("p.y", "x.reset")
+    d.add("ball", BouncingBall())
+    d.record("lag.y", "x.y", "ball.h")
+    return d
+
+
+def test_the_compiled_engine_steps_as_the_generated_python_one():
+    pytest.importorskip("numba")
+    opts = SolverOptions("dopri5", 1e-8, 1e-10)
+    compiled = run(everything(), 2.0, SAMPLE / 8, opts, "compiled")
+    python = run(everything(), 2.0, SAMPLE / 8, opts, "python")
+    for signal in ("plant.y", "lag.y", "x.y", "ball.h"):
+        assert np.array_equal(compiled[signal], python[signal]), signal
+    a, b = compiled.metadata["solver"], python.metadata["solver"]
+    assert a["events"] == b["events"] and a["steps"] == b["steps"]
+    assert a["rhs_evaluations"] == b["rhs_evaluations"]
+    exact = 1.0 - math.exp(-2.0 * (2.0 - 0.3333))  # x' = -2 x + 2 from the step on
+    assert math.isclose(python["lag.y"][-1, 0], exact, rel_tol=1e-6)
