@@ -8,7 +8,6 @@ import os
 import stat
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -17,8 +16,9 @@ from blocks.engine.block import Block
 from blocks.engine.results_reading import ReadLimits, ResultsFileError, read_npz
 from blocks.engine.untrusted_files import UntrustedFileError, read_file
 from blocks.errors import ParameterError
-from blocks.library.lookup_table import MAX_BREAKPOINTS, LookupTable
+from blocks.library.lookup_table import MAX_BREAKPOINTS
 from blocks.library.registry import register
+from blocks.library.sorted_table import SortedTable
 
 INTERPOLATIONS = ("linear", "hold")
 EXTRAPOLATIONS = ("hold", "error", "zero")
@@ -31,12 +31,13 @@ DEFAULT_TIME = "t"
 # caps are about reading; the samples a table may hold (MAX_BREAKPOINTS) are about the compiled
 # tick, and are checked after them.
 
-#: Bytes of a table file (a CSV of MAX_VALUES numbers takes about 20 MB).
-MAX_FILE_BYTES = 32 << 20
+#: Bytes of a table file (a CSV of MAX_VALUES numbers takes about 200 MB).
+MAX_FILE_BYTES = 256 << 20
 #: Signal components of a table: columns besides the time (an .npz matrix counts its columns).
 MAX_COLUMNS = 1_000
-#: Numbers in a table, the times included (rows × columns).
-MAX_VALUES = 1_000_000
+#: Numbers in a table, the times included (rows × columns): 80 MB as float64, so that a
+#: recording of 10⁶ samples of several signals plays back.
+MAX_VALUES = 10_000_000
 #: Arrays in an .npz (one per column at most, and the time).
 MAX_ARRAYS = MAX_COLUMNS + 1
 #: Bytes a float64 takes: an .npz's arrays may inflate to MAX_VALUES of them.
@@ -59,21 +60,22 @@ class FromFile(Block):
       signals the other arrays, each of n values (one component) or n rows of k (k
       components), in the order they were saved.
 
-    With ``linear`` interpolation y(t) = y_i + (y_{i+1} − y_i)(t − t_i)/(t_{i+1} − t_i) for
+    With ``linear`` interpolation y(t) = y_i + (y_{i+1} − y_i)/(t_{i+1} − t_i)·(t − t_i) for
     t_i ≤ t ≤ t_{i+1}, as ``numpy.interp`` (each column is a ``lookup_table`` of the time,
     so y = y_i exactly at t = t_i); with ``hold``, y(t) = y_i (a zero-order hold: the
     last sample at or before t). Outside [t_0, t_{n−1}], ``extrapolation`` holds the end
     samples (``hold``), gives 0 (``zero``), or stops the run with an error naming the
     block, t and the file's time range (``error``).
 
-    The samples are the block's constants: the lookup is a chain of one comparison per
-    sample (``ops.where``), so the block traces, compiles and exports as an FMU (with the
-    table inside), and a file may hold 2 to 256 samples (each is a branch of the compiled
-    tick; numba's compile time grows with the square of their number). Resample a longer
-    recording onto at most 256 times first (``numpy.interp``), or cut it into pieces.
+    The samples are the block's constants: constant arrays passed to the compiled code,
+    and each tick one binary search for t (``ops.search``; a file of at most 16 samples is
+    a chain of comparisons), so the block traces, compiles and exports as an FMU (with the
+    table inside) whatever the file's length, and a file may hold 2 to 10,000,000 samples
+    (a run keeps about 3 copies of them, 8 bytes a number: a file of 10⁶ rows of one
+    signal adds about 50 MB).
 
     A table file may come from anyone, so what reading it costs is capped before any
-    number is parsed: at most 32 MiB, 1,000 signal columns and 1,000,000 numbers (an
+    number is parsed: at most 256 MiB, 1,000 signal columns and 10,000,000 numbers (an
     ``.npz`` is refused from its zip headers, before anything is inflated; nothing in it is
     unpickled), and only a regular file is read (not a FIFO or a device). In a diagram file
     the path is relative to the diagram file's folder and must stay inside it: an absolute
@@ -163,10 +165,14 @@ class FromFile(Block):
                 f"from_file: t = {t!r} s is outside the time range [{self._t0!r}, "
                 f"{self._t1!r}] s of {self._label} (extrapolation: error)"
             )
+        table, columns = self._table, range(self.values.shape[1])
         if self.interpolation == "linear":
-            y = [table.output(t, (), ((t,),))[0][0] for table in self._tables]
-        else:
-            y = [self._held(t, j) for j in range(self.values.shape[1])]
+            x = ops.clip(t, self._t0, self._t1)
+            i = None if table.chained(x) else table.segment(x)  # one search for every column
+            y = [table.linear(x, j, i) for j in columns]
+        else:  # the sample at the last t_i ≤ t (the first one before t_0)
+            i = None if table.chained(t) else table.segment(t)
+            y = [table.hold(t, j, i) for j in columns]
         if self.extrapolation == "zero":
             y = [ops.where(outside, 0.0, v) for v in y]
         return (tuple(y),)
@@ -195,21 +201,12 @@ class FromFile(Block):
         return self.times[1:]
 
     @functools.cached_property
-    def _tables(self) -> tuple[LookupTable, ...]:
-        """One lookup table of the time per component, built when the block first runs.
+    def _table(self) -> SortedTable:
+        """The samples as one sorted table of the time, built when the block first runs.
 
         Not when it is built: checking a diagram costs the reading of its table alone.
         """
-        times = self.times.tolist()
-        return tuple(LookupTable(times, column.tolist()) for column in self.values.T)
-
-    def _held(self, t: Any, j: int) -> Any:
-        """The sample of column j at the last t_i ≤ t (the first one before t_0)."""
-        b, v = self.times, self.values[:, j]
-        y = float(v[-1])
-        for i in range(len(b) - 2, -1, -1):  # one select per sample, from the top down
-            y = ops.where(t < float(b[i + 1]), float(v[i]), y)
-        return y
+        return SortedTable(self.times, [self.values[:, j] for j in range(self.values.shape[1])])
 
 
 def read_table(
@@ -254,11 +251,11 @@ def _check_file(path: Path) -> None:
 
 
 def _check_samples(label: str, n: int) -> None:
-    """2 to MAX_BREAKPOINTS samples (each is a branch of the compiled tick)."""
+    """2 to MAX_BREAKPOINTS samples (the length of a table the compiled tick searches)."""
     if not 2 <= n <= MAX_BREAKPOINTS:
         raise ParameterError(
-            f"from_file: {label} has {n} samples; a file may have 2 to {MAX_BREAKPOINTS} "
-            "(each is a branch of the compiled tick): resample it onto fewer times"
+            f"from_file: {label} has {n:,} samples; a file may have 2 to {MAX_BREAKPOINTS:,}"
+            + (": resample it onto fewer times" if n > MAX_BREAKPOINTS else "")
         )
 
 
@@ -398,7 +395,8 @@ def _read_npz(
 
 
 def _check_table(label: str, times: np.ndarray, values: np.ndarray, names: list[str]) -> None:
-    """2 to 256 samples, finite, at strictly increasing times; ParameterError naming the file."""
+    """2 to MAX_BREAKPOINTS samples, finite, at strictly increasing times; ParameterError
+    naming the file."""
     _check_samples(label, times.size)
     if values.shape[1] == 0:
         raise ParameterError(f"from_file: {label} has no signal columns")

@@ -18,12 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from blocks.engine import ops
 from blocks.engine.block import Block, Port
 from blocks.errors import ParameterError
 from blocks.library.lazy_import import control
 from blocks.library.registry import register
+from blocks.library.sampling import METHODS
+from blocks.library.sampling_cache import sampled
 
-METHODS = ("zoh", "foh", "tustin")
 #: The method that samples nothing: the run's solver integrates ẋ = A x + B u.
 CONTINUOUS = "continuous"
 
@@ -35,10 +37,11 @@ class Matrices:
 
     A block that knows its equations (the Figure 1 filters, a discrete transfer
     function's realization) gives these to :class:`LTI` instead of a python-control
-    system, so that python-control (more than a second to import) is imported only
-    when the system is used: to run it sampled with ``foh``/``tustin``, to analyse
-    it, or to run it at all with ``zoh`` (checking a diagram, listing blocks and
-    drawing need none). Sampled matrices run as they are.
+    system, so that python-control (about two seconds of CPU to import) is imported
+    only when someone asks for the block's python-control objects (``system``,
+    ``discrete_system``: to analyse it): checking, drawing and running need none.
+    Sampled matrices run as they are; continuous ones are sampled with scipy.linalg
+    (:mod:`blocks.library.sampling`, the same bits as ``control.sample_system``).
     """
 
     A: np.ndarray
@@ -123,13 +126,17 @@ class LTI(Block):
             self.dt = dt
         else:
             self.dt = dt = _period(system, dt)
-        if plain and (self.continuous_time or system.sampled or method == "zoh"):
-            # What runs is known without python-control: the matrices as given, or a
-            # zero-order hold of them, which keeps D (and so the feedthrough).
+        if plain:
+            # What runs is known without python-control: the matrices as given, or
+            # sampled with scipy.linalg (blocks.library.sampling, kept in the compile cache by
+            # blocks.library.sampling_cache). A zero-order hold keeps
+            # C and D (and so the feedthrough), so it is sampled when it first runs.
             if self.continuous_time or system.sampled:
                 self._simulated = system.arrays()
-            B, C, D = system.B, system.C, system.D
-            n = system.A.shape[0]
+            elif method != "zoh":
+                self._simulated = sampled(*system.arrays(), dt, method)
+            A, B, C, D = self._simulated or system.arrays()
+            n = A.shape[0]
         else:
             A, B, C, D = self.matrices
             n = A.shape[0]
@@ -186,20 +193,37 @@ class LTI(Block):
     @property
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A, B, C, D of the system as simulated (discrete or continuous), as float arrays."""
+        if self._simulated is None and self._plain is not None:  # a zero-order hold of them
+            self._simulated = sampled(*self._plain.arrays(), self.dt, self.method)
         if self._simulated is None:
             d = self.simulated_system
             self._simulated = tuple(np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
         return self._simulated  # type: ignore[return-value]
 
     @cached_property
-    def _state_rows(self) -> tuple:
+    def _AB(self) -> ops.Array:
+        """[A B]: x[k+1] = [A B] [x; u] (or ẋ, continuous)."""
         A, B, _, _ = self.matrices
-        return _rows(np.hstack([A, B]))
+        return ops.array(np.hstack([A, B]))
 
     @cached_property
-    def _output_rows(self) -> tuple:
+    def _outputs(self) -> list[tuple[tuple[int, ...], ops.Array | None, int]]:
+        """Per output port: the input ports it feeds through from, [C D] over the state and
+        those inputs (None when there is nothing: y = 0), and its width.
+
+        An output reads no input it does not feed through from (a zero block of D), so a
+        value that is not there yet (a NaN, or the output of a block later in the tick)
+        never reaches it, not even as 0 · u.
+        """
         _, _, C, D = self.matrices
-        return _rows(np.hstack([C, D]))
+        inputs = _bounds(list(self.input_ports))
+        result = []
+        for port, (r0, r1) in zip(self.output_ports, self._out_bounds, strict=True):
+            feeds = self.feedthrough_map[port.name]
+            reads = tuple(i for i, p in enumerate(self.input_ports) if p.name in feeds)
+            M = np.hstack([C[r0:r1], *(D[r0:r1, slice(*inputs[i])] for i in reads)])
+            result.append((reads, ops.array(M) if M.size else None, r1 - r0))
+        return result
 
     @property
     def discrete_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -221,20 +245,22 @@ class LTI(Block):
         return self._state0
 
     def output(self, t, state, inputs):
-        z = state + tuple(x for u in inputs for x in u)
-        y = [_dot(row, z) for row in self._output_rows]
-        return tuple(tuple(y[a:b]) for a, b in self._out_bounds)
+        ports = []
+        for reads, CD, width in self._outputs:  # y = C x + D u, port by port
+            if CD is None:
+                ports.append((0.0,) * width)
+            else:
+                ports.append(tuple(CD @ ops.concat(state, *(inputs[i] for i in reads))))
+        return tuple(ports)
 
     def update(self, t, state, inputs):
-        if self.continuous_time:  # the solver moves the state between ticks
+        if self.continuous_time or not self._n:  # the solver moves the state between ticks
             return state
-        z = state + tuple(x for u in inputs for x in u)
-        return tuple([_dot(row, z) for row in self._state_rows])
+        return tuple(self._AB @ ops.concat(state, *inputs))  # x[k+1] = A x + B u
 
     def derivatives(self, t, state, inputs):
         """ẋ = A x + B u of the continuous realization (units of the state per s)."""
-        z = state + tuple(x for u in inputs for x in u)
-        return tuple([_dot(row, z) for row in self._state_rows])
+        return tuple(self._AB @ ops.concat(state, *inputs))
 
 
 def realize(system: Any) -> control.StateSpace:
@@ -382,20 +408,6 @@ def _feedthrough(D: np.ndarray, ins: list[Port], outs: list[Port]) -> dict[str, 
             if np.any(D[r0:r1, c0:c1] != 0)
         ]
     return result
-
-
-def _rows(matrix: np.ndarray) -> tuple[tuple[tuple[int, ...], tuple[float, ...]], ...]:
-    """Each row as (indices of its non-zero entries, their values)."""
-    rows = []
-    for row in matrix:
-        idx = tuple(int(j) for j in np.flatnonzero(row))
-        rows.append((idx, tuple(float(row[j]) for j in idx)))
-    return tuple(rows)
-
-
-def _dot(row: tuple[tuple[int, ...], tuple[float, ...]], z: tuple) -> Any:
-    idx, coefs = row
-    return sum(c * z[j] for j, c in zip(idx, coefs, strict=True))
 
 
 def _initial(x0: Sequence[float] | None, n: int) -> tuple:

@@ -26,11 +26,14 @@ from typing import Any
 
 import numpy as np
 
+from blocks.engine.trace.array_lines import NumbaLines, numba_finite_lines
 from blocks.engine.trace.diagram_trace import DiagramTrace
 from blocks.engine.trace.lines import (
     ConstantTable,
     Dialect,
     TickSource,
+    array_state_ranges,
+    scalar_states,
     simultaneous_commit,
     tick_lines,
 )
@@ -160,6 +163,7 @@ def _dialect() -> Dialect:
         ],
         divide_guards=True,
         track_block=False,
+        arrays=NumbaLines,
     )
 
 
@@ -167,22 +171,14 @@ def build_compiled_loop(trace: DiagramTrace) -> CompiledLoop:
     """Write (or find in the cache) and load the numba tick loop of ``trace``."""
     source, constants, guards, recorders = _source(trace)
     members = trace.plan.backend.members or 1
-    shared = np.asarray(constants.shared, dtype=np.float64)
-    if constants.member:
-        member = np.ascontiguousarray(np.stack(constants.member, axis=1), dtype=np.float64)
-    else:
-        member = np.zeros((members, 0))
+    shared = constants.packed_shared()
+    member = constants.packed_member(members)
     continuous_constants = None
     if trace.continuous is not None:
         from blocks.engine.trace.continuous_source import continuous_source
 
         table = continuous_source(trace.continuous, _dialect()).constants
-        continuous_constants = (
-            np.asarray(table.shared, dtype=np.float64),
-            np.ascontiguousarray(np.stack(table.member, axis=1), dtype=np.float64)
-            if table.member
-            else np.zeros((members, 0)),
-        )
+        continuous_constants = (table.packed_shared(), table.packed_member(members))
     loop = CompiledLoop(
         continuous_constants=continuous_constants,
         source=source,
@@ -279,9 +275,12 @@ def _module(
         f"def tick_loop(k0, k1, dt, C, P, T0, T1, X, V, N, {rec_args}CNT, STOP{solver_args}):",
         "    for m in range(X.shape[0]):",
     ]
+    ranges = array_state_ranges(trace)
     body = [f"c{i} = C[{i}]" for i in range(len(constants.shared))]
     body += [f"p{i} = P[m, {i}]" for i in range(len(constants.member))]
-    body += [f"x{i} = X[m, {i}]" for i in range(n_x)]
+    body += constants.array_bindings("C[{0}:{1}]", "P[m, {0}:{1}]")
+    body += [f"x{i} = X[m, {i}]" for i in scalar_states(n_x, ranges)]
+    body += [f"xa{lo} = X[m, {lo}:{lo + n}].copy()" for lo, n in ranges]
     body += [f"v{j} = V[m, {j}]" for j in range(n_v)]
     body += [f"r{r} = 0" for r in recorders]
     part = trace.continuous.part if continuous is not None else None
@@ -314,13 +313,18 @@ def _module(
         tick.append("acc = 0.0")
         for i in range(0, len(src.checked), _CHUNK):
             tick.append(f"acc += {' + '.join(src.checked[i : i + _CHUNK])}")
+        for ref in src.checked_arrays:
+            tick += numba_finite_lines(ref)
         tick += src.writes  # this tick's outputs, kept whether it faults or not
         tick.append("if fault != 0 or not math.isfinite(acc):")
         tick += [f"    N[m, {i}] = {name}" for i, name in src.commits]
+        for i, r in src.array_commits:  # (a loop: numba compiles a slice assignment slowly)
+            tick += [f"    for _e in range({r.size}):"]
+            tick += [f"        N[m, {i} + _e] = {r.element('_e')}"]
         tick += ["    if fault == 0:", "        fault = -1", "    break"]
         if part is not None:
-            tick += _integration_lines(trace, src.commits)
-        tick += simultaneous_commit(src.commits)
+            tick += _integration_lines(trace, src.commits, scalar_states(n_x, ranges))
+        tick += simultaneous_commit(src.commits, src.array_commits)
         if part is not None:
             tick += [f"x{i} = XS[{i}]" for i in _continuous_components(trace)]
             tick += [f"x{i} = YC[{j}]" for j, i in enumerate(part.y_index)]
@@ -328,7 +332,9 @@ def _module(
     body.append("    k += 1")
     if part is not None:
         body.append("H[m] = hh")
-    body += [f"X[m, {i}] = x{i}" for i in range(n_x)]
+    body += [f"X[m, {i}] = x{i}" for i in scalar_states(n_x, ranges)]
+    for lo, n in ranges:
+        body += [f"for _e in range({n}):", f"    X[m, {lo} + _e] = xa{lo}[_e]"]
     body += [f"V[m, {j}] = v{j}" for j in range(n_v)]
     body += [f"CNT[m, {n}] = r{r}" for n, r in enumerate(recorders)]
     body += ["STOP[m, 0] = k", "STOP[m, 1] = fault"]
@@ -336,18 +342,22 @@ def _module(
     return "\n".join(lines) + "\n"
 
 
-def _integration_lines(trace: DiagramTrace, commits: list[tuple[int, str]]) -> list[str]:
+def _integration_lines(
+    trace: DiagramTrace, commits: list[tuple[int, str]], scalars: list[int]
+) -> list[str]:
     """The solver's interval after a tick: from the tick's new states to the next tick.
 
     It starts afresh (``rs``) where the schedule says the part's inputs change at this
     tick or the tick changed a continuous block's state; ``tn`` is the next tick at
-    which a step must end (:mod:`blocks.engine.continuous.step_ends`).
+    which a step must end (:mod:`blocks.engine.continuous.step_ends`). ``scalars`` are
+    the flat states held as scalars; the continuous part reads no array state (those
+    are discrete blocks'), so XS leaves them out.
     """
     part = trace.continuous.part
-    n_x, n_v = trace.state_count, trace.value_count
+    n_v = trace.value_count
     ends = f"SE, {len(trace.startup_programs)}, {len(trace.phase_programs)}"
     new = dict(commits)
-    lines = [f"XS[{i}] = {new.get(i, f'x{i}')}" for i in range(n_x)]
+    lines = [f"XS[{i}] = {new.get(i, f'x{i}')}" for i in scalars]
     lines += [f"VS[{j}] = v{j}" for j in range(n_v)]
     lines += [f"YC[{j}] = XS[{i}]" for j, i in enumerate(part.y_index)]
     lines.append(f"rs = 1 if next_end_tick(k, {ends}) == k else 0")
