@@ -139,18 +139,27 @@ def apply_events(t, y, args, crossed):
 
 
 @njit(cache=False, nogil=True, error_model="numpy")
+def time_sources(t, y, args):
+    pass
+
+
+@njit(cache=False, nogil=True, error_model="numpy")
 def hand_loop(n, dt, y, P, mode, method, rtol, atol, log, stats):
-    g = np.zeros(1)
-    crossed = np.zeros(1)
     events = np.zeros((64, 3))
     counts = np.zeros(1, dtype=np.int64)
+    memory = np.zeros((M_ROWS, 1))  # the event memory of a run's start (fresh_memory)
+    memory[M_LAST] = -np.inf
+    memory[M_GAP] = np.inf
+    memory[M_NEXT] = np.inf
+    carry = np.zeros(carry_size(12, 1))  # the solver's steps go on across the ticks
+    times = np.zeros(0)  # no held sources
     h = 0.0
     for k in range(n):
         log[k, :12] = y
         log[k, 12] = mode[0]
         status, t, h = integrate_interval(method, k * dt, (k + 1) * dt, y, h, (P, mode),
-                                          rtol, atol, np.inf, g, crossed, stats, 100000,
-                                          events, counts)
+                                          rtol, atol, np.inf, stats, 100000, events, counts,
+                                          memory, carry, 1 if k == 0 else 0, np.inf, times)
         if status != 0:
             return k
     return n

@@ -240,7 +240,7 @@ def _interval_constants() -> str:
     """The memory rows and the carry layout, as literal assignments."""
     from blocks.engine.continuous import carry
 
-    rows = ("M_BAND", "M_LAST", "M_GAP", "M_SHRINKS", "M_SHORTS", "M_NEXT")
+    rows = ("M_BAND", "M_LAST", "M_GAP", "M_SHRINKS", "M_SHORTS", "M_NEXT", "M_ROWS")
     lines = [f"{name} = {globals()[name]}" for name in rows]
     lines += [f"{name} = {getattr(carry, name)}" for name in CARRY_CONSTANTS]
     return "\n".join(lines) + "\n"
