@@ -19,6 +19,7 @@ from blocks import Block, Diagram, Simulator
 from blocks.engine.backend import SCALAR
 from blocks.engine.continuous import SolverOptions, continuous_part
 from blocks.engine.continuous.carry import next_end_tick
+from blocks.engine.inport import Inport
 from blocks.engine.schedule import compile_plan
 from blocks.errors import DiagramError
 from blocks.library import Constant, Gain, Pulse, Step, ZeroOrderHold
@@ -184,6 +185,31 @@ def test_a_source_with_time_events_may_not_have_inputs():
     d.record("x.y")
     with pytest.raises(DiagramError, match=r"'s' declares time events \(has_time_events\) but"):
         Simulator(d, base_step=0.01)
+
+
+@pytest.mark.parametrize("engine", ["interpreted", "python", "compiled"])
+def test_an_input_set_from_outside_between_ticks_ends_every_step(engine):
+    # x' = u with u set by the caller before each tick (an Inport: an exported part's
+    # input): each tick may change what the part reads, so each ends a step, and x is
+    # the staircase's integral, exactly.
+    if engine == "compiled":
+        pytest.importorskip("numba")
+    d = Diagram("driven")
+    u = Inport(1, 0.0)
+    d.add("u", u)
+    d.add("x", Integrate())
+    d.connect("u.y", "x.u")
+    d.record("x.y")
+    sim = Simulator(d, base_step=0.1, engine=engine, solver=SolverOptions("dopri5", 1e-8, 1e-10))
+    state = sim.initial_state()
+    slot = sim.plan.slots["u"].outputs[0]
+    found = []
+    for k in range(10):
+        u.value = state.values[slot] = (float(k * k % 7),)
+        sim.step(state)
+        found.append(state.states[sim.plan.slots["x"].index][0])
+    exact = np.cumsum([k * k % 7 for k in range(10)]) * 0.1
+    np.testing.assert_allclose(found, exact, rtol=1e-14, atol=1e-14)
 
 
 @pytest.mark.parametrize(("method", "name"), [("radau", "Radau"), ("bdf", "BDF")])

@@ -136,13 +136,17 @@ def _what_the_part_reads(
 
 
 def _evaluated_between_ticks(block) -> bool:
-    """Whether a block's outputs follow its inputs between ticks (else they are held)."""
+    """Whether a block's outputs follow its inputs between ticks (else they are held).
+
+    An external input (an Inport) is held: the caller sets it between ticks, so each
+    tick may change it, and each tick ends a step."""
     if block.is_continuous:
         return True
     return (
         block.sample_time is None
         and not block.has_state
         and block.rewindable
+        and not getattr(block, "external", False)
         and not isinstance(block, Recorder)
     )
 
