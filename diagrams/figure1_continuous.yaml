@@ -10,9 +10,9 @@ description: >
 base_step: 0.001            # s, the grid the results are recorded on (no block is sampled)
 duration: 10.0              # s
 solver:                     # the continuous states, integrated together between ticks
-  method: dopri5            # every tick ends a step: at 1 ms, rtol 1e-8 is within 1e-13 m
-  rtol: 1.0e-8              #   of a tight solve (tests/figure1/test_continuous_loop.py)
-  atol: 1.0e-10
+  method: dopri5            # no tick ends a step (nothing is sampled): the 1 ms rows are
+  rtol: 1.0e-8              #   dense output, within 1e-9 m of a tight solve (780 steps;
+  atol: 1.0e-10             #   tests/figure1/test_continuous_loop.py)
 
 parameters:
   # the paper's values

@@ -57,14 +57,13 @@ def run(diagram, duration, base_step, solver, engine="python"):
 
 
 @pytest.mark.parametrize("method", ["dopri5", "dop853"])
-@pytest.mark.parametrize("engine", ["interpreted", "python"])
-def test_rows_between_steps_are_the_dense_output_to_the_tolerance(method, engine):
-    rtol = 1e-8
-    results = run(oscillator(), 10.0, 0.001, SolverOptions(method, rtol, 1e-10), engine)
+@pytest.mark.parametrize(("engine", "rtol"), [("interpreted", 1e-6), ("python", 1e-10)])
+def test_rows_between_steps_are_the_dense_output_to_the_tolerance(method, engine, rtol):
+    results = run(oscillator(), 10.0, 0.001, SolverOptions(method, rtol, rtol / 100), engine)
     solver = results.metadata["solver"]
     assert solver["steps"] < len(results.t) / 10  # far fewer steps than ticks
     error = np.abs(results["p.x"][:, 0] - np.cos(2.0 * results.t)).max()
-    assert error < 100 * rtol  # a global error of the tolerance's order, over 3 periods
+    assert error < 5 * rtol  # the global error of the tolerance, over 3 periods (2-2.6 rtol)
 
 
 @pytest.mark.parametrize("method", ["dopri5", "dop853"])

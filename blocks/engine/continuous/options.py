@@ -28,11 +28,12 @@ class SolverOptions:
         Relative and absolute tolerance of the local error, per state component
         (atol in the component's unit).
     max_step
-        The largest step, s (the ticks bound it too: every tick is a step end).
+        The largest step, s. A tick ends a step only where the continuous part's inputs
+        or state may change there (:mod:`blocks.engine.continuous.carry`).
     step
         The fixed step of ``rk4``, s; by default the base step (one step per tick).
     max_steps
-        Steps the solver may take between two ticks before the run stops.
+        Steps the solver may take in one tick interval before the run stops.
     """
 
     method: str = "dopri5"
