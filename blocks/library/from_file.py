@@ -65,7 +65,8 @@ class FromFile(Block):
     so y = y_i exactly at t = t_i); with ``hold``, y(t) = y_i (a zero-order hold: the
     last sample at or before t). Outside [t_0, t_{n−1}], ``extrapolation`` holds the end
     samples (``hold``), gives 0 (``zero``), or stops the run with an error naming the
-    block, t and the file's time range (``error``).
+    block, t and the file's time range (``error``). Held, the samples' times are time
+    events for continuous blocks it feeds: the solver ends a step exactly at each.
 
     The samples are the block's constants: constant arrays passed to the compiled code,
     and each tick one binary search for t (``ops.search``; a file of at most 16 samples is

@@ -53,7 +53,8 @@ class Pulse(Block):
 
     with c(t) = frac((t − delay)/period) the fraction of the current period: each period
     starts high for duty·period seconds. An edge that falls on a tick (to 1e-9 of a
-    period) lands on that tick.
+    period) lands on that tick. For continuous blocks it feeds, each edge is a time
+    event: the solver ends a step exactly there.
 
     Parameters
     ----------
@@ -113,7 +114,8 @@ class Square(Block):
     y(t) = bias + amplitude where frac(f t + phase/2π) < duty, else bias − amplitude:
 
     each period starts high for duty/f seconds, then is low. An
-    edge that falls on a tick (to 1e-9 of a period) lands on that tick.
+    edge that falls on a tick (to 1e-9 of a period) lands on that tick. For continuous
+    blocks it feeds, each edge is a time event: the solver ends a step exactly there.
 
     Parameters
     ----------
