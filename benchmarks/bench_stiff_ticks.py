@@ -14,7 +14,10 @@ included, which scipy's ``nfev`` leaves out), and both are measured against a
 tight solve (Radau, rtol = atol = 1e-12) at the grid's times. Goals (issue 20):
 evaluations ≤ 2× the baseline's and error ≤ 2× its error. CPU time is reported
 (``time.process_time``; the engine's right-hand side is the block's own Python
-code, the baseline's a plain function). ``--tiny``: 20 s (a smoke test).
+code, the baseline's a plain function). A run's end is no step's end, so its last
+row is a step's dense output where scipy's single call lands a step on it; over a
+long run other rows dominate the error. ``--tiny``: 20 s (a smoke test; its figures
+mean nothing).
 """
 
 from __future__ import annotations
@@ -80,8 +83,8 @@ def main(argv: list[str] | None = None) -> None:
         started = time.process_time()
         one = solve_ivp(f, (0.0, duration), [2.0, 0.0], method=name, rtol=RTOL, atol=ATOL,
                         t_eval=grid)  # fmt: skip
-        scipy_cpu = time.process_time() - started
-        scipy_error = np.abs(one.y[0] - tight).max()
+        scipy_cpu = max(time.process_time() - started, 1e-6)  # (a tiny run may take ~0)
+        scipy_error = max(np.abs(one.y[0] - tight).max(), 1e-300)
         evaluations = solver["rhs_evaluations"] / calls[0]
         print(f"  {method}: blocks ({results.metadata['engine']} engine) {solver['steps']} "
               f"steps, {solver['rhs_evaluations']} evaluations, error {blocks_error:.1e}, "
