@@ -16,6 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from blocks import Block, Diagram, Simulator
+from blocks.engine import ops
 from blocks.engine.backend import SCALAR
 from blocks.engine.continuous import SolverOptions, continuous_part
 from blocks.engine.continuous.carry import next_end_tick
@@ -69,18 +70,86 @@ def test_rows_between_steps_are_the_dense_output_to_the_tolerance(method, engine
 @pytest.mark.parametrize("method", ["dopri5", "dop853"])
 def test_a_grid_that_ends_no_step_does_not_change_the_solution(method):
     opts = SolverOptions(method, 1e-8, 1e-10)
+    d = Diagram("two lags")
+    d.add("lag", Decay(a=3.0))
+    d.add("p", Oscillator())
+    d.record("lag.y", "p.x")
+    fine = run(d, 2.5, 2.0**-10, opts)  # grids of binary fractions: shared times are equal
+    coarse = run(d, 2.5, 2.0**-7, opts)
+    shared, at = np.isin(fine.t, coarse.t), np.isin(coarse.t, fine.t)
+    assert shared.sum() > 100
+    for signal in ("lag.y", "p.x"):  # no surface: the same steps, the same bits
+        assert np.array_equal(fine[signal][shared], coarse[signal][at]), signal
+
+
+@pytest.mark.parametrize("method", ["dopri5", "dop853"])
+def test_a_grid_moves_a_crossing_within_its_location_tolerance_only(method):
+    # The surfaces of a step longer than a tick are looked at every tick's length, so a
+    # finer grid starts a crossing's bracket elsewhere: the same steps and events, their
+    # times within the location tolerance (1e-12 s), the rows within what that moves.
+    opts = SolverOptions(method, 1e-8, 1e-10)
     d = Diagram("ball and lag")
     d.add("ball", BouncingBall())
     d.add("lag", Decay(a=3.0))
     d.record("ball.h", "lag.y")
-    fine = run(d, 2.5, 2.0**-10, opts)  # grids of binary fractions: shared times are equal
+    fine = run(d, 2.5, 2.0**-10, opts)
     coarse = run(d, 2.5, 2.0**-7, opts)
-    shared = np.isin(fine.t, coarse.t)
-    assert shared.sum() > 100
+    shared, at = np.isin(fine.t, coarse.t), np.isin(coarse.t, fine.t)
     for signal in ("ball.h", "lag.y"):
-        at = np.isin(coarse.t, fine.t)
-        assert np.array_equal(fine[signal][shared], coarse[signal][at]), signal
-    assert fine.metadata["solver"]["events"] == coarse.metadata["solver"]["events"]
+        np.testing.assert_allclose(fine[signal][shared], coarse[signal][at], rtol=0, atol=1e-10)
+    a, b = fine.metadata["solver"], coarse.metadata["solver"]
+    assert a["steps"] == b["steps"] and len(a["events"]) == len(b["events"]) == 4
+    for x, y in zip(a["events"], b["events"], strict=True):
+        assert (x["surface"], x["direction"]) == (y["surface"], y["direction"])
+        assert abs(x["t"] - y["t"]) < 2e-12
+
+
+class Turning(Block):
+    """A held state whose surface turns: x' = 0, g = sin(pi t / T); each crossing is counted.
+
+    Nothing limits the solver's step (x never changes), so it grows far past the ticks,
+    while g goes through zero and back every 2 T.
+    """
+
+    def __init__(self, period: float = 0.25) -> None:
+        self.period = period
+        super().__init__(outputs={"n": 1}, feedthrough=False, continuous_states=1, zero_crossings=1)
+
+    def initial_state(self) -> tuple:
+        return (1.0, 0.0)  # x, then the count of crossings (a mode)
+
+    def output(self, t, state, inputs):
+        return ((state[1],),)
+
+    def derivatives(self, t, state, inputs):
+        return (0.0 * state[0],)
+
+    def zero_crossings(self, t, state, inputs):
+        return (ops.sin(math.pi * t / self.period),)
+
+    def on_crossing(self, t, state, inputs, crossed):
+        return (state[0], state[1] + ops.fabs(crossed[0]))
+
+
+@pytest.mark.parametrize(
+    ("method", "engine"),
+    [("dopri5", "interpreted"), ("dop853", "python"), ("dopri5", "compiled"),
+     ("radau", "interpreted"), ("bdf", "interpreted")],
+)  # fmt: skip
+def test_a_surface_that_turns_inside_a_long_step_is_seen(method, engine):
+    if engine == "compiled":
+        pytest.importorskip("numba")
+    d = Diagram("turning")
+    d.add("b", Turning(0.25))
+    d.record("b.n")
+    results = run(d, 2.1, 0.01, SolverOptions(method, 1e-6, 1e-9), engine)
+    solver = results.metadata["solver"]
+    # fewer steps than ticks, steps of many ticks among them (bdf restarts at order 1 at
+    # each event: 115 steps, dopri5 15)
+    assert solver["steps"] < len(results.t)
+    times = [e["t"] for e in solver["events"]]
+    np.testing.assert_allclose(times, 0.25 * np.arange(1, 9), rtol=0, atol=1e-9)
+    assert results["b.n"][-1, 0] == 8.0
 
 
 #: The sample time of the hybrid loop's controller (a binary fraction: 2^-4 s).

@@ -480,7 +480,9 @@ def test_continuous_arm_refuses_a_singular_configuration():
 
 
 def test_free_fall_keeps_the_energy_of_model_md():
-    r = run(arm_diagram((0.0, 0.0), wall=False), 0.01, 3.0)
+    # The free arm swings through its stretched-out configuration (q2 through 0 at about
+    # 0.82 s), which min_det would stop: nothing here needs J⁻¹, so no minimum.
+    r = run(arm_diagram((0.0, 0.0), wall=False, min_det=0.0), 0.01, 3.0)
     q, qd = r["arm.q"], r["arm.qd"]
     energy = np.empty(len(q))
     for i, (qi, qdi) in enumerate(zip(q, qd, strict=True)):
@@ -532,6 +534,17 @@ def stretched_out() -> Diagram:
     return d
 
 
+def test_the_free_arm_passing_stretched_out_stops_where_it_passes():
+    # The same swing with min_det: the first solver stage past q2 = 0 stops it, although
+    # no stage may fall within |det J| < min_det as q2 goes through 0.
+    with pytest.raises(BlockFailure) as info:
+        run(arm_diagram((0.0, 0.0), wall=False), 0.01, 3.0)
+    cause = info.value.__cause__
+    assert isinstance(cause, SingularConfigurationError) and "at t = 0.8" in str(cause)
+    q2 = info.value.results["arm.q"][:, 1]
+    assert np.all(q2 > 0.0)  # every row recorded before it on the side the arm started on
+
+
 @pytest.mark.parametrize("engine", ["interpreted", "python"])
 def test_a_singular_configuration_between_ticks_stops_the_run(engine):
     with pytest.raises((BlockFailure, SingularConfigurationError)) as info:
@@ -539,7 +552,9 @@ def test_a_singular_configuration_between_ticks_stops_the_run(engine):
     error = info.value
     cause = error if isinstance(error, SingularConfigurationError) else error.__cause__
     assert isinstance(cause, SingularConfigurationError)
-    assert "singular configuration" in str(cause) and "at t = 0.67" in str(cause)
+    # q2 goes straight through 0 between the ticks 0.27 s and 0.28 s (0.32 -> -0.20 rad):
+    # the first stage past it, on the other side of the singular configuration, stops it.
+    assert "singular configuration" in str(cause) and "at t = 0.27" in str(cause)
 
 
 @pytest.mark.parametrize("engine", ["interpreted", "python"])

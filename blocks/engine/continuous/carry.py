@@ -25,8 +25,13 @@ one float64 array ``carry`` (:func:`carry_size`):
   dense coefficients and new state), the state at its start and the state at
   ``C_T``.
 
-A crossing located after the tick asked for waits: the tick gets the state
-before it, interpolated, and the event applies in the call that passes it. A
+A step longer than a tick has its surfaces looked at on its dense output every
+tick's length too (:func:`first_crossed_piece`), not only at its end: a surface
+that goes through zero and back inside a long step (a limited integrator held at
+its limit, whose step grows while its input turns) is seen as when every tick
+ended a step. A crossing located after the tick asked for waits: the tick gets
+the state before it, interpolated, and the event applies in the call that
+passes it. A
 restart (the caller's ``restart``, a carry that is not live, or a tick that is
 not the one it handed out last) starts again from the state the caller gives,
 as every interval did before, so a run whose every tick ends a step integrates
@@ -34,6 +39,8 @@ exactly as then.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -44,6 +51,7 @@ from blocks.engine.solver.constants import (
     REACHED,
     STIFF,
     STIFF_STEPS,
+    W_SCRATCH,
     W_YNEW,
 )
 from blocks.engine.solver.dense import dense_state
@@ -101,6 +109,44 @@ def next_time(times: np.ndarray, t: float) -> float:
     if lo < times.shape[0]:
         return times[lo]
     return np.inf
+
+
+def piece_end(ta, tb, h, i, pieces) -> float:  # fmt: skip
+    """The end of piece i (1..pieces) of the step (ta, tb) of size h cut in equal pieces (s)."""
+    if i >= pieces:
+        return tb
+    return ta + h * (i / pieces)
+
+
+def first_crossed_piece(method, ta, tb, h, pieces, y0, W, args, g, G, stats,
+                        band) -> int:  # fmt: skip
+    """The first piece of the step (ta, y0) -> (tb, W[W_YNEW]) at whose end a surface has crossed.
+
+    The step is cut into ``pieces`` equal pieces (:func:`piece_end`; its dense output
+    ready when more than one) and the surfaces evaluated at each piece's end, in order,
+    against the references ``g``, which each end without a crossing renews
+    (``take_references``, as at a step's end: a surface masked after an event gets its
+    sign again where it leaves its band). Returns that piece's number i (1..pieces),
+    with ``g`` the references and ``G[1]`` the values at its start, ``G[0]`` those at
+    its end; or 0 when no surface has crossed, ``G[0]`` then the values at tb and ``g``
+    the references before its last piece.
+    """
+    ys = W[W_SCRATCH]
+    copy_rows(G[1], g)
+    for i in range(1, pieces + 1):
+        if i < pieces:
+            dense_state(method, i / pieces, h, y0, W[W_YNEW], W, ys)
+            crossings(piece_end(ta, tb, h, i, pieces), ys, args, G[0])
+        else:
+            crossings(tb, W[W_YNEW], args, G[0])
+        stats[3] += 1
+        if any_crossed(g, G[0]):
+            return i
+        if i < pieces:
+            copy_rows(G[1], G[0])
+            copy_rows(g, G[0])
+            take_references(g, band)
+    return 0
 
 
 def integrate_carried(method, t0, t1, y, h, args, rtol, atol, max_step, stats, max_steps,
@@ -195,26 +241,33 @@ def integrate_carried(method, t0, t1, y, h, args, rtol, atol, max_step, stats, m
         S[C_HS] = hs
         S[C_DENSE] = 0.0
         S[C_LANDED] = 1.0 if landed else 0.0
-        if nz > 0:
-            crossings(tb, ynew, args, G[0])
-            stats[3] += 1
-            if any_crossed(g, G[0]):
-                if not dense_ready(method, landed, tb, hs, tc, Y0, W, args, stats):
-                    copy_rows(y, YT)
-                    return NOT_FINITE, tc, h
-                S[C_DENSE] = 1.0
-                copy_rows(waiting, band)  # the crossing's bands wait with it
-                S[C_T] = settle_crossing(method, tc, tb, hs, Y0, W, args, g, G, crossed, stats,
-                                         waiting, YT)  # fmt: skip
-                S[C_EVENT] = 1.0
-                continue
-            copy_rows(g, G[0])
-            take_references(g, band)
         if tb > t1:  # ticks inside the step: its dense output now, on the inputs it had
             if not dense_ready(method, landed, tb, hs, tc, Y0, W, args, stats):
                 copy_rows(y, YT)
                 return NOT_FINITE, tc, h
             S[C_DENSE] = 1.0
+        if nz > 0:
+            # A step longer than a tick is looked at every tick's length (it then holds a
+            # tick, after t1, so its dense output is ready).
+            pieces = 1
+            if hs > t1 - t0:
+                pieces = math.ceil(hs / (t1 - t0))
+            i = first_crossed_piece(method, tc, tb, hs, pieces, Y0, W, args, g, G, stats, band)
+            if i > 0:
+                if S[C_DENSE] == 0.0:
+                    if not dense_ready(method, landed, tb, hs, tc, Y0, W, args, stats):
+                        copy_rows(y, YT)
+                        return NOT_FINITE, tc, h
+                    S[C_DENSE] = 1.0
+                t_lo = tc if i == 1 else piece_end(tc, tb, hs, i - 1, pieces)
+                t_hi = piece_end(tc, tb, hs, i, pieces)
+                copy_rows(waiting, band)  # the crossing's bands wait with it
+                S[C_T] = settle_crossing(method, tc, tb, hs, t_lo, t_hi, Y0, W, args, g, G,
+                                         crossed, stats, waiting, YT)  # fmt: skip
+                S[C_EVENT] = 1.0
+                continue
+            copy_rows(g, G[0])
+            take_references(g, band)
         copy_rows(YT, ynew)
         S[C_T] = tb
         if landed:  # on a tick that ends a step, or a time event: the next starts afresh

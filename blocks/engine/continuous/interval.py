@@ -230,6 +230,8 @@ def interval_functions() -> tuple:
         carry.carry_size,
         carry.next_end_tick,
         carry.next_time,
+        carry.piece_end,
+        carry.first_crossed_piece,
         carry.integrate_carried,
         fixed_steps_interval,
         integrate_interval,

@@ -130,14 +130,13 @@ def scipy_interval(functions: Any, apply_events: Callable, options: SolverOption
             stats[0] += 1
             kept.t_old, kept.dense = solver.t_old, None
             if g.shape[0]:
-                g_new = surfaces(solver.t, solver.y)
-                changed = _changed(g, g_new)
-                if np.any(changed):
+                piece, at_end = _first_crossed_piece(solver, t1 - t0, g, band, surfaces)
+                if piece is not None:
                     kept.dense = solver.dense_output()
                     kept.solver = None  # the implicit method starts afresh after the event
-                    _locate(kept, solver.t_old, solver.t, g, changed, band, surfaces)
+                    _locate(kept, *piece, g, band, surfaces)
                     continue
-                g[:] = g_new
+                g[:] = at_end
                 take_references(g, band)
             kept.t, kept.y = solver.t, solver.y.copy()
             if kept.t >= t1 or solver.status == "finished":
@@ -156,10 +155,39 @@ def kept_g(carry: np.ndarray, ny: int) -> np.ndarray:
     return carry[C_SCALARS : C_SCALARS + nz]
 
 
-def _locate(kept: _Carried, ta: float, tb: float, g, changed, band, surfaces) -> None:
-    """The earliest crossing in the last step, bracketed; it waits in ``kept``."""
+def _first_crossed_piece(solver: Any, tick: float, g, band, surfaces) -> tuple:
+    """The first piece of the solver's last step in which a surface crossed, if any.
+
+    A step longer than a tick (``tick``, s) is cut into equal pieces no longer than one,
+    the surfaces looked at on its dense output at each piece's end, each end without a
+    crossing renewing the references ``g`` (as the engine's own methods do,
+    :func:`.carry.first_crossed_piece`). Returns ((t_lo, t_hi, the surfaces at t_lo,
+    those that changed at t_hi) or None, the surfaces at the last end looked at).
+    """
+    ta, tb = solver.t_old, solver.t
+    pieces = int(np.ceil((tb - ta) / tick)) if tb - ta > tick else 1
+    dense = solver.dense_output() if pieces > 1 else None
+    t_lo, g_lo = ta, g.copy()
+    for i in range(1, pieces + 1):
+        t = tb if i == pieces else ta + (tb - ta) * (i / pieces)
+        values = surfaces(t, solver.y if i == pieces else dense(t))
+        changed = _changed(g, values)
+        if np.any(changed):
+            return (t_lo, t, g_lo, changed), values
+        if i < pieces:
+            t_lo, g_lo = t, values
+            g[:] = values
+            take_references(g, band)
+    return None, values
+
+
+def _locate(kept: _Carried, ta: float, tb: float, g_ta, changed, g, band, surfaces) -> None:
+    """The earliest crossing in (ta, tb] of the last step, bracketed; it waits in ``kept``.
+
+    ``g`` are the references at the step's start, ``g_ta`` the surfaces at ``ta``.
+    """
     dense = kept.dense
-    t_star, g_star, g_lo, width = _earliest(dense, ta, tb, g, changed, surfaces)
+    t_star, g_star, g_lo, width = _earliest(dense, ta, tb, g, g_ta, changed, surfaces)
     crossed = np.where(changed & _changed(g, g_star), np.sign(g_star - g), 0.0)
     bands = band.copy()
     set_bands(crossed, g_lo, g_star, width, ROOT_TOL * max(1.0, abs(t_star)), bands)
@@ -187,14 +215,15 @@ def _changed(g_old: np.ndarray, g_new: np.ndarray) -> np.ndarray:
     return ((g_old < 0) & (g_new >= 0)) | ((g_old > 0) & (g_new <= 0))
 
 
-def _earliest(dense, ta, tb, g_old, changed, surfaces) -> tuple:
+def _earliest(dense, ta, tb, g_old, g_ta, changed, surfaces) -> tuple:
     """The earliest time in (ta, tb] where a changed surface has its new sign, bracketed.
 
-    Returns the bracket's right end, the surfaces there and at its left end, and its width (s).
+    ``g_old`` are the references, ``g_ta`` the surfaces at ``ta``. Returns the bracket's
+    right end, the surfaces there and at its left end, and its width (s).
     """
     lo, hi = ta, tb
     g_hi = surfaces(hi, dense(hi))
-    g_lo = g_old.copy()
+    g_lo = g_ta.copy()
     while hi - lo > ROOT_TOL * max(1.0, abs(hi)):
         mid = 0.5 * (lo + hi)
         g_mid = surfaces(mid, dense(mid))

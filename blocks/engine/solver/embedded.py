@@ -268,8 +268,9 @@ def advance_embedded(
             if any_crossed(g, G[0]):
                 if not dense_ready(method, last, tb, hs, t, y, W, args, stats):
                     return NOT_FINITE, t, h_new
-                t_star = settle_crossing(method, t, tb, hs, y, W, args, g, G, crossed, stats,
-                                         band, y)  # fmt: skip
+                copy_rows(G[1], g)
+                t_star = settle_crossing(method, t, tb, hs, t, tb, y, W, args, g, G, crossed,
+                                         stats, band, y)  # fmt: skip
                 return CROSSED, t_star, h_new
             copy_rows(g, G[0])
             take_references(g, band)

@@ -96,6 +96,8 @@ def settle_crossing(
     ta: float,
     tb: float,
     h: float,
+    t_lo: float,
+    t_hi: float,
     y: np.ndarray,
     W: np.ndarray,
     args: object,
@@ -106,24 +108,25 @@ def settle_crossing(
     band: np.ndarray,
     out: np.ndarray,
 ) -> float:
-    """Locate the earliest crossing in the step (ta, y) -> (tb, W[W_YNEW]) and stop there.
+    """Locate the earliest crossing in (t_lo, t_hi] of the step (ta, y) -> (tb, W[W_YNEW]).
 
-    On entry ``g`` holds the reference values at ta and ``G[0]`` the values at tb
-    (some crossed). On return ``out`` (which may be ``y``) is the dense-output state
-    at the crossing time t*, ``crossed[i]`` +1.0 / -1.0 for a surface that went up / down through
-    zero by t*, else 0.0, ``band[i]`` the band of each crossed surface and ``g``
-    the references at t* (``take_references``: 0.0 for a masked surface); returns
-    t* (s). The dense output must be ready (DOP853: ``prepare_dop853_dense``).
+    On entry ``g`` holds the reference values at ta, ``G[1]`` the values at t_lo (no
+    surface crossed there; ``g`` itself when t_lo = ta) and ``G[0]`` the values at
+    t_hi (some crossed; t_hi = tb for the whole step). On return ``out`` (which may be
+    ``y``) is the dense-output state at the crossing time t*, ``crossed[i]`` +1.0 / -1.0
+    for a surface that went up / down through zero by t*, else 0.0, ``band[i]`` the band
+    of each crossed surface and ``g`` the references at t* (``take_references``: 0.0 for
+    a masked surface); returns t* (s). The dense output must be ready (DOP853:
+    ``prepare_dop853_dense``).
     """
     glo = G[1]
     ghi = G[2]
     gmid = G[3]
-    copy_rows(glo, g)
     copy_rows(ghi, G[0])
     y1 = W[W_YNEW]
     ym = W[W_SCRATCH]
-    tlo = ta
-    thi = tb
+    tlo = t_lo
+    thi = t_hi
     alpha = 1.0
     side = 0
     side_prev = 0

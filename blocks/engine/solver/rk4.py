@@ -95,8 +95,9 @@ def advance_rk4(
                     stats[2] += 1
                     if not all_finite(W[4]):
                         return NOT_FINITE, t, h
+                copy_rows(G[1], g)
                 t_star = settle_crossing(
-                    method, t, tb, dt, y, W, args, g, G, crossed, stats, band, y
+                    method, t, tb, dt, t, tb, y, W, args, g, G, crossed, stats, band, y
                 )
                 return CROSSED, t_star, h
             copy_rows(g, G[0])

@@ -191,7 +191,10 @@ class TwoLinkArm(Block):
         (tests/figure1).
     min_det
         Smallest admissible |det J| = l1 l2 |sin q2|, m²; below it the run stops
-        with a SingularConfigurationError (the controller needs J⁻¹).
+        with a SingularConfigurationError (the controller needs J⁻¹). So does a
+        continuous arm whose det J has the other sign than at q(0) (it went straight
+        through a singular configuration between two of the solver's stages), and a
+        sampled arm whose det J changed sign within a substep.
     """
 
     fault_description = (
@@ -258,6 +261,9 @@ class TwoLinkArm(Block):
             touching = (x1 >= _values(self._params["x1e"])) & (_values(self._params["wall"]) != 0)
             self._state0 = (*self._state0, _component(touching.astype(float)))
         det = _values(self.model.jacobian_determinant(angles[1]))
+        #: The sign of det J at q(0) (per member): the side of the singular configurations
+        #: the arm starts on, which it may not leave (:meth:`derivatives`).
+        self._det_side = _component(np.sign(det))
         if np.any(np.abs(det) < float(min_det)):
             raise ParameterError(
                 f"two_link_arm: the initial configuration q = {angles} is singular "
@@ -332,7 +338,11 @@ class TwoLinkArm(Block):
         """(q̇1, q̇2, q̈1, q̈2) of M q̈ + C q̇ + G = Jᵀ(Fa + F), F from the contact mode."""
         q1, q2, qd1, qd2, contact = state
         det = self.model.jacobian_determinant(q2)
-        if ops.any_true(ops.fabs(det) < float(self.min_det)):
+        # Below min_det on the side the arm started on, or on the other side: a long solver
+        # step may pass straight through a singular configuration between two stages.
+        limit = float(self.min_det)
+        low = self._det_side * det < limit if limit > 0.0 else ops.fabs(det) < limit
+        if ops.any_true(low):
             raise SingularConfigurationError(
                 f"the arm reached a singular configuration (|det J| < {float(self.min_det)} m²) "
                 f"at t = {_show(t)} s, at q = ({_show(q1)}, {_show(q2)}) rad; the arm is "
