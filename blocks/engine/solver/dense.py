@@ -45,15 +45,14 @@ def dense_state(
     s = theta
     s1 = 1.0 - theta
     if method == DOPRI5:
-        b = np.empty(7)  # the weights b_j(θ), the same for every component
-        for j in range(7):
-            b[j] = s * (DP_P[j, 0] + s * (DP_P[j, 1] + s * (DP_P[j, 2] + s * DP_P[j, 3])))
+        # The weights b_j(θ), the same for every component (one array expression: in Python
+        # four operations on the 7 weights, not 28 on scalars), then their sum written out,
+        # in order: k2's weight is 0 at every θ (DP_P's row 1).
+        b = s * (DP_P[:, 0] + s * (DP_P[:, 1] + s * (DP_P[:, 2] + s * DP_P[:, 3])))
+        b0, b2, b3, b4, b5, b6 = b[0], b[2], b[3], b[4], b[5], b[6]
         for i in range(y0.shape[0]):
-            acc = 0.0
-            for j in range(7):
-                if b[j] != 0.0:
-                    acc = acc + b[j] * W[j, i]
-            out[i] = y0[i] + h * acc
+            acc = b0 * W[0, i] + b2 * W[2, i] + b3 * W[3, i] + b4 * W[4, i] + b5 * W[5, i]
+            out[i] = y0[i] + h * (acc + b6 * W[6, i])
     elif method == DOP853:
         r4 = W[W_DENSE_COEF]
         r5 = W[W_DENSE_COEF + 1]
