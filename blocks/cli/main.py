@@ -38,6 +38,8 @@ _BUILTIN = (
     "blocks.cli.schema",
     "blocks.cli.sweep",
     "blocks.cli.codegen",
+    "blocks.cli.tune",
+    "blocks.cli.fit",
 )
 
 

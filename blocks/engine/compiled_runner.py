@@ -45,10 +45,11 @@ class CompiledRunner:
         self.recorders = [(r, names[r], sum(blocks[r].widths)) for r in loop.recorders]
         nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
         # Ticks per call: about 0.1 s of work, so that Ctrl-C and progress stay responsive,
-        # and record buffers of at most about 32 MB.
+        # and record buffers of at most sim.record_block_bytes (32 MB by default).
         row_bytes = 8 * (self.members or 1) * max(1, sum(w for _r, _n, w in self.recorders))
         work = 1e8 / (nodes * (self.members or 1))
-        self.chunk = max(1, int(min(1_000_000, 32 * 2**20 / row_bytes, max(256, work))))
+        buffered = sim.record_block_bytes / row_bytes
+        self.chunk = max(1, int(min(1_000_000, buffered, max(256, work))))
         self._solver: tuple = ()
         self.reset_solver()
 
@@ -192,14 +193,11 @@ class CompiledRunner:
         else:
             self._solver[7][:] = 0.0  # each member's solver starts afresh
 
-    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, list, np.ndarray, np.ndarray]:
+    def _buffers(self, k0: int, k1: int, m: int) -> tuple[list, Any, np.ndarray, np.ndarray]:
         """Each recorder's hits in [k0, k1) and its row buffer; the row counts and stop table."""
         plan = self.sim.plan
         hits = [_hits(plan, name, k0, k1) for _r, name, _w in self.recorders]
-        # Every row kept is written by the loop: no need to zero the buffers.
-        records = [
-            np.empty((m, len(h), w)) for h, (_r, _n, w) in zip(hits, self.recorders, strict=True)
-        ]
+        records = self.loop.record_buffers(m, [len(h) for h in hits])
         counts = np.zeros((m, len(self.recorders)), dtype=np.int64)
         stop = np.zeros((m, 2), dtype=np.int64)
         return hits, records, counts, stop

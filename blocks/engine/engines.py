@@ -51,9 +51,14 @@ class CostModel:
     compiled_node_tick: float
     #: A members run that is not compiled runs interpreted: this many times the python cost.
     members_interpreted: float
-    #: A first compile of the tick programs: a fixed part, and a part per traced node.
+    #: A first compile of the tick programs: a fixed part (the driver, tracing, numba's start
+    #: of a compile, the cache's files), a part per line of the generated functions numba
+    #: compiles (:func:`~blocks.engine.trace.numba_source.compile_work`: the chunks, and each
+    #: distinct shared block program once) and a part per distinct block program compiled as
+    #: a function of its own (once, however many blocks run it).
     compile_fixed: float
-    compile_node: float
+    compile_line: float
+    compile_program: float
     #: The solver's part of a first compile of a diagram with continuous blocks.
     continuous_compile: float
     #: Generated Python: one traced node of the continuous right-hand side for one
@@ -74,15 +79,19 @@ class CostModel:
 #: 0.7-1.1 s (importing numba 0.2-0.5 s, then its registries), a second cached program 0.03 s.
 #: So a warm `blocks run figure1.yaml` from process start costs the same CPU on both engines
 #: at about 40 s simulated (the model: 38 s); shorter runs are cheaper on the python engine.
-#: The compile costs are the first compile of the main branch's numba_source (Figure 1: about
-#: 3 s quiet, 10-17 s under load; the continuous Figure 1: 29 s). Update them from the same
-#: measurements when the engines change.
+#: The compile costs are first compiles, cold cache, in fresh processes with numba imported
+#: (benchmarks/bench_compile_cost.py, two runs at load averages of 5 and 8; its least-squares
+#: fits 0.64 s + 2.9 ms a line + 31 ms a program, and 1.15 s + 3.4 ms + 103 ms): chains of 10
+#: to 10,000 gains (15 lines, 1 program) 0.5-1.6 s, of 10 to 1,000 filters (24 lines, 2
+#: programs) 0.7-1.7 s, Figure 1 (447 lines) 2.0-2.7 s; the continuous Figure 1 22-33 s, of
+#: which the solver 20-30 s. Update them from the same measurements when the engines change.
 COSTS = CostModel(
     python_node_tick=3e-8,
     compiled_node_tick=1e-9,
     members_interpreted=20.0,
-    compile_fixed=1.0,
-    compile_node=2.5e-3,
+    compile_fixed=0.8,
+    compile_line=3e-3,
+    compile_program=0.05,
     continuous_compile=20.0,
     rhs_node_evaluation=6e-7,
     rhs_evaluations_per_tick=7.0,
@@ -197,22 +206,31 @@ def _estimate(
     n_ticks: int | None,
     can_compile: bool = True,
 ) -> AutoEstimate | None:
-    """``auto``'s estimates for a run of ``n_ticks`` (None for a run of unknown length).
+    """``auto``'s estimates for a run of ``n_ticks`` (None for a run of unknown length)."""
+    if n_ticks is None:
+        return None
+    return estimate(trace, n_ticks, sim.backend.members or 1, can_compile)
+
+
+def estimate(
+    trace: DiagramTrace, n_ticks: int, members: int = 1, can_compile: bool = True
+) -> AutoEstimate:
+    """``auto``'s estimates for ``n_ticks`` of ``trace`` (of each of ``members``).
 
     The cache is looked at only when the diagram ``can_compile`` (numba installed, every
     block traced); looking imports no numba.
     """
-    if n_ticks is None:
-        return None
-    from blocks.engine.trace.numba_source import is_cached
+    from blocks.engine.trace.numba_source import compile_work, is_cached
 
     costs = COSTS
     nodes = sum(len(p.program.nodes) for p in trace.programs) / max(1, len(trace.programs))
-    members = sim.backend.members or 1
     per_node_tick = costs.python_node_tick * (costs.members_interpreted if members > 1 else 1)
     node_ticks = nodes * n_ticks * members
     saving = (per_node_tick - costs.compiled_node_tick) * node_ticks
-    compile_cost = costs.compile_fixed + costs.compile_node * nodes * len(trace.programs)
+    lines, programs = compile_work(trace) if can_compile else (nodes * len(trace.programs), 0)
+    compile_cost = (
+        costs.compile_fixed + costs.compile_line * lines + costs.compile_program * programs
+    )
     if trace.continuous is not None:
         evaluations = costs.rhs_evaluations_per_tick * n_ticks * members
         saving += costs.rhs_node_evaluation * len(trace.continuous.rhs.program.nodes) * evaluations

@@ -506,10 +506,13 @@ def build_results(
     duration: float,
     metadata: dict[str, Any],
     error: str | None,
+    diagram_sha256: str | None = None,
     stored_in: Path | None = None,
 ) -> Results:
     """Assemble the recorders' logs into :class:`Results` with their metadata.
 
+    ``diagram_sha256`` is the diagram's fingerprint when the caller keeps it (a
+    simulator computes it once, not at every run); else it is computed here.
     ``stored_in`` is the folder the logs streamed their rows into, if they did.
     """
     members = plan.backend.members
@@ -546,7 +549,7 @@ def build_results(
                 units[signal] = unit
     meta = {
         "diagram": plan.diagram.name,
-        "diagram_sha256": plan.diagram.fingerprint(),
+        "diagram_sha256": diagram_sha256 or plan.diagram.fingerprint(),
         "base_step": plan.base_step,
         "duration": duration,
         "members": members,

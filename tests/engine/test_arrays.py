@@ -26,6 +26,7 @@ from blocks.engine import arrays, ops
 from blocks.engine.trace.diagram_trace import Layout, trace_plan
 from blocks.engine.trace.jacobian import Seeds, differentiate
 from blocks.errors import BlockFailure, NonFiniteError
+from blocks.library import Lookup1D
 
 from .c_runner import run_c
 
@@ -148,7 +149,28 @@ class ScalarMath(_Math):
         return (*inputs[0], *state[:-N])
 
 
-def diagram(seed: int) -> Diagram:
+class Mixer(Block):
+    """Arrays ArrayMath computes too (u, u > 0: recorded once, by ArrayMath), with its state."""
+
+    array_state = True
+
+    def __init__(self) -> None:
+        super().__init__(inputs={"u": N}, outputs={"y": 2})
+
+    def initial_state(self):
+        return tuple(float(i) / 5.0 - 0.4 for i in range(WINDOW))
+
+    def output(self, t, state, inputs):
+        u, x = ops.array(inputs[0]), ops.array(state)
+        picked = ops.where(u > 0.0, x[:N], -x[:N])
+        return ((ops.total(u * x[:N]), ops.total(picked)),)
+
+    def update(self, t, state, inputs):
+        return ops.shift(state, inputs[0])
+
+
+def diagram(seed: int, mixer: bool = False) -> Diagram:
+    """ArrayMath and ScalarMath fed alike (and a Mixer, with ``mixer``)."""
     rng = np.random.default_rng(seed)
     data = rng.normal(scale=3.0, size=(ROWS, N + N * N))
     data[0, 0], data[1, 1], data[2, 2] = -0.0, 0.0, 1e-300  # signed zeros, a tiny value
@@ -163,6 +185,10 @@ def diagram(seed: int) -> Diagram:
         d.connect("feed.u", f"{name}.u")
         d.connect("feed.M", f"{name}.M")
         d.record(*(f"{name}.{p}" for p in PORTS))
+    if mixer:
+        d.add("mixer", Mixer())
+        d.connect("feed.u", "mixer.u")
+        d.record("mixer.y")
     return d
 
 
@@ -207,6 +233,61 @@ def test_array_ops_equal_the_scalar_code_in_every_engine(size, seed):
         assert_twins(result, engine)
         for name in reference.signals:
             assert np.array_equal(bits(result[name]), bits(reference[name])), (engine, name)
+
+
+@pytest.mark.parametrize("packaging", ["every program shared", "every program inline"])
+def test_array_programs_in_every_packaging_of_the_compiled_engine(packaging, monkeypatch):
+    """The compiled engine's block programs with arrays (blocks/engine/trace/block_programs.py):
+    arrays read from the frame (states, held values) and from the shared constant arrays,
+    new array states written back, and arrays one block program computes and a later one
+    reads (the mixer's) passed through the frame's scratch part; every block program a
+    function of its own (its positions from its index row), then every one written out
+    in chunks: the interpreted loop's bits, single and members."""
+    from blocks import Members
+    from blocks.engine.trace import numba_source
+
+    if packaging == "every program shared":
+        monkeypatch.setattr(numba_source, "SHARE_INSTANCES", 1)
+        monkeypatch.setattr(numba_source, "SHARE_LINES", 0)
+    else:
+        monkeypatch.setattr(numba_source, "CHUNK_LINES", 3)  # a chunk per block program
+    with small(1):
+        sim = Simulator(diagram(3, mixer=True), base_step=DT, engine="compiled")
+        sim.prepare(TICKS)
+        loop = sim._runner.loop
+        cut = loop.cut
+        exported = [n for tick in cut.ticks for g in tick.groups for n in g.exports]
+        shapes = {cut.ticks[0].nodes[n].dtype for n in exported if cut.ticks[0].nodes[n].shape}
+        assert shapes == {"f", "b"}  # arrays passed on, of floats and of bools
+        assert loop.arrays.size >= 3 * TABLE  # the tables, in C
+        if packaging == "every program shared":
+            assert loop.chunks == 0 and "shift(C, " in loop.source and "shift(F, " in loop.source
+        else:
+            assert loop.shared_programs == 0
+        results = {
+            engine: Simulator(diagram(3, mixer=True), base_step=DT, engine=engine).run(
+                (TICKS - 1) * DT
+            )
+            for engine in ("interpreted", "compiled")
+        }
+        for name in results["interpreted"].signals:
+            a, b = (bits(results[e][name]) for e in ("interpreted", "compiled"))
+            assert np.array_equal(a, b), name
+        assert_twins(results["compiled"], "compiled")
+
+        def build(pick):  # a per-member table: in each member's frame
+            d = Diagram("members")
+            d.add("feed", Feed(np.arange(ROWS * (N + N * N), dtype=float).reshape(ROWS, -1)))
+            d.add("lookup", Lookup1D(pick([[0.0, 2.0, 9.0], [1.0, 3.0, 4.0]]), [0.0, 1.0, -1.0],
+                                     width=N))  # fmt: skip
+            d.connect("feed.u", "lookup.u")
+            d.record("lookup.y")
+            return d
+
+        together = Simulator(build(Members), base_step=DT, engine="compiled").run(TICKS * DT)
+        for m in range(2):
+            alone = Simulator(build(lambda v, m=m: v[m]), base_step=DT, engine="interpreted")
+            assert np.array_equal(together["lookup.y"][m], alone.run(TICKS * DT)["lookup.y"])
 
 
 @pytest.mark.parametrize("size", [1, arrays.SMALL])

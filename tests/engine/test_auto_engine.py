@@ -41,6 +41,16 @@ def nodes_of(d: Diagram) -> int:
     return len(program.program.nodes)
 
 
+def first_compile_s(d: Diagram) -> float:
+    """The estimated first compile of ``d``: the fixed part, the lines numba compiles and the
+    distinct block programs compiled as functions of their own (numba_source.compile_work)."""
+    from blocks.engine.trace.numba_source import compile_work
+
+    lines, programs = compile_work(trace_plan(Simulator(d, base_step=0.01).plan))
+    assert lines > 0
+    return COSTS.compile_fixed + COSTS.compile_line * lines + COSTS.compile_program * programs
+
+
 @pytest.fixture
 def cache(tmp_path, monkeypatch):
     folder = tmp_path / "cache"
@@ -64,7 +74,7 @@ def ticks_saving(seconds: float, nodes: int) -> int:
 def test_auto_compiles_when_it_pays_and_loads_from_the_cache_when_that_pays(cache, numba_running):
     nodes = nodes_of(leaky_loop())
     start = 0.0 if numba_running else COSTS.numba_start
-    compile_s = COSTS.compile_fixed + COSTS.compile_node * nodes + start
+    compile_s = first_compile_s(leaky_loop()) + start
     load_s = COSTS.load_cached + start
 
     # Not cached: a run that saves less than a compile costs runs on the python engine...
@@ -95,7 +105,7 @@ def test_the_choice_and_both_estimates_are_in_the_run_s_metadata(cache):
     assert meta["engine"] == "python"
     assert meta["engine_estimates"] == {
         "program_cached": False,
-        "compile_s": pytest.approx(COSTS.compile_fixed + COSTS.compile_node * nodes + start),
+        "compile_s": pytest.approx(first_compile_s(leaky_loop()) + start),
         "saving_s": pytest.approx(
             (COSTS.python_node_tick - COSTS.compiled_node_tick) * nodes * 101
         ),

@@ -207,7 +207,7 @@ def test_the_generated_code_does_not_grow_with_the_data(runs):
 
     def lines(sizes: dict) -> int:
         trace = trace_plan(Simulator(diagram(sizes, folder), base_step=DT).plan)
-        return len(numba_source._source(trace)[0].splitlines())
+        return len(numba_source._sources(trace).text.splitlines())
 
     assert lines(FULL) == lines(SMALL)
 

@@ -216,7 +216,7 @@ def tick_lines(
     prefix = f"n{index}_"
     names: dict[int, str] = {}
     refs: dict[int, ArrayRef] = {}  # the array nodes'
-    arrays = dialect.arrays(lambda n, a: _expression(n, a, dialect), dialect.assign)
+    arrays = array_writer(dialect)
     body: list[str] = []
     at = None
     records_at = next((i for i, stage in enumerate(tick.program.stage_of) if stage == "update"),
@@ -271,7 +271,7 @@ def tick_lines(
         if node.op == "opaque":
             body += opaque_call(i, node, args, names)
             continue
-        body.append(dialect.assign(f"{prefix}{i}", node.dtype, _expression(node, args, dialect)))
+        body += node_lines(f"{prefix}{i}", node, args, dialect)
     if records_at == len(nodes):
         body += _records(tick, names, dialect)
     faults = [
@@ -286,6 +286,21 @@ def tick_lines(
     pairs = [(j, names[n]) for j, n in tick.writes]
     return TickSource(body, faults, checked, writes, commits, pairs, array_commits,
                       checked_arrays, arrays.scratch)  # fmt: skip
+
+
+def array_writer(dialect: Dialect, kind: type[ArrayLines] | None = None) -> ArrayLines:
+    """A fresh writer of one program's array nodes in ``dialect``: its ``arrays`` class, or
+    ``kind``."""
+    return (kind or dialect.arrays)(lambda n, a: _expression(n, a, dialect), dialect.assign)
+
+
+def node_lines(name: str, node: Node, args: list[str], dialect: Dialect) -> list[str]:
+    """The lines that give ``name`` the value of the computed ``node`` of arguments ``args``.
+
+    The one place a node becomes source: the tick programs and the block programs of
+    the compiled engine (:mod:`.block_programs`) both call it.
+    """
+    return [dialect.assign(name, node.dtype, _expression(node, args, dialect))]
 
 
 def _records(tick: TickProgram, names: dict[int, str], dialect: Dialect) -> list[str]:
@@ -317,12 +332,6 @@ def simultaneous_commit(
 def array_state_ranges(trace: Any) -> list[tuple[int, int]]:
     """(first flat index, size) of each state the programs keep as one array."""
     return list(getattr(trace, "state_arrays", []) or [])
-
-
-def scalar_states(count: int, ranges: list[tuple[int, int]]) -> list[int]:
-    """The flat state indices that are scalar locals (not part of an array state)."""
-    inside = {i for lo, n in ranges for i in range(lo, lo + n)}
-    return [i for i in range(count) if i not in inside]
 
 
 @dataclass(frozen=True)
