@@ -201,9 +201,19 @@ def main(argv: list[str] | None = None) -> None:
     options = parser.parse_args(argv)
     if options.tiny:
         options.repeat = 1
-    else:
-        os.environ.setdefault("BLOCKS_CACHE_DIR", tempfile.mkdtemp(prefix="blocks-bench-"))
+    if options.tiny or "BLOCKS_CACHE_DIR" in os.environ:
+        measure(options)
+        return
+    with tempfile.TemporaryDirectory(prefix="blocks-bench-") as cache:  # cold, removed after
+        os.environ["BLOCKS_CACHE_DIR"] = cache
+        try:
+            measure(options)
+        finally:
+            del os.environ["BLOCKS_CACHE_DIR"]
 
+
+def measure(options: argparse.Namespace) -> None:
+    """The table, for the parsed ``options``."""
     from blocks import Simulator
     from blocks.diagram_file.loader import load_diagram
     from blocks.engine.continuous import SolverOptions
