@@ -142,18 +142,23 @@ def apply_events(t, y, args, crossed):
 
 
 @njit(cache=False, nogil=True, error_model="numpy")
+def time_sources(t, y, args):
+    pass
+
+
+@njit(cache=False, nogil=True, error_model="numpy")
 def hand_loop(n, dt, y, P, mode, method, rtol, atol, log, stats, memory):
-    g = np.zeros(1)
-    crossed = np.zeros(1)
     events = np.zeros((64, 3))
     counts = np.zeros(1, dtype=np.int64)
+    carry = np.zeros(carry_size(12, 1))  # the solver's steps go on across the ticks
+    times = np.zeros(0)  # no held sources
     h = 0.0
     for k in range(n):
         log[k, :12] = y
         log[k, 12] = mode[0]
         status, t, h = integrate_interval(method, k * dt, (k + 1) * dt, y, h, (P, mode),
-                                          rtol, atol, np.inf, g, crossed, stats, 100000,
-                                          events, counts, memory)
+                                          rtol, atol, np.inf, stats, 100000, events, counts,
+                                          memory, carry, 1 if k == 0 else 0, np.inf, times)
         if status != 0:
             return k
     return n
@@ -196,9 +201,19 @@ def main(argv: list[str] | None = None) -> None:
     options = parser.parse_args(argv)
     if options.tiny:
         options.repeat = 1
-    else:
-        os.environ.setdefault("BLOCKS_CACHE_DIR", tempfile.mkdtemp(prefix="blocks-bench-"))
+    if options.tiny or "BLOCKS_CACHE_DIR" in os.environ:
+        measure(options)
+        return
+    with tempfile.TemporaryDirectory(prefix="blocks-bench-") as cache:  # cold, removed after
+        os.environ["BLOCKS_CACHE_DIR"] = cache
+        try:
+            measure(options)
+        finally:
+            del os.environ["BLOCKS_CACHE_DIR"]
 
+
+def measure(options: argparse.Namespace) -> None:
+    """The table, for the parsed ``options``."""
     from blocks import Simulator
     from blocks.diagram_file.loader import load_diagram
     from blocks.engine.continuous import SolverOptions

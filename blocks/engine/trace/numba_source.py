@@ -141,10 +141,12 @@ class CompiledLoop:
         ``records`` is :meth:`record_buffers`'s. With ``threads`` > 1 the members are
         cut into that many slices, each run by the same compiled function on a
         thread of its own (it releases the GIL). ``solver`` is, for a diagram with
-        continuous blocks, (H, STATS, EV, EVC, EM, SO, SI): each member's step size,
-        solver counts, events, event count and event memory
-        (:mod:`blocks.engine.continuous.interval`), and the solver's float and int
-        options.
+        continuous blocks, (H, STATS, EV, EVC, EM, SO, SI, CY, SE, TE): each member's
+        step size, solver counts, events, event count and event memory
+        (:mod:`blocks.engine.continuous.interval`), the solver's float and int
+        options, each member's carry (:mod:`blocks.engine.continuous.carry`), the
+        table of the ticks that end a step (:mod:`blocks.engine.continuous.step_ends`)
+        and the time events ahead.
         """
         members = X.shape[0]
         frame = self.frame
@@ -598,15 +600,19 @@ def _compile_now(loop: CompiledLoop, trace: DiagramTrace, members: int) -> None:
 def solver_buffers(
     trace: DiagramTrace, members: int, events: int = 1, options: Any = None
 ) -> tuple:
-    """Fresh per-member solver arrays (H, STATS, EV, EVC, EM) and the options (SO, SI), or ()."""
+    """Fresh per-member solver arrays (H, STATS, EV, EVC, EM), the options (SO, SI), fresh
+    carries (CY), the step-ends table (SE) and no time events (TE), or ()."""
     if trace.continuous is None:
         return ()
+    from blocks.engine.continuous.carry import carry_size
     from blocks.engine.continuous.interval import fresh_memory
     from blocks.engine.continuous.options import SolverOptions
+    from blocks.engine.continuous.time_events import NO_TIME_EVENTS
     from blocks.engine.solver import METHODS
 
     o = options or SolverOptions()
-    memory = fresh_memory(trace.continuous.part.surfaces)
+    part = trace.continuous.part
+    memory = fresh_memory(part.surfaces)
     return (
         np.zeros(members),
         np.zeros((members, 6), dtype=np.int64),  # steps, rejected, f, g, stiffness counters
@@ -615,6 +621,9 @@ def solver_buffers(
         np.repeat(memory[np.newaxis], members, axis=0),
         np.array([o.rtol, o.atol, o.max_step]),
         np.array([METHODS[o.method], o.max_steps], dtype=np.int64),
+        np.zeros((members, carry_size(part.size, part.surfaces))),
+        part.ends.table(),
+        NO_TIME_EVENTS,
     )
 
 
@@ -681,7 +690,7 @@ def _tick_loop(
     frame = cut.frame
     n_x, n_v = frame.state_count, frame.value_count
     n_status = 2 + len(cut.recorders)
-    solver_args = ", CC, CP, H, STATS, EV, EVC, EM, SO, SI" if continuous else ""
+    solver_args = ", CC, CP, H, STATS, EV, EVC, EM, SO, SI, CY, SE, TE" if continuous else ""
     lines = [
         DECORATOR,
         f"def tick_loop(k0, k1, dt, m0, m1, I, W, CA, RB, RL, S{solver_args}):",
@@ -697,10 +706,10 @@ def _tick_loop(
             f"XS = np.empty({n_x})",
             f"VS = np.empty({n_v})",
             f"YC = np.empty({part.size})",
-            f"G = np.zeros({part.surfaces})",
-            f"CR = np.zeros({part.surfaces})",
             "EMm = EM[m]",  # this member's event memory, and a copy of it as an interval began
             "EB = np.empty(EMm.shape)",
+            "CYm = CY[m]",  # this member's carry, and a copy of it as an interval began
+            "CB = np.empty(CYm.shape)",
             "hh = H[m]",
             "FF = np.zeros(1)",
         ]
@@ -740,7 +749,7 @@ def _tick_loop(
     ]
     commits = f"range(Ip[{row} + {_COMMITS}], Ip[{row} + {_COMMITS + 1}], 2)"
     if part is not None:
-        tick += _integration_lines(frame, parts, commits)
+        tick += _integration_lines(trace, frame, parts, commits)
     tick += [f"for q in {commits}:", "    for i in range(Ip[q], Ip[q] + Ip[q + 1]):",
              f"        F[i] = F[{n_x} + i]"]  # fmt: skip
     if part is not None:
@@ -777,10 +786,18 @@ def _record_lines(any_recorder: bool, row: str) -> list[str]:
     ]
 
 
-def _integration_lines(frame: Frame, parts: dict, commits: str) -> list[str]:
-    """The solver's interval after a tick: from the tick's new states to the next tick."""
+def _integration_lines(trace: DiagramTrace, frame: Frame, parts: dict, commits: str) -> list[str]:
+    """The solver's interval after a tick: from the tick's new states to the next tick.
+
+    It starts afresh (``rs``) where the schedule says the part's inputs change at this
+    tick or the tick changed a continuous block's state (XS, the new states, against the
+    frame's, which the commits have not changed yet); ``tn`` is the next tick at which a
+    step must end (:mod:`blocks.engine.continuous.step_ends`).
+    """
     n_x, n_v = frame.state_count, frame.value_count
     y_lo, y_hi = parts["y_index"]
+    lo, hi = parts["continuous"]
+    ends = f"SE, {len(trace.startup_programs)}, {len(trace.phase_programs)}"
     return [
         f"for i in range({n_x}):",
         "    XS[i] = F[i]",
@@ -791,11 +808,19 @@ def _integration_lines(frame: Frame, parts: dict, commits: str) -> list[str]:
         f"    VS[j] = F[{frame.values_at} + j]",
         f"for j in range({y_hi - y_lo}):",
         f"    YC[j] = XS[Ip[{y_lo} + j]]",
+        f"rs = 1 if next_end_tick(k, {ends}) == k else 0",
+        f"for q in range({lo}, {hi}):",
+        "    if XS[Ip[q]] != F[Ip[q]]:",
+        "        rs = 1",
+        f"ne = next_end_tick(k + 1, {ends})",
+        "tn = ne * dt if ne >= 0 else np.inf",
         "EB[:, :] = EMm",
+        "CB[:] = CYm",
         "st, tr, hn = integrate_interval(SI[0], t, (k + 1) * dt, YC, hh, (XS, VS, CC, CP[m], FF),",
-        "    SO[0], SO[1], SO[2], G, CR, STATS[m], SI[1], EV[m], EVC[m], EMm)",
-        "if st != 0 or FF[0] != 0.0:",  # H and EM keep what this interval began with (the replay's)
+        "    SO[0], SO[1], SO[2], STATS[m], SI[1], EV[m], EVC[m], EMm, CYm, rs, tn, TE)",
+        "if st != 0 or FF[0] != 0.0:",  # H, EM and CY keep what this interval began with
         "    EMm[:, :] = EB",
+        "    CYm[:] = CB",
         "    fault = -2",
         "    break",
         "hh = hn",
